@@ -24,12 +24,21 @@ ShapeSnapshot snapshot(const fem::AxisymmetricSolid& solid, const fem::Vector& x
   for (std::size_t a = 0; a < m.nodes.size(); ++a) p[a] = m.nodes[a] + solid.displacement(x, static_cast<int>(a));
   // Each 6-node triangle as its four linear sub-triangles, through the deformed mid-side nodes.
   static constexpr int sub[4][3] = {{0, 3, 5}, {3, 1, 4}, {5, 4, 2}, {3, 4, 5}};
+  auto add = [&](int a, int b, int c) {
+    s.triangles.push_back({p[a].x(), p[a].y(), p[b].x(), p[b].y(), p[c].x(), p[c].y()});
+    s.von_mises.push_back((ns[a].von_mises + ns[b].von_mises + ns[c].von_mises) / 3.0);
+  };
   for (const auto& t : m.triangles)
-    for (const auto& k : sub) {
-      s.triangles.push_back({p[t[k[0]]].x(), p[t[k[0]]].y(), p[t[k[1]]].x(), p[t[k[1]]].y(), p[t[k[2]]].x(),
-                             p[t[k[2]]].y()});
-      s.von_mises.push_back((ns[t[k[0]]].von_mises + ns[t[k[1]]].von_mises + ns[t[k[2]]].von_mises) / 3.0);
-    }
+    for (const auto& k : sub) add(t[k[0]], t[k[1]], t[k[2]]);
+  // Each 9-node quadrilateral as its four sub-quadrilaterals of the 3 x 3 nodes, two triangles each.
+  static constexpr int grid[3][3] = {{0, 4, 1}, {7, 8, 5}, {3, 6, 2}};  // [row][column] -> local node
+  for (const auto& q : m.quads)
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < 2; ++i) {
+        const int a = q[grid[j][i]], b = q[grid[j][i + 1]], c = q[grid[j + 1][i + 1]], d = q[grid[j + 1][i]];
+        add(a, b, c);
+        add(a, c, d);
+      }
   for (const auto& part : parts) {
     const double dz = part.moves_with_shaft ? x_mm : 0.0;
     std::vector<std::pair<double, double>> line;

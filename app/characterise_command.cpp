@@ -36,7 +36,7 @@ int characterise(const Args& args) {
     std::printf("diaphragm characterise %s: the configuration is valid\n", args.config.c_str());
     for (const auto& d : c.diaphragms)
       std::printf("  %s (%s, %s load case): %zu elements, %zu boundary elements, %zu nodes\n", d.name().c_str(),
-                  d.kind.c_str(), calib::to_string(d.options.load_case), d.setup.mesh->triangles.size(),
+                  d.kind.c_str(), calib::to_string(d.options.load_case), d.setup.mesh->element_count(),
                   d.setup.mesh->edges.size(), d.setup.mesh->nodes.size());
     if (c.amplifier) std::printf("  amplifier pair: %s drives %s\n", c.amplifier->driver.c_str(), c.amplifier->driven.c_str());
     return 0;
@@ -45,7 +45,7 @@ int characterise(const Args& args) {
 
   Progress progress(args.quiet);
   for (const auto& d : c.diaphragms)
-    progress.say(d.name() + ": " + std::to_string(d.setup.mesh->triangles.size()) + " elements, " +
+    progress.say(d.name() + ": " + std::to_string(d.setup.mesh->element_count()) + " elements, " +
                  std::to_string(d.setup.mesh->edges.size()) + " boundary elements");
   StateCapture capture(!args.no_fields);
   calib::Observer obs;

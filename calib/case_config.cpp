@@ -268,7 +268,7 @@ Case read_case(ConfigTable& root) {
     }
     mesh::MeshResult mr;
     try {
-      mr = mesh::generate_mesh(g.profile, g.mesh);
+      mr = mesh::mesh_geometry(g, g.mesh);
     } catch (const InputError& e) {
       g.rethrow(e);
     }
@@ -307,7 +307,7 @@ Case read_case(ConfigTable& root) {
   c.provenance.note("material", c.material.name + " C10=" + num(c.material.C10) + " C01=" + num(c.material.C01) +
                                     " MPa K/mu=" + num(c.material.bulk_ratio) + " " + c.material.volumetric);
   for (const auto& d : c.diaphragms)
-    c.provenance.note("mesh " + d.name(), std::to_string(d.setup.mesh->triangles.size()) + " domain elements, " +
+    c.provenance.note("mesh " + d.name(), std::to_string(d.setup.mesh->element_count()) + " domain elements, " +
                                               std::to_string(d.setup.mesh->edges.size()) + " boundary elements, " +
                                               std::to_string(d.setup.mesh->nodes.size()) + " nodes; " +
                                               d.mesh_description);

@@ -155,7 +155,7 @@ SweepResult sweep_stroke(const DiaphragmSetup& setup, const StrokeSweepOptions& 
     solid.set_threads(setup.solver.threads);
     auto ls = fem::make_linear_solver(ls_name);
     res.equations = static_cast<int>(solid.size());
-    res.elements = static_cast<int>(setup.mesh->triangles.size());
+    res.elements = static_cast<int>(setup.mesh->element_count());
     res.nodes = static_cast<int>(setup.mesh->nodes.size());
     res.gap_tolerance_mm = solid.gap_tolerance();
     const std::string branch = setup.name + (x_end >= 0 ? " stroke +" : " stroke -");
@@ -259,7 +259,7 @@ SweepResult ramp_pressure(const DiaphragmSetup& setup, const PressureRampOptions
   solid.set_threads(setup.solver.threads);
   auto ls = fem::make_linear_solver(ls_name);
   res.equations = static_cast<int>(solid.size());
-  res.elements = static_cast<int>(setup.mesh->triangles.size());
+  res.elements = static_cast<int>(setup.mesh->element_count());
   res.nodes = static_cast<int>(setup.mesh->nodes.size());
   res.gap_tolerance_mm = solid.gap_tolerance();
   auto attempt = [&](const std::string& what) {

@@ -108,10 +108,12 @@ GridStudyPlan read_grid_study(ConfigTable& root, const std::string& config_path,
     const auto s = t->get_numbers("sizes", {}, "element sizes (mm), coarse to fine", Range::open(0, 100));
     for (std::size_t i = 0; i < s.size(); ++i) p.levels.push_back({std::to_string(i + 1), 0, s[i]});
   }
-  const auto families = t->get_strings("families", {"triangle"}, "element families: triangle");
+  const auto families = t->get_strings("families", {"triangle"},
+                                       "element families: triangle (CGAL, P2/P1), quadrilateral (mapped, Q2/Q1)");
   for (const auto& f : families) {
-    if (f != "triangle")
-      t->fail("families", "'" + f + "' is not an element family of this build; use triangle");
+    mesh::CellShape shape;
+    if (!mesh::cell_shape_from_name(f, shape))
+      t->fail("families", "'" + f + "' is not an element family; use triangle or quadrilateral");
     if (std::count(families.begin(), families.end(), f) > 1) t->fail("families", "'" + f + "' is listed twice");
   }
   if (families.empty()) t->fail("families", "give at least one element family");
@@ -123,8 +125,8 @@ GridStudyPlan read_grid_study(ConfigTable& root, const std::string& config_path,
                                   "largest error band Fs |q - q_ext| / |q_ext| for the recommendation",
                                   Range::open(0, 1));
   p.expected_order = t->get_number("expected_order", p.expected_order,
-                                   "the formal order of the quantities (0: not compared); 3 for P2 displacements "
-                                   "of a smooth solution, less where corners are singular",
+                                   "the formal order of the quantities (0: not compared); 3 for P2 and Q2 "
+                                   "displacements of a smooth solution, less where corners are singular",
                                    Range::closed(0, 10));
   p.threads_per_job = static_cast<int>(t->get_int("threads_per_job", 0, "assembly threads per job (0: the solver's)",
                                                   Range::closed(0, 256)));
@@ -186,6 +188,7 @@ std::vector<Override> job_overrides(const GridStudyPlan& plan, const GridJob& jo
     o.push_back(numeric_override(d.mesh_key + ".size", l.size));
   else
     o.push_back(numeric_override(d.mesh_key + ".level_scale", d.level_scale * l.scale));
+  o.push_back({d.mesh_key + ".family", job.family});  // the mesh (and so the element) of the job's family
   if (plan.threads_per_job > 0) o.push_back({"solver.threads", std::to_string(plan.threads_per_job)});
   return o;
 }
@@ -198,7 +201,7 @@ JobResult run_job(const GridStudyPlan& plan, const GridJob& job) {
   const DiaphragmCase* found = c.find(plan.diaphragm);
   if (!found) throw ConfigError(plan.config_path + ": no diaphragm named '" + plan.diaphragm + "'");
   const DiaphragmCase& d = *found;
-  r.domain_elements = static_cast<long>(d.setup.mesh->triangles.size());
+  r.domain_elements = static_cast<long>(d.setup.mesh->element_count());
   r.boundary_elements = static_cast<long>(d.setup.mesh->edges.size());
   r.h_mm = representative_size(d.section_area_mm2, r.domain_elements);
   // The load case: one station at the load (force, stroke, pressure), or the diaphragm's own sweep.

@@ -46,7 +46,7 @@ struct GridStudyPlan {
   double value = 0;  // N, mm or MPa
   std::vector<GridQuantity> quantities;
   std::vector<GridLevel> levels;      // coarse to fine
-  std::vector<std::string> families;  // "triangle" (CGAL, P2/P1); later "quadrilateral"
+  std::vector<std::string> families;  // "triangle" (CGAL, P2/P1), "quadrilateral" (mapped strip, Q2/Q1)
   double deviation_threshold = 0.02;  // the paper's 2 % between a level and the next finer
   double gci_threshold = 0.05;        // GCI_fine of the recommended level's pair
   double expected_order = 0;          // the element's formal order for these quantities; 0: not compared

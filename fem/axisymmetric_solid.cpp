@@ -19,6 +19,8 @@ namespace diaphragm::fem {
 
 AxisymmetricSolid::AxisymmetricSolid(Model model) : model_(std::move(model)) {
   model_.validate();
+  cell_ = mesh().shape();
+  n_el_ = static_cast<int>(mesh().element_count());
   set_threads(0);
   pressures_ = model_.pressures;
   if (model_.liquid) pressures_.push_back({model_.liquid->tag, model_.liquid->pressure});
@@ -69,10 +71,11 @@ void AxisymmetricSolid::build_dofs() {
   for (const auto& X : m.nodes) rmax = std::max(rmax, std::abs(X.x()));
   for (int a = 0; a < n_nodes_; ++a)
     if (std::abs(m.nodes[a].x()) <= 1e-12 * rmax) fixed[2 * a] = true;
-  // Unused nodes (mid-side nodes of the linear element) are held at zero.
+  // Unused nodes (mid-side and centre nodes of the linear element) are held at zero.
   std::vector<bool> used(n_nodes_, false);
-  for (const auto& t : m.triangles)
-    for (int k = 0; k < (model_.element == ElementType::DisplacementP1 ? 3 : 6); ++k) used[t[k]] = true;
+  const int nn = element_layout().nn;
+  for (int e = 0; e < n_el_; ++e)
+    for (int k = 0; k < nn; ++k) used[element_nodes(e)[k]] = true;
   for (int a = 0; a < n_nodes_; ++a)
     if (!used[a]) fixed[2 * a] = fixed[2 * a + 1] = true;
   for (const auto& d : model_.displacements)
@@ -187,35 +190,33 @@ double AxisymmetricSolid::liquid_volume_change(const Vector& x) const {
 void AxisymmetricSolid::build_geometry() {
   const auto& m = mesh();
   const bool linear = model_.element == ElementType::DisplacementP1;
-  const auto rule = linear ? triangle_rule_degree2() : triangle_rule_degree5();
+  // The reference points of the element's rule: the triangle rules on the unit triangle, Gauss on [-1, 1]^2.
+  std::vector<SquarePoint> rule;
+  if (cell_ == mesh::CellShape::quadrilateral) {
+    rule = linear ? square_rule_gauss2() : square_rule_gauss3();
+  } else {
+    for (const auto& q : linear ? triangle_rule_degree2() : triangle_rule_degree5()) rule.push_back({q.xi, q.eta, q.weight});
+  }
   nq_ = static_cast<int>(rule.size());
-  qp_.resize(m.triangles.size() * nq_);
+  qp_.resize(static_cast<std::size_t>(n_el_) * nq_);
   double hsum = 0;
-  for (std::size_t e = 0; e < m.triangles.size(); ++e) {
-    const auto& tri = m.triangles[e];
-    hsum += (m.nodes[tri[1]] - m.nodes[tri[0]]).norm();
+  for (int e = 0; e < n_el_; ++e) {
+    const int* nodes = element_nodes(e);
+    hsum += (m.nodes[nodes[1]] - m.nodes[nodes[0]]).norm();
     for (int q = 0; q < nq_; ++q) {
-      QuadraturePoint& Q = qp_[e * nq_ + q];
-      const double xi = rule[q].xi, eta = rule[q].eta;
-      const int nn = linear ? 3 : 6;
-      double N[6], dxi[6], deta[6];
-      if (linear) {
-        const P1Shape s = p1_shape(xi, eta);
-        for (int a = 0; a < 3; ++a) N[a] = s.N[a], dxi[a] = s.dxi[a], deta[a] = s.deta[a];
-      } else {
-        const P2Shape s = p2_shape(xi, eta);
-        for (int a = 0; a < 6; ++a) N[a] = s.N[a], dxi[a] = s.dxi[a], deta[a] = s.deta[a];
-      }
+      QuadraturePoint& Q = qp_[static_cast<std::size_t>(e) * nq_ + q];
+      const ElementShape sh = element_shape(cell_, linear, rule[q].xi, rule[q].eta);
+      const int nn = sh.n;
       // Isoparametric map: curved mid-side nodes bend the element onto the true boundary.
       Eigen::Matrix2d Jac = Eigen::Matrix2d::Zero();
       double R = 0;
       for (int a = 0; a < nn; ++a) {
-        const Eigen::Vector2d& X = m.nodes[tri[a]];
-        Jac(0, 0) += X.x() * dxi[a];
-        Jac(0, 1) += X.x() * deta[a];
-        Jac(1, 0) += X.y() * dxi[a];
-        Jac(1, 1) += X.y() * deta[a];
-        R += X.x() * N[a];
+        const Eigen::Vector2d& X = m.nodes[nodes[a]];
+        Jac(0, 0) += X.x() * sh.dxi[a];
+        Jac(0, 1) += X.x() * sh.deta[a];
+        Jac(1, 0) += X.y() * sh.dxi[a];
+        Jac(1, 1) += X.y() * sh.deta[a];
+        R += X.x() * sh.N[a];
       }
       const double det = Jac.determinant();
       if (!(det > 0))
@@ -223,40 +224,47 @@ void AxisymmetricSolid::build_geometry() {
                                      " is inverted or degenerate (det J = " + std::to_string(det) + ")");
       const Eigen::Matrix2d Jinv = Jac.inverse();
       for (int a = 0; a < nn; ++a) {
-        Q.N[a] = N[a];
+        Q.N[a] = sh.N[a];
         // [dN/dR, dN/dZ] = [dN/dxi, dN/deta] * Jinv
-        Q.dNdR[a] = dxi[a] * Jinv(0, 0) + deta[a] * Jinv(1, 0);
-        Q.dNdZ[a] = dxi[a] * Jinv(0, 1) + deta[a] * Jinv(1, 1);
+        Q.dNdR[a] = sh.dxi[a] * Jinv(0, 0) + sh.deta[a] * Jinv(1, 0);
+        Q.dNdZ[a] = sh.dxi[a] * Jinv(0, 1) + sh.deta[a] * Jinv(1, 1);
       }
-      const P1Shape p1 = p1_shape(xi, eta);
-      for (int k = 0; k < 3; ++k) Q.M[k] = p1.N[k];
+      for (int k = 0; k < sh.np; ++k) Q.M[k] = sh.M[k];
       Q.R = R;
       Q.w = kTwoPi * R * det * rule[q].weight;
     }
   }
-  h_ = hsum / static_cast<double>(m.triangles.size());
+  h_ = hsum / static_cast<double>(n_el_);
   mu_ = model_.material->shear_modulus();
 }
 
 int AxisymmetricSolid::element_dofs(int e, int* dofs) const {
-  const auto& tri = mesh().triangles[e];
-  const int nn = model_.element == ElementType::DisplacementP1 ? 3 : 6;
+  const int* nodes = element_nodes(e);
+  const ElementLayout L = element_layout();
   int n = 0;
-  for (int a = 0; a < nn; ++a) {
-    dofs[n++] = 2 * tri[a];
-    dofs[n++] = 2 * tri[a] + 1;
+  for (int a = 0; a < L.nn; ++a) {
+    dofs[n++] = 2 * nodes[a];
+    dofs[n++] = 2 * nodes[a] + 1;
   }
-  if (model_.element == ElementType::TaylorHoodP2P1)
-    for (int k = 0; k < 3; ++k) dofs[n++] = 2 * n_nodes_ + pdof_of_node_[tri[k]];
+  if (L.mixed)
+    for (int k = 0; k < L.np; ++k) dofs[n++] = 2 * n_nodes_ + pdof_of_node_[nodes[k]];
   return n;
 }
 
+std::string AxisymmetricSolid::element_name() const {
+  const std::string tri = to_string(model_.element);
+  if (cell_ != mesh::CellShape::quadrilateral) return tri;
+  std::string q = tri;
+  for (char& c : q)
+    if (c == 'p') c = 'q';
+  return q;  // q2q1, q2, q1
+}
+
 void AxisymmetricSolid::build_pattern() {
-  const auto& m = mesh();
   std::vector<Eigen::Triplet<double>> trip;
   int dofs[kMaxElementDofs];
-  for (std::size_t e = 0; e < m.triangles.size(); ++e) {
-    const int n = element_dofs(static_cast<int>(e), dofs);
+  for (int e = 0; e < n_el_; ++e) {
+    const int n = element_dofs(e, dofs);
     for (int i = 0; i < n; ++i)
       for (int j = 0; j < n; ++j)
         if (eq_[dofs[i]] >= 0 && eq_[dofs[j]] >= 0) trip.emplace_back(eq_[dofs[i]], eq_[dofs[j]], 0.0);
@@ -278,9 +286,9 @@ void AxisymmetricSolid::build_pattern() {
     const int* end = pattern_.innerIndexPtr() + pattern_.outerIndexPtr()[col + 1];
     return static_cast<int>(std::lower_bound(begin, end, row) - pattern_.innerIndexPtr());
   };
-  elem_pos_.assign(m.triangles.size(), {});
-  for (std::size_t e = 0; e < m.triangles.size(); ++e) {
-    const int n = element_dofs(static_cast<int>(e), dofs);
+  elem_pos_.assign(n_el_, {});
+  for (int e = 0; e < n_el_; ++e) {
+    const int n = element_dofs(e, dofs);
     auto& pos = elem_pos_[e];
     pos.assign(n * n, -1);
     for (int i = 0; i < n; ++i)
@@ -294,7 +302,7 @@ void AxisymmetricSolid::build_gathers() {
   // Where each entry of r (per dof) and K (per stored value) finds its element contributions in the
   // element buffer of assemble(), in element order (a counting sort keeps that order).
   const int n = element_layout().size(), stride = n * n + n;
-  const int n_el = static_cast<int>(mesh().triangles.size());
+  const int n_el = n_el_;
   auto build = [](Gather& g, std::size_t rows, const std::vector<std::pair<int, int>>& pairs) {
     g.start.assign(rows + 1, 0);
     for (const auto& [row, idx] : pairs) ++g.start[row + 1];
@@ -347,7 +355,7 @@ std::optional<double> AxisymmetricSolid::assemble(const Vector& x, Vector& r_ful
   const auto& mat = *model_.material;
   const bool tangent = K || kd;
   const int n = layout.size(), stride = n * n + n;
-  const int n_el = static_cast<int>(mesh().triangles.size());
+  const int n_el = n_el_;
   // The element buffer is scratch of the calling thread: concurrent evaluations do not share it, and a
   // thread's later assemblies reuse its memory.
   thread_local std::vector<double> scratch;

@@ -114,7 +114,13 @@ class AxisymmetricSolid final : public ParametrizedOperator {
   std::vector<PointStress> nodal_stresses(const Vector& x) const;
   // Reference position of each quadrature point (element-major), for locating stress maxima.
   std::vector<Eigen::Vector2d> quadrature_points() const;
+  // The displacement interpolated at each quadrature point (element-major), mm.
+  std::vector<Eigen::Vector2d> quadrature_displacements(const Vector& x) const;
   int points_per_element() const { return nq_; }
+  // The mesh's element family and the element's name ("p2p1", "q2q1", ...: to_string(ElementType) on
+  // triangles, its tensor-product counterpart on quadrilaterals).
+  mesh::CellShape cell_shape() const { return cell_; }
+  std::string element_name() const;
   // Smallest J over all quadrature points.
   double min_jacobian(const Vector& x) const;
 
@@ -128,8 +134,14 @@ class AxisymmetricSolid final : public ParametrizedOperator {
   // (the norm of external loads and support reactions, N), or nothing if some J <= 0.
   std::optional<double> assemble(const Vector& x, Vector& r_full, SparseMatrix* K, const Vector* dgdt,
                                  Vector* kd) const;
+  // The element of this mesh's family: P2/P1, P2, P1 on triangles; Q2/Q1, Q2, Q1 on quadrilaterals.
   ElementLayout element_layout() const {
-    return {model_.element == ElementType::DisplacementP1 ? 3 : 6, model_.element == ElementType::TaylorHoodP2P1};
+    const bool quad = cell_ == mesh::CellShape::quadrilateral, linear = model_.element == ElementType::DisplacementP1;
+    return {quad ? (linear ? 4 : 9) : (linear ? 3 : 6), model_.element == ElementType::TaylorHoodP2P1, quad ? 4 : 3};
+  }
+  // The nodes of element e (triangles or quadrilaterals, as the mesh has), in the mesh's node order.
+  const int* element_nodes(int e) const {
+    return cell_ == mesh::CellShape::quadrilateral ? mesh().quads[e].data() : mesh().triangles[e].data();
   }
   // Add -factor * f_ext(u) to r_full (and the load stiffness to K / kd); ext2 += |f_ext|^2.
   struct LoadFactors {
@@ -153,6 +165,8 @@ class AxisymmetricSolid final : public ParametrizedOperator {
                const Vector* dgdt, Vector* kd) const;
 
   Model model_;
+  mesh::CellShape cell_ = mesh::CellShape::triangle;
+  int n_el_ = 0;  // elements (all of the one kind the mesh has)
   int n_nodes_ = 0, n_pdofs_ = 0;
   std::vector<int> pdof_of_node_;  // node -> pressure slot or -1
   std::vector<int> eq_;            // dof -> equation or -1 (prescribed)

@@ -38,16 +38,21 @@ std::string solution_vtu(const AxisymmetricSolid& solid, const Vector& x) {
   const bool linear = solid.model().element == ElementType::DisplacementP1;
   std::vector<Eigen::Vector2d> disp(m.nodes.size());
   for (std::size_t a = 0; a < m.nodes.size(); ++a) disp[a] = solid.displacement(x, static_cast<int>(a));
-  if (linear)  // the linear element leaves mid-side nodes out: place them between their corners for warping
+  if (linear) {  // the linear element leaves mid-side nodes out: place them between their corners for warping
     for (const auto& t : m.triangles)
       for (int k = 0; k < 3; ++k) disp[t[3 + k]] = 0.5 * (disp[t[k]] + disp[t[(k + 1) % 3]]);
+    for (const auto& q : m.quads) {
+      for (int k = 0; k < 4; ++k) disp[q[4 + k]] = 0.5 * (disp[q[k]] + disp[q[(k + 1) % 4]]);
+      disp[q[8]] = 0.25 * (disp[q[0]] + disp[q[1]] + disp[q[2]] + disp[q[3]]);
+    }
+  }
   auto field = [&](auto get) {
     std::vector<double> v(ns.size());
     for (std::size_t a = 0; a < ns.size(); ++a) v[a] = get(ns[a]);
     return v;
   };
-  std::vector<double> cell_vm(m.triangles.size());
-  for (std::size_t e = 0; e < m.triangles.size(); ++e) {
+  std::vector<double> cell_vm(m.element_count());
+  for (std::size_t e = 0; e < cell_vm.size(); ++e) {
     double sum = 0;
     for (int q = 0; q < nq; ++q) sum += qs[e * nq + q].von_mises;
     cell_vm[e] = sum / nq;
@@ -68,23 +73,12 @@ std::string solution_vtu(const AxisymmetricSolid& solid, const Vector& x) {
 void write_quadrature_vtu(const std::filesystem::path& path, const AxisymmetricSolid& solid, const Vector& x) {
   const auto qs = solid.quadrature_stresses(x);
   const auto X = solid.quadrature_points();
-  const auto& m = solid.mesh();
   const int nq = solid.points_per_element();
-  const Vector u = solid.full_state(x);
+  const auto U = solid.quadrature_displacements(x);
   std::vector<double> pts, disp, srr, szz, stt, srz, vm, mp, pr, J, elem;
   for (std::size_t i = 0; i < qs.size(); ++i) {
     pts.insert(pts.end(), {X[i].x(), X[i].y(), 0.0});
-    // Displacement at the point: interpolate the element's nodal values (linear interpolation of the
-    // corners is enough for warping a point cloud).
-    const auto& tri = m.triangles[i / nq];
-    Eigen::Vector2d ui = Eigen::Vector2d::Zero();
-    // Barycentric coordinates of X in the straight triangle of the corners.
-    const Eigen::Vector2d a = m.nodes[tri[0]], b = m.nodes[tri[1]], c = m.nodes[tri[2]];
-    Eigen::Matrix2d T;
-    T << b - a, c - a;
-    const Eigen::Vector2d l = T.inverse() * (X[i] - a);
-    const double w[3] = {1 - l[0] - l[1], l[0], l[1]};
-    for (int k = 0; k < 3; ++k) ui += w[k] * Eigen::Vector2d(u[2 * tri[k]], u[2 * tri[k] + 1]);
+    const Eigen::Vector2d& ui = U[i];
     disp.insert(disp.end(), {ui.x(), ui.y(), 0.0});
     srr.push_back(qs[i].srr), szz.push_back(qs[i].szz), stt.push_back(qs[i].stt), srz.push_back(qs[i].srz);
     vm.push_back(qs[i].von_mises), mp.push_back(qs[i].max_principal), pr.push_back(qs[i].pressure);

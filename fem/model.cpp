@@ -27,7 +27,9 @@ ElementType element_type_from_string(const std::string& s) {
 }
 
 void Model::validate() const {
-  if (!mesh || mesh->triangles.empty()) throw InputError("mesh", "no elements");
+  if (!mesh || mesh->element_count() == 0) throw InputError("mesh", "no elements");
+  if (!mesh->triangles.empty() && !mesh->quads.empty())
+    throw InputError("mesh", "has both triangles and quadrilaterals; the solver takes one element family per mesh");
   if (!material) throw InputError("material", "missing");
   if (element != ElementType::TaylorHoodP2P1 && std::isinf(material->bulk_modulus()))
     throw InputError("element", "an incompressible material needs the mixed element p2p1");

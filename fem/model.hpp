@@ -13,6 +13,10 @@
 
 namespace diaphragm::fem {
 
+// The interpolation; the mesh's family gives the element's shape. On triangles the names say it; on
+// quadrilaterals (9-node) the same choices are the tensor-product elements: Taylor-Hood Q2/Q1 (biquadratic
+// displacement, continuous bilinear pressure; inf-sup stable like P2/P1: Brezzi & Fortin 1991, Sec. VI.6),
+// Q2 and Q1 (the four corners, bilinear).
 enum class ElementType {
   // Quadratic displacement, continuous linear pressure (Taylor-Hood P2/P1): inf-sup stable, locking-free for
   // any bulk modulus including the incompressible limit. Default.
@@ -101,7 +105,7 @@ struct Model {
   ContactSettings contact;
   std::optional<LiquidPressure> liquid;
   // Throws InputError naming the problem (unknown tag, bad component, incompressible law with a
-  // displacement-only element, ...).
+  // displacement-only element, a mesh of both triangles and quadrilaterals, ...).
   void validate() const;
 };
 

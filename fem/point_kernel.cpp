@@ -21,7 +21,7 @@ Mat3 point_F(const QuadraturePoint& Q, const ElementLayout& L, const double* ue)
 double point_pressure(const QuadraturePoint& Q, const ElementLayout& L, const double* ue) {
   double p = 0;
   if (L.mixed)
-    for (int k = 0; k < 3; ++k) p += Q.M[k] * ue[2 * L.nn + k];
+    for (int k = 0; k < L.np; ++k) p += Q.M[k] * ue[2 * L.nn + k];
   return p;
 }
 
@@ -30,17 +30,17 @@ bool add_element_response(const materials::Hyperelastic& mat, const ElementLayou
   // B (the five active components of dF per local displacement dof) is sparse: u_r of node a moves
   // F_rR (dN/dR), F_rZ (dN/dZ) and F_thth (N/R); u_z moves F_zR and F_zZ. The products below use only
   // those entries: re = w B^T P, ke += w B^T A B, K_up = w (B^T cof) M^T, K_pp = -w J'(p) M M^T.
-  const int nn = L.nn, nu = 2 * nn;
+  const int nn = L.nn, nu = 2 * nn, np = L.np;
   const bool mixed = L.mixed, tangent = ke != nullptr;
   const auto& vol = mat.vol();
   materials::AxisymmetricResponse resp;
-  Eigen::Matrix<double, 5, 2 * 6> G;  // w A B
+  Eigen::Matrix<double, 5, 2 * kMaxElementNodes> G;  // w A B
   for (int q = 0; q < nq; ++q) {
     const QuadraturePoint& Q = Qs[q];
     const Mat3 F = point_F(Q, L, ue);
     const double J = F.determinant();
     if (!(J > 0) || !std::isfinite(J)) return false;
-    double hoop[6];
+    double hoop[kMaxElementNodes];
     for (int a = 0; a < nn; ++a) hoop[a] = Q.N[a] / Q.R;
     const double p = point_pressure(Q, L, ue);
     if (mixed) {
@@ -75,20 +75,20 @@ bool add_element_response(const materials::Hyperelastic& mat, const ElementLayou
       // r_p = int (J - J(p)) M dV0;  K_up = int (J F^-T : dF) M dV0;  K_pp = -int J'(p) M M dV0.
       const materials::Vec5 g = w * materials::to_axisymmetric(materials::cofactor(F));  // w J F^-T
       const double Jp = vol.J_of_p(p), dJp = vol.dJ_dp(p);
-      for (int k = 0; k < 3; ++k) re[nu + k] += w * (J - Jp) * Q.M[k];
+      for (int k = 0; k < np; ++k) re[nu + k] += w * (J - Jp) * Q.M[k];
       if (tangent) {
         for (int a = 0; a < nn; ++a) {
           const double br = g[0] * Q.dNdR[a] + g[1] * Q.dNdZ[a] + g[4] * hoop[a];
           const double bz = g[2] * Q.dNdR[a] + g[3] * Q.dNdZ[a];
-          for (int k = 0; k < 3; ++k) {
+          for (int k = 0; k < np; ++k) {
             (*ke)(2 * a, nu + k) += br * Q.M[k];
             (*ke)(2 * a + 1, nu + k) += bz * Q.M[k];
             (*ke)(nu + k, 2 * a) += br * Q.M[k];
             (*ke)(nu + k, 2 * a + 1) += bz * Q.M[k];
           }
         }
-        for (int k = 0; k < 3; ++k)
-          for (int m = 0; m < 3; ++m) (*ke)(nu + k, nu + m) -= w * dJp * Q.M[k] * Q.M[m];
+        for (int k = 0; k < np; ++k)
+          for (int m = 0; m < np; ++m) (*ke)(nu + k, nu + m) -= w * dJp * Q.M[k] * Q.M[m];
       }
     }
   }

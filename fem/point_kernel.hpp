@@ -10,24 +10,27 @@
 
 namespace diaphragm::fem {
 
-// 12 displacement + 3 pressure dofs (Taylor-Hood P2/P1), the largest element.
-inline constexpr int kMaxElementDofs = 15;
+// 18 displacement + 4 pressure dofs (Taylor-Hood Q2/Q1), the largest element.
+inline constexpr int kMaxElementDofs = 22;
+inline constexpr int kMaxElementNodes = 9, kMaxPressureNodes = 4;
 using ElementVector = Eigen::Matrix<double, kMaxElementDofs, 1>;
 using ElementMatrix = Eigen::Matrix<double, kMaxElementDofs, kMaxElementDofs>;
 
 // One quadrature point of one element, in the reference configuration.
 struct QuadraturePoint {
-  double N[6], dNdR[6], dNdZ[6];  // displacement shape functions and their reference gradients
-  double M[3];                    // pressure shape functions (corner nodes)
+  double N[kMaxElementNodes], dNdR[kMaxElementNodes], dNdZ[kMaxElementNodes];  // displacement functions and
+                                                                              // their reference gradients
+  double M[kMaxPressureNodes];  // pressure shape functions (corner nodes)
   double R, w;                    // radius (mm), weight 2 pi R det(J) w_q (mm^3)
 };
 
-// The element's local dof values: (u_r, u_z) of node a at 2a, 2a + 1 (nn nodes), then the nodal
+// The element's local dof values: (u_r, u_z) of node a at 2a, 2a + 1 (nn nodes), then the np nodal
 // pressures at 2 nn (mixed element).
 struct ElementLayout {
-  int nn = 6;         // displacement nodes: 6 (P2) or 3 (P1)
+  int nn = 6;         // displacement nodes: 6 (P2), 3 (P1), 9 (Q2) or 4 (Q1)
   bool mixed = true;  // Taylor-Hood: a pressure field
-  int size() const { return 2 * nn + (mixed ? 3 : 0); }
+  int np = 3;         // pressure nodes of the mixed element: 3 (P1 on triangles) or 4 (Q1 on quadrilaterals)
+  int size() const { return 2 * nn + (mixed ? np : 0); }
 };
 
 // F at the point (kinematics.hpp) and, for the mixed element, the interpolated pressure.

@@ -1,5 +1,5 @@
 #pragma once
-// Quadrature rules on the reference triangle {xi, eta >= 0, xi + eta <= 1} and on [-1, 1].
+// Quadrature rules on the reference triangle {xi, eta >= 0, xi + eta <= 1}, the square [-1, 1]^2 and on [-1, 1].
 // Every triangle point is interior, so no quadrature point of an axisymmetric element lies on the axis
 // (R = 0), where the hoop stretch r/R is 0/0.
 #include <array>
@@ -26,6 +26,28 @@ inline std::vector<TrianglePoint> triangle_rule_degree5() {
 // 3-point interior rule (Strang & Fix), exact to degree 2, for linear triangles.
 inline std::vector<TrianglePoint> triangle_rule_degree2() {
   return {{1.0 / 6.0, 1.0 / 6.0, 1.0 / 6.0}, {2.0 / 3.0, 1.0 / 6.0, 1.0 / 6.0}, {1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0}};
+}
+
+// Tensor-product Gauss-Legendre rules on the square [-1, 1]^2 (weights sum to 4), every point interior.
+struct SquarePoint {
+  double xi, eta, weight;
+};
+
+// 3 x 3 points, exact to degree 5 in each coordinate: the Q2 stiffness of an affine element (degree 4 per
+// coordinate) exactly, the rational axisymmetric weight and curved maps with a small error, as the triangles'
+// degree-5 rule. The usual full rule for 9-node elements (Zienkiewicz & Taylor, Vol. 1, Sec. 9.6).
+inline std::vector<SquarePoint> square_rule_gauss3() {
+  const double a = std::sqrt(0.6), w[3] = {5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0}, s[3] = {-a, 0.0, a};
+  std::vector<SquarePoint> out;
+  for (int j = 0; j < 3; ++j)
+    for (int i = 0; i < 3; ++i) out.push_back({s[i], s[j], w[i] * w[j]});
+  return out;
+}
+
+// 2 x 2 points, exact to degree 3 in each coordinate, for bilinear quadrilaterals.
+inline std::vector<SquarePoint> square_rule_gauss2() {
+  const double a = 1.0 / std::sqrt(3.0);
+  return {{-a, -a, 1.0}, {a, -a, 1.0}, {-a, a, 1.0}, {a, a, 1.0}};
 }
 
 struct LinePoint {

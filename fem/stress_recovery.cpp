@@ -23,20 +23,19 @@ PointStress AxisymmetricSolid::stress_at(const Mat3& F, double p) const {
 }
 
 std::vector<PointStress> AxisymmetricSolid::quadrature_stresses(const Vector& x) const {
-  const auto& m = mesh();
   const Vector u = full_state(x);
   const ElementLayout layout = element_layout();
   std::vector<PointStress> out(qp_.size());
   int dofs[kMaxElementDofs];
   double ue[kMaxElementDofs];
-  for (std::size_t e = 0; e < m.triangles.size(); ++e) {
-    const int n = element_dofs(static_cast<int>(e), dofs);
+  for (int e = 0; e < n_el_; ++e) {
+    const int n = element_dofs(e, dofs);
     for (int i = 0; i < n; ++i) ue[i] = u[dofs[i]];
     for (int q = 0; q < nq_; ++q) {
-      const QuadraturePoint& Q = qp_[e * nq_ + q];
-      const Mat3 F = point_F(Q, layout, ue);
-      const double p = layout.mixed ? point_pressure(Q, layout, ue) : model_.material->pressure(F);
-      out[e * nq_ + q] = stress_at(F, p);
+      const std::size_t i = static_cast<std::size_t>(e) * nq_ + q;
+      const Mat3 F = point_F(qp_[i], layout, ue);
+      const double p = layout.mixed ? point_pressure(qp_[i], layout, ue) : model_.material->pressure(F);
+      out[i] = stress_at(F, p);
     }
   }
   return out;
@@ -45,36 +44,31 @@ std::vector<PointStress> AxisymmetricSolid::quadrature_stresses(const Vector& x)
 std::vector<PointStress> AxisymmetricSolid::nodal_stresses(const Vector& x) const {
   const auto& m = mesh();
   const Vector u = full_state(x);
-  const bool mixed = model_.element == ElementType::TaylorHoodP2P1;
+  const ElementLayout layout = element_layout();
   const bool linear = model_.element == ElementType::DisplacementP1;
-  const int nn = linear ? 3 : 6;
+  const bool quad = cell_ == mesh::CellShape::quadrilateral;
+  const int nn = layout.nn;
   std::vector<PointStress> sum(m.nodes.size());
   std::vector<int> count(m.nodes.size(), 0);
   int dofs[kMaxElementDofs];
-  for (std::size_t e = 0; e < m.triangles.size(); ++e) {
-    const auto& tri = m.triangles[e];
-    element_dofs(static_cast<int>(e), dofs);
+  for (int e = 0; e < n_el_; ++e) {
+    const int* nodes = element_nodes(e);
+    element_dofs(e, dofs);
     for (int node = 0; node < nn; ++node) {
-      const double xi = kP2NodeCoords[node][0], eta = kP2NodeCoords[node][1];
-      double N[6], dxi[6], deta[6];
-      if (linear) {
-        const P1Shape s = p1_shape(xi, eta);
-        for (int a = 0; a < 3; ++a) N[a] = s.N[a], dxi[a] = s.dxi[a], deta[a] = s.deta[a];
-      } else {
-        const P2Shape s = p2_shape(xi, eta);
-        for (int a = 0; a < 6; ++a) N[a] = s.N[a], dxi[a] = s.dxi[a], deta[a] = s.deta[a];
-      }
+      const double xi = quad ? kQ2NodeCoords[node][0] : kP2NodeCoords[node][0];
+      const double eta = quad ? kQ2NodeCoords[node][1] : kP2NodeCoords[node][1];
+      const ElementShape sh = element_shape(cell_, linear, xi, eta);
       Eigen::Matrix2d Jac = Eigen::Matrix2d::Zero(), Gu = Eigen::Matrix2d::Zero();
       double R = 0, ur = 0;
       for (int a = 0; a < nn; ++a) {
-        const Eigen::Vector2d& X = m.nodes[tri[a]];
+        const Eigen::Vector2d& X = m.nodes[nodes[a]];
         const Eigen::Vector2d ua(u[dofs[2 * a]], u[dofs[2 * a + 1]]);
-        Jac.col(0) += X * dxi[a];
-        Jac.col(1) += X * deta[a];
-        Gu.col(0) += ua * dxi[a];
-        Gu.col(1) += ua * deta[a];
-        R += X.x() * N[a];
-        ur += ua.x() * N[a];
+        Jac.col(0) += X * sh.dxi[a];
+        Jac.col(1) += X * sh.deta[a];
+        Gu.col(0) += ua * sh.dxi[a];
+        Gu.col(1) += ua * sh.deta[a];
+        R += X.x() * sh.N[a];
+        ur += ua.x() * sh.N[a];
       }
       const Eigen::Matrix2d gu = Gu * Jac.inverse();
       // On the axis u_r / R -> du_r/dR (u_r = 0 there).
@@ -82,17 +76,16 @@ std::vector<PointStress> AxisymmetricSolid::nodal_stresses(const Vector& x) cons
       const Mat3 F = axisymmetric_F(gu, hoop);
       if (!(F.determinant() > 0)) continue;
       double p = 0;
-      if (mixed) {
-        const P1Shape p1 = p1_shape(xi, eta);
-        for (int k = 0; k < 3; ++k) p += p1.N[k] * u[dofs[2 * nn + k]];
+      if (layout.mixed) {
+        for (int k = 0; k < layout.np; ++k) p += sh.M[k] * u[dofs[2 * nn + k]];
       } else {
         p = model_.material->pressure(F);
       }
       const PointStress s = stress_at(F, p);
-      PointStress& t = sum[tri[node]];
-      t.srr += s.srr, t.szz += s.szz, t.stt += s.stt, t.srz += s.srz, t.J += s.J - (count[tri[node]] == 0 ? 1 : 0),
+      PointStress& t = sum[nodes[node]];
+      t.srr += s.srr, t.szz += s.szz, t.stt += s.stt, t.srz += s.srz, t.J += s.J - (count[nodes[node]] == 0 ? 1 : 0),
           t.pressure += s.pressure;
-      ++count[tri[node]];
+      ++count[nodes[node]];
     }
   }
   for (std::size_t a = 0; a < sum.size(); ++a) {
@@ -111,12 +104,30 @@ std::vector<PointStress> AxisymmetricSolid::nodal_stresses(const Vector& x) cons
 std::vector<Eigen::Vector2d> AxisymmetricSolid::quadrature_points() const {
   const auto& m = mesh();
   std::vector<Eigen::Vector2d> out(qp_.size());
-  const int nn = model_.element == ElementType::DisplacementP1 ? 3 : 6;
-  for (std::size_t e = 0; e < m.triangles.size(); ++e)
+  const int nn = element_layout().nn;
+  for (int e = 0; e < n_el_; ++e)
     for (int q = 0; q < nq_; ++q) {
+      const std::size_t i = static_cast<std::size_t>(e) * nq_ + q;
       Eigen::Vector2d X = Eigen::Vector2d::Zero();
-      for (int a = 0; a < nn; ++a) X += qp_[e * nq_ + q].N[a] * m.nodes[m.triangles[e][a]];
-      out[e * nq_ + q] = X;
+      for (int a = 0; a < nn; ++a) X += qp_[i].N[a] * m.nodes[element_nodes(e)[a]];
+      out[i] = X;
+    }
+  return out;
+}
+
+std::vector<Eigen::Vector2d> AxisymmetricSolid::quadrature_displacements(const Vector& x) const {
+  const Vector u = full_state(x);
+  std::vector<Eigen::Vector2d> out(qp_.size());
+  const int nn = element_layout().nn;
+  for (int e = 0; e < n_el_; ++e)
+    for (int q = 0; q < nq_; ++q) {
+      const std::size_t i = static_cast<std::size_t>(e) * nq_ + q;
+      Eigen::Vector2d d = Eigen::Vector2d::Zero();
+      for (int a = 0; a < nn; ++a) {
+        const int node = element_nodes(e)[a];
+        d += qp_[i].N[a] * Eigen::Vector2d(u[2 * node], u[2 * node + 1]);
+      }
+      out[i] = d;
     }
   return out;
 }

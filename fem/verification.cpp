@@ -18,7 +18,7 @@ static void fill_stats(VerificationCase& c, std::shared_ptr<SolvedProblem> p, st
   c.solutions.push_back(std::move(p));
   c.solution_names.push_back(std::move(name));
   c.equations = static_cast<int>(sp.solid->num_equations());
-  c.elements = static_cast<int>(sp.solid->mesh().triangles.size());
+  c.elements = static_cast<int>(sp.solid->mesh().element_count());
   c.load_steps += static_cast<int>(sp.summary.steps.size());
   c.newton_iterations += sp.summary.total_iterations();
   c.solved = sp.summary.completed;
@@ -28,11 +28,11 @@ static void fill_stats(VerificationCase& c, std::shared_ptr<SolvedProblem> p, st
 static std::string fmt(const char* f, double v) { return format(f, v); }
 
 VerificationCase uniaxial_tension_case(const materials::RubberSpec& rubber, const std::vector<double>& stretches,
-                                       int nr, int nz, const SolverSettings& s) {
+                                       int nr, int nz, const SolverSettings& s, mesh::CellShape shape) {
   VerificationCase c;
   c.name = "uniaxial tension of a solid cylinder (R = 5, H = 10 mm)";
   const double R0 = 5, H = 10;
-  auto mesh = std::make_shared<mesh::Mesh>(mesh::rectangle_mesh(0, R0, 0, H, nr, nz));
+  auto mesh = std::make_shared<mesh::Mesh>(mesh::rectangle_mesh(0, R0, 0, H, nr, nz, shape));
   auto mat = rubber.make();
   for (double lambda : stretches) {
     Model m;
@@ -92,12 +92,12 @@ double thick_cylinder_stretch(double mu, double A, double B, double p) {
 }
 
 VerificationCase thick_cylinder_case(const materials::RubberSpec& rubber, double la, int nr,
-                                     const SolverSettings& s) {
+                                     const SolverSettings& s, mesh::CellShape shape) {
   VerificationCase c;
   c.name = "thick-walled cylinder (A = 5, B = 10 mm, plane strain) under internal follower pressure";
   const double A = 5, B = 10, H = 1;
   Model m;
-  m.mesh = std::make_shared<mesh::Mesh>(mesh::rectangle_mesh(A, B, 0, H, nr, 1));
+  m.mesh = std::make_shared<mesh::Mesh>(mesh::rectangle_mesh(A, B, 0, H, nr, 1, shape));
   m.material = rubber.make();
   m.element = s.element;
   m.displacements = {{"bottom", kZ, 0.0}, {"top", kZ, 0.0}};
@@ -123,12 +123,12 @@ double thick_sphere_pressure(double C10, double C01, double A, double B, double 
 }
 
 VerificationCase thick_sphere_case(const materials::RubberSpec& rubber, double la, int nrho, int ntheta,
-                                   const SolverSettings& s) {
+                                   const SolverSettings& s, mesh::CellShape shape) {
   VerificationCase c;
   c.name = "thick-walled sphere (A = 5, B = 10 mm, quarter annulus) under internal follower pressure";
   const double A = 5, B = 10;
   Model m;
-  m.mesh = std::make_shared<mesh::Mesh>(mesh::annular_sector_mesh(A, B, 0, std::numbers::pi / 2, nrho, ntheta));
+  m.mesh = std::make_shared<mesh::Mesh>(mesh::annular_sector_mesh(A, B, 0, std::numbers::pi / 2, nrho, ntheta, shape));
   m.material = rubber.make();
   m.element = s.element;
   m.displacements = {{"start", kZ, 0.0}};  // symmetry plane Z = 0; u_r = 0 on the axis is automatic

@@ -16,7 +16,8 @@ using mesh::Vec2;
 // Keys of a mesh table (MeshOptions field names plus the levels).
 const std::vector<std::string> kMeshKeys{
     "size",      "min_elements_through_thickness", "thickness",   "curvature_angle", "min_angle",
-    "smoothing", "smoothing_iterations",           "level_scale", "levels",          "level_names"};
+    "smoothing", "smoothing_iterations",           "level_scale", "levels",          "level_names",
+    "family"};
 
 bool is_mesh_key(const std::string& key) {
   const std::string base = key.substr(0, key.find_first_of(".["));
@@ -59,6 +60,11 @@ MeshSettings read_mesh_table(ConfigTable& t, const MeshSettings& inherited) {
   o.smoothing = *mesh::smoothing_from_name(sm);
   o.smoothing_iterations = get_int32(t, "smoothing_iterations", o.smoothing_iterations, "smoothing passes");
   o.level_scale = t.get_number("level_scale", o.level_scale, "multiplies every length (grid studies)");
+  const std::string family = t.get_string("family", std::string(mesh::cell_shape_name(o.family)),
+                                          "element family: triangle (CGAL) or quadrilateral (mapped mesh of the "
+                                          "section's strip)",
+                                          {"triangle", "quadrilateral"});
+  mesh::cell_shape_from_name(family, o.family);
 
   if (t.has("levels")) {
     const std::vector<double> scales = t.get_numbers("levels", {}, "size level scale factors, coarse to fine");
@@ -325,6 +331,16 @@ std::vector<GeometryConfig> read_geometries(ConfigTable& root) {
   for (ConfigTable& t : profiles) add(read_custom(t, global, names));
   if (out.empty()) throw ConfigError(root.file() + ": no geometry: give a [rd], [cd] or [[profile]] table");
   return out;
+}
+
+mesh::MeshResult mesh_geometry(const GeometryConfig& g, const mesh::MeshOptions& options) {
+  try {
+    return mesh::mesh_section(g.profile, options);
+  } catch (const InputError& e) {
+    if (e.key() != "family") throw;
+    const std::string what = g.kind == "custom" ? "profile '" + g.name + "'" : "'" + g.name + "'";
+    throw InputError(e.key(), what + ": " + e.problem());
+  }
 }
 
 std::string describe_mesh(const mesh::MeshOptions& o, const std::vector<mesh::SizeLevel>& levels) {

@@ -50,6 +50,11 @@ struct GeometryConfig {
 // when the file defines no geometry. Does not call root.finish(): the caller owns the other tables.
 std::vector<GeometryConfig> read_geometries(ConfigTable& root);
 
+// Mesh a geometry's section with options (its own, or scaled to a level) in the options' family
+// (mesh_section). A section the quadrilateral family cannot map is an InputError keyed "family" whose problem
+// names the geometry; rethrow() places it in the file.
+mesh::MeshResult mesh_geometry(const GeometryConfig& geometry, const mesh::MeshOptions& options);
+
 // One line of mesh options and levels for provenance: "size=0.2mm min_elements_through_thickness=3 ...
 // levels=1:1,2:0.7".
 std::string describe_mesh(const mesh::MeshOptions& options, const std::vector<mesh::SizeLevel>& levels);

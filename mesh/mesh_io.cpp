@@ -23,6 +23,7 @@ namespace {
 
 constexpr int kQuadraticTriangle = 22;  // VTK_QUADRATIC_TRIANGLE
 constexpr int kQuadraticEdge = 21;      // VTK_QUADRATIC_EDGE
+constexpr int kBiquadraticQuad = 28;    // VTK_BIQUADRATIC_QUAD: corners, mid-sides, centre (Mesh::quads' order)
 
 // Shortest text that reads back to the same double (deterministic, lossless).
 void put(std::string& out, double x) {
@@ -109,10 +110,10 @@ VtuWriter& VtuWriter::add_cell_array(std::string name, int components, std::vect
   check_name(name, cell_arrays_);
   if (name == "cell_kind" || name == "tags" || name.rfind("tag_", 0) == 0)
     throw std::invalid_argument("VtuWriter: cell array name '" + name + "' is reserved");
-  if (components < 1 || values.size() != mesh_.triangles.size() * static_cast<std::size_t>(components))
+  if (components < 1 || values.size() != mesh_.element_count() * static_cast<std::size_t>(components))
     throw std::invalid_argument("VtuWriter: cell array '" + name + "' has " + std::to_string(values.size()) +
-                                " values, expected " + std::to_string(components) + " per triangle for " +
-                                std::to_string(mesh_.triangles.size()) + " triangles");
+                                " values, expected " + std::to_string(components) + " per element for " +
+                                std::to_string(mesh_.element_count()) + " elements");
   cell_arrays_.push_back({std::move(name), components, std::move(values)});
   return *this;
 }
@@ -124,10 +125,13 @@ VtuWriter& VtuWriter::add_cell_scalar(std::string name, std::vector<double> valu
 std::string VtuWriter::to_string() const {
   const Mesh& m = mesh_;
   const auto& pts = points_.empty() ? m.nodes : points_;
-  const std::size_t nt = m.triangles.size(), ne = edges_ ? m.edges.size() : 0, ncell = nt + ne;
+  // Cells: triangles, quadrilaterals, then the boundary edges; nt counts the domain elements of both kinds.
+  const std::size_t n3 = m.triangles.size(), nt = m.element_count(), ne = edges_ ? m.edges.size() : 0, ncell = nt + ne;
   std::string o;
   o.reserve(64 * (pts.size() + ncell));
-  o += "<?xml version=\"1.0\"?>\n<!-- diaphragm mesh: 6-node triangles (r, z, 0) in mm; tags = bit set over";
+  o += "<?xml version=\"1.0\"?>\n<!-- diaphragm mesh: ";
+  o += m.quads.empty() ? "6-node triangles" : m.triangles.empty() ? "9-node quadrilaterals" : "6-node triangles and 9-node quadrilaterals";
+  o += " (r, z, 0) in mm; tags = bit set over";
   for (std::size_t i = 0; i < m.tag_names.size(); ++i) o += " " + std::to_string(i) + ":" + xml_escape(m.tag_names[i]);
   o += " -->\n";
   o += "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n";
@@ -170,7 +174,7 @@ std::string VtuWriter::to_string() const {
   }
   o += "<CellData>\n";
   ints(
-      "Int32", "cell_kind", [&](std::size_t i) { return i < nt ? 0 : 1; }, ncell);
+      "Int32", "cell_kind", [&](std::size_t i) { return i < n3 ? 0 : i < nt ? 2 : 1; }, ncell);
   ints(
       "Int32", "tags", [&](std::size_t i) { return i < nt ? 0LL : static_cast<long long>(m.edges[i - nt].tags); },
       ncell);
@@ -196,6 +200,13 @@ std::string VtuWriter::to_string() const {
     }
     o += '\n';
   }
+  for (const auto& q : m.quads) {
+    for (int k = 0; k < 9; ++k) {
+      if (k) o += ' ';
+      put(o, static_cast<long long>(q[k]));
+    }
+    o += '\n';
+  }
   for (std::size_t i = 0; i < ne; ++i) {
     const auto& e = m.edges[i].nodes;  // a, b, mid: VTK's order for a quadratic edge
     put(o, static_cast<long long>(e[0]));
@@ -207,9 +218,14 @@ std::string VtuWriter::to_string() const {
   }
   o += "</DataArray>\n";
   ints(
-      "Int64", "offsets", [&](std::size_t i) { return i < nt ? 6 * (i + 1) : 6 * nt + 3 * (i - nt + 1); }, ncell);
+      "Int64", "offsets",
+      [&](std::size_t i) {
+        return i < n3 ? 6 * (i + 1) : i < nt ? 6 * n3 + 9 * (i - n3 + 1) : 6 * n3 + 9 * (nt - n3) + 3 * (i - nt + 1);
+      },
+      ncell);
   ints(
-      "UInt8", "types", [&](std::size_t i) { return i < nt ? kQuadraticTriangle : kQuadraticEdge; }, ncell);
+      "UInt8", "types",
+      [&](std::size_t i) { return i < n3 ? kQuadraticTriangle : i < nt ? kBiquadraticQuad : kQuadraticEdge; }, ncell);
   o += "</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n";
   return o;
 }
@@ -293,6 +309,12 @@ void draw(cairo_t* cr, const Mesh& m, const std::vector<RigidPart>& rigid, const
     curve_to(cr, v, x[t[0]], x[t[3]], x[t[1]]);
     curve_to(cr, v, x[t[1]], x[t[4]], x[t[2]]);
     curve_to(cr, v, x[t[2]], x[t[5]], x[t[0]]);
+    cairo_close_path(cr);
+  }
+  for (const auto& q : m.quads) {
+    const auto& x = m.nodes;
+    cairo_move_to(cr, v.X(x[q[0]].x()), v.Y(x[q[0]].y()));
+    for (int k = 0; k < 4; ++k) curve_to(cr, v, x[q[k]], x[q[4 + k]], x[q[(k + 1) % 4]]);
     cairo_close_path(cr);
   }
   cairo_set_source_rgb(cr, 0.90, 0.93, 0.96);

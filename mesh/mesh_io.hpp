@@ -13,15 +13,16 @@
 
 namespace diaphragm::mesh {
 
-// ASCII VTU of a 6-node triangle mesh: triangles as VTK_QUADRATIC_TRIANGLE (22), then (optionally) the
-// boundary edges as VTK_QUADRATIC_EDGE (21). Cell data always holds "cell_kind" (0 triangle, 1 boundary
-// edge), "tags" (the edge's tag bit set over Mesh::tag_names, 0 on triangles) and one 0/1 array "tag_<name>"
-// per tag. Points are written as (r, z, 0).
+// ASCII VTU of a mesh: triangles as VTK_QUADRATIC_TRIANGLE (22), quadrilaterals as VTK_BIQUADRATIC_QUAD (28),
+// then (optionally) the boundary edges as VTK_QUADRATIC_EDGE (21). Cell data always holds "cell_kind"
+// (0 triangle, 1 boundary edge, 2 quadrilateral), "tags" (the edge's tag bit set over Mesh::tag_names, 0 on
+// domain elements) and one 0/1 array "tag_<name>" per tag. Points are written as (r, z, 0). Cell arrays
+// hold one value per domain element (triangles first, then quadrilaterals).
 //
 //   VtuWriter w(mesh);
 //   w.set_points(deformed);                 // optional: coordinates instead of the reference ones
 //   w.add_point_vector("displacement", u);  // one value per node
-//   w.add_cell_scalar("von_mises", s);      // one value per triangle (edge cells get 0)
+//   w.add_cell_scalar("von_mises", s);      // one value per domain element (edge cells get 0)
 //   w.write("out/step_001.vtu");
 //
 // Keeps a reference to the mesh, which must outlive the writer. The add_* functions throw
@@ -34,7 +35,7 @@ class VtuWriter {
   VtuWriter& write_edges(bool on);  // default on
   VtuWriter& add_point_scalar(std::string name, std::vector<double> values);
   VtuWriter& add_point_vector(std::string name, const std::vector<Eigen::Vector2d>& values);  // as (r, z, 0)
-  // Any number of components per node / per triangle, values interleaved (node-major).
+  // Any number of components per node / per domain element, values interleaved (node-major).
   VtuWriter& add_point_array(std::string name, int components, std::vector<double> values);
   VtuWriter& add_cell_scalar(std::string name, std::vector<double> values);
   VtuWriter& add_cell_array(std::string name, int components, std::vector<double> values);

@@ -19,6 +19,7 @@
 
 #include "common/error.hpp"
 #include "common/format.hpp"
+#include "mesh/mapped_mesher.hpp"
 
 namespace diaphragm::mesh {
 
@@ -384,6 +385,10 @@ MeshResult generate_mesh(const Profile& profile_in, const MeshOptions& opt) {
   return res;
 }
 
+MeshResult mesh_section(const Profile& profile, const MeshOptions& options) {
+  return options.family == CellShape::quadrilateral ? mapped_mesh(profile, options) : generate_mesh(profile, options);
+}
+
 std::vector<FieldInfo> MeshOptions::describe() const {
   return {
       {"size", num(size), "mm", "target (maximum) element edge length"},
@@ -395,6 +400,7 @@ std::vector<FieldInfo> MeshOptions::describe() const {
       {"smoothing", std::string(smoothing_name(smoothing)), "", "none or odt"},
       {"smoothing_iterations", std::to_string(smoothing_iterations), "", "smoothing passes"},
       {"level_scale", num(level_scale), "", "multiplies every length (grid studies)"},
+      {"family", std::string(cell_shape_name(family)), "", "triangle (CGAL) or quadrilateral (mapped strip)"},
   };
 }
 
@@ -428,11 +434,11 @@ std::vector<LevelSummary> mesh_levels(const Profile& profile, const MeshOptions&
   for (const SizeLevel& lv : levels) {
     MeshOptions o = options;
     o.level_scale = options.level_scale * lv.scale;
-    const MeshResult r = generate_mesh(profile, o);
+    const MeshResult r = mesh_section(profile, o);
     LevelSummary s;
     s.level = lv;
     s.element_size = r.element_size;
-    s.domain_elements = static_cast<int>(r.mesh.triangles.size());
+    s.domain_elements = static_cast<int>(r.mesh.element_count());
     s.boundary_elements = static_cast<int>(r.mesh.edges.size());
     s.nodes = static_cast<int>(r.mesh.nodes.size());
     s.quality = assess_quality(r.mesh);

@@ -41,6 +41,9 @@ struct MeshOptions {
   Smoothing smoothing = Smoothing::none;
   int smoothing_iterations = 5;  // smoothing passes, >= 1 when smoothing
   double level_scale = 1.0;      // multiplies every length above (grid studies), > 0
+  // The element family: 6-node triangles (this mesher) or 9-node quadrilaterals of a mapped mesh of the
+  // section's strip (mapped_mesher.hpp; min_angle and smoothing do not apply there).
+  CellShape family = CellShape::triangle;
 
   // Throws InputError keyed by the field name ("size", "min_angle", ...).
   void validate() const;
@@ -66,6 +69,10 @@ struct MeshResult {
 // meshing produces an inverted element.
 MeshResult generate_mesh(const Profile& profile, const MeshOptions& options);
 
+// Mesh a profile with the options' family: generate_mesh for triangles, mapped_mesh (mapped_mesher.hpp) for
+// quadrilaterals. Throws as they do.
+MeshResult mesh_section(const Profile& profile, const MeshOptions& options);
+
 // Named size levels for grid studies: each scales MeshOptions::level_scale.
 struct SizeLevel {
   std::string name;
@@ -78,7 +85,7 @@ void validate_levels(const std::vector<SizeLevel>& levels);
 struct LevelSummary {
   SizeLevel level;
   double element_size = 0.0;  // mm
-  int domain_elements = 0;    // triangles
+  int domain_elements = 0;    // triangles or quadrilaterals
   int boundary_elements = 0;  // boundary edges
   int nodes = 0;
   QualityReport quality;

@@ -52,6 +52,38 @@ const std::array<QP, 7>& triangle_rule() {
   return rule;
 }
 
+// Jacobian of the 9-node map at (xi, eta) in [-1, 1]^2 and the mapped point (node order of Mesh::quads).
+constexpr double kQ2Coords[9][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}, {0, -1}, {1, 0}, {0, 1}, {-1, 0}, {0, 0}};
+double lagrange(double s, double c) { return c < 0 ? 0.5 * s * (s - 1) : c > 0 ? 0.5 * s * (s + 1) : 1 - s * s; }
+double dlagrange(double s, double c) { return c < 0 ? s - 0.5 : c > 0 ? s + 0.5 : -2 * s; }
+
+double det_j(const Mesh& m, const std::array<int, 9>& q, double xi, double eta) {
+  Vec2 gx(0, 0), ge(0, 0);
+  for (int k = 0; k < 9; ++k) {
+    gx += dlagrange(xi, kQ2Coords[k][0]) * lagrange(eta, kQ2Coords[k][1]) * m.nodes[q[k]];
+    ge += lagrange(xi, kQ2Coords[k][0]) * dlagrange(eta, kQ2Coords[k][1]) * m.nodes[q[k]];
+  }
+  return cross(gx, ge);
+}
+
+Vec2 map_point(const Mesh& m, const std::array<int, 9>& q, double xi, double eta) {
+  Vec2 x(0, 0);
+  for (int k = 0; k < 9; ++k) x += lagrange(xi, kQ2Coords[k][0]) * lagrange(eta, kQ2Coords[k][1]) * m.nodes[q[k]];
+  return x;
+}
+
+// 3 x 3 Gauss-Legendre on [-1, 1]^2 (degree 5 per coordinate), weights summing to 4.
+const std::array<QP, 9>& square_rule() {
+  static const std::array<QP, 9> rule = [] {
+    const double a = std::sqrt(0.6), p[3] = {-a, 0, a}, w[3] = {5.0 / 9, 8.0 / 9, 5.0 / 9};
+    std::array<QP, 9> r;
+    for (int j = 0; j < 3; ++j)
+      for (int i = 0; i < 3; ++i) r[3 * j + i] = {p[i], p[j], w[i] * w[j]};
+    return r;
+  }();
+  return rule;
+}
+
 double edge_length(const Mesh& m, const BoundaryEdge& e) {
   // 8-point Gauss-Legendre on [0, 1] of |x'(tau)| for x = a (1-t)(1-2t) + b t(2t-1) + m 4t(1-t).
   static const double x8[4] = {0.1834346424956498, 0.5255324099163290, 0.7966664774136267, 0.9602898564975363};
@@ -79,10 +111,22 @@ double jacobian_ratio(const Mesh& mesh, const std::array<int, 6>& t) {
   return hi > 0 ? lo / hi : -1.0;
 }
 
+double jacobian_ratio(const Mesh& mesh, const std::array<int, 9>& q) {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const auto& p : kQ2Coords) {
+    const double d = det_j(mesh, q, p[0], p[1]);
+    lo = std::min(lo, d);
+    hi = std::max(hi, d);
+  }
+  return hi > 0 ? lo / hi : -1.0;
+}
+
 double mesh_area(const Mesh& mesh) {
   double A = 0.0;
   for (const auto& t : mesh.triangles)
     for (const QP& q : triangle_rule()) A += q.w * det_j(mesh, t, q.xi, q.eta);
+  for (const auto& c : mesh.quads)
+    for (const QP& q : square_rule()) A += q.w * det_j(mesh, c, q.xi, q.eta);
   return A;
 }
 
@@ -90,6 +134,8 @@ double mesh_volume(const Mesh& mesh) {
   double V = 0.0;
   for (const auto& t : mesh.triangles)
     for (const QP& q : triangle_rule()) V += q.w * map_point(mesh, t, q.xi, q.eta).x() * det_j(mesh, t, q.xi, q.eta);
+  for (const auto& c : mesh.quads)
+    for (const QP& q : square_rule()) V += q.w * map_point(mesh, c, q.xi, q.eta).x() * det_j(mesh, c, q.xi, q.eta);
   return 2 * kPi * V;
 }
 
@@ -104,44 +150,68 @@ QualityReport assess_quality(const Mesh& m) {
   QualityReport q;
   q.nodes = static_cast<int>(m.nodes.size());
   q.triangles = static_cast<int>(m.triangles.size());
+  q.quadrilaterals = static_cast<int>(m.quads.size());
   q.boundary_edges = static_cast<int>(m.edges.size());
   q.min_angle = 180;
   q.max_angle = 0;
   q.min_area = q.min_edge = std::numeric_limits<double>::infinity();
   q.min_jacobian_ratio = std::numeric_limits<double>::infinity();
   double sum_ar = 0;
-  for (const auto& t : m.triangles) {
-    const Vec2 p[3] = {m.nodes[t[0]], m.nodes[t[1]], m.nodes[t[2]]};
-    const double len[3] = {(p[1] - p[0]).norm(), (p[2] - p[1]).norm(), (p[0] - p[2]).norm()};
-    const double A = 0.5 * cross(p[1] - p[0], p[2] - p[0]);
-    for (int k = 0; k < 3; ++k) {
-      // Angle at corner k between the edges to the other two corners.
-      const Vec2 u = p[(k + 1) % 3] - p[k], v = p[(k + 2) % 3] - p[k];
+  // Every element as the polygon of its corners (3 or 4, counter-clockwise).
+  struct Cell {
+    std::array<int, 4> c;
+    int n;
+  };
+  std::vector<Cell> cells;
+  for (const auto& t : m.triangles) cells.push_back({{t[0], t[1], t[2], -1}, 3});
+  for (const auto& t : m.quads) cells.push_back({{t[0], t[1], t[2], t[3]}, 4});
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    const Cell& cell = cells[i];
+    const int n = cell.n;
+    Vec2 p[4];
+    double len[4];
+    for (int k = 0; k < n; ++k) p[k] = m.nodes[cell.c[k]];
+    double A = 0;
+    for (int k = 0; k < n; ++k) {
+      len[k] = (p[(k + 1) % n] - p[k]).norm();
+      A += 0.5 * cross(p[k], p[(k + 1) % n]);
+    }
+    for (int k = 0; k < n; ++k) {
+      // Angle at corner k between the edges to its two neighbours.
+      const Vec2 u = p[(k + 1) % n] - p[k], v = p[(k + n - 1) % n] - p[k];
       const double ang = std::atan2(std::abs(cross(u, v)), u.dot(v)) * 180 / kPi;
       q.min_angle = std::min(q.min_angle, ang);
       q.max_angle = std::max(q.max_angle, ang);
       q.min_edge = std::min(q.min_edge, len[k]);
       q.max_edge = std::max(q.max_edge, len[k]);
     }
-    const double lmax = std::max({len[0], len[1], len[2]});
-    const double inradius = 2 * A / (len[0] + len[1] + len[2]);
-    const double ar = lmax / (2 * std::sqrt(3.0) * inradius);
+    double ar = 0, jr = 0;
+    if (n == 3) {
+      const double lmax = std::max({len[0], len[1], len[2]});
+      const double inradius = 2 * A / (len[0] + len[1] + len[2]);
+      ar = lmax / (2 * std::sqrt(3.0) * inradius);
+      jr = jacobian_ratio(m, m.triangles[i]);
+    } else {
+      // The lines joining opposite edge midpoints: the longer over the shorter (1 for a square).
+      const double a = (0.5 * (p[1] + p[2]) - 0.5 * (p[3] + p[0])).norm();
+      const double b = (0.5 * (p[2] + p[3]) - 0.5 * (p[0] + p[1])).norm();
+      ar = std::max(a, b) / std::min(a, b);
+      jr = jacobian_ratio(m, m.quads[i - m.triangles.size()]);
+    }
     q.max_aspect_ratio = std::max(q.max_aspect_ratio, ar);
     sum_ar += ar;
     q.min_area = std::min(q.min_area, A);
-    const double jr = jacobian_ratio(m, t);
     q.min_jacobian_ratio = std::min(q.min_jacobian_ratio, jr);
     if (!(jr > 0)) ++q.inverted;
   }
-  if (!m.triangles.empty()) q.mean_aspect_ratio = sum_ar / m.triangles.size();
+  if (!cells.empty()) q.mean_aspect_ratio = sum_ar / cells.size();
 
   // Elements through the thickness along inward normals from sampled boundary edges.
-  std::vector<std::array<double, 4>> box(m.triangles.size());  // rmin, rmax, zmin, zmax
-  for (std::size_t i = 0; i < m.triangles.size(); ++i) {
-    const auto& t = m.triangles[i];
+  std::vector<std::array<double, 4>> box(cells.size());  // rmin, rmax, zmin, zmax
+  for (std::size_t i = 0; i < cells.size(); ++i) {
     box[i] = {1e300, -1e300, 1e300, -1e300};
-    for (int k = 0; k < 3; ++k) {
-      const Vec2& x = m.nodes[t[k]];
+    for (int k = 0; k < cells[i].n; ++k) {
+      const Vec2& x = m.nodes[cells[i].c[k]];
       box[i] = {std::min(box[i][0], x.x()), std::max(box[i][1], x.x()), std::min(box[i][2], x.y()),
                 std::max(box[i][3], x.y())};
     }
@@ -173,14 +243,15 @@ QualityReport assess_quality(const Mesh& m) {
     const Vec2 end = o + T * d;
     const double lo_r = std::min(o.x(), end.x()), hi_r = std::max(o.x(), end.x());
     const double lo_z = std::min(o.y(), end.y()), hi_z = std::max(o.y(), end.y());
-    for (std::size_t i = 0; i < m.triangles.size(); ++i) {
+    for (std::size_t i = 0; i < cells.size(); ++i) {
       if (box[i][1] < lo_r || box[i][0] > hi_r || box[i][3] < lo_z || box[i][2] > hi_z) continue;
-      const auto& t = m.triangles[i];
-      // Clip the ray to the triangle (Cyrus-Beck).
-      double t0 = 0, t1 = T;
-      for (int k = 0; k < 3 && t0 < t1; ++k) {
-        const Vec2 p = m.nodes[t[k]], e = m.nodes[t[(k + 1) % 3]] - p;
-        const Vec2 nrm(-e.y(), e.x());  // inward for a counter-clockwise triangle
+      const Cell& cell = cells[i];
+      // Clip the ray to the (convex) corner polygon (Cyrus-Beck).
+      double t0 = 0, t1 = T, longest = 0;
+      for (int k = 0; k < cell.n && t0 < t1; ++k) {
+        const Vec2 p = m.nodes[cell.c[k]], e = m.nodes[cell.c[(k + 1) % cell.n]] - p;
+        longest = std::max(longest, e.norm());
+        const Vec2 nrm(-e.y(), e.x());  // inward for a counter-clockwise polygon
         const double num = nrm.dot(o - p), den = nrm.dot(d);
         if (den == 0) {
           if (num < 0) t1 = t0 - 1;
@@ -192,8 +263,7 @@ QualityReport assess_quality(const Mesh& m) {
       }
       if (t1 - t0 > 1e-6 * T) {
         ++n;
-        sum_size += std::max({(m.nodes[t[1]] - m.nodes[t[0]]).norm(), (m.nodes[t[2]] - m.nodes[t[1]]).norm(),
-                              (m.nodes[t[0]] - m.nodes[t[2]]).norm()});
+        sum_size += longest;
       }
     }
     rays.push_back({T, n, n > 0 ? T / (sum_size / n) : 0.0});
@@ -224,7 +294,7 @@ QualityReport assess_quality(const Mesh& m) {
   q.volume = mesh_volume(m);
   q.tag_names = m.tag_names;
   for (std::size_t i = 0; i < m.tag_names.size(); ++i) q.tag_lengths.push_back(mesh_tag_length(m, static_cast<int>(i)));
-  if (m.triangles.empty()) q.min_angle = q.min_area = q.min_edge = q.min_jacobian_ratio = 0;
+  if (cells.empty()) q.min_angle = q.min_area = q.min_edge = q.min_jacobian_ratio = 0;
   return q;
 }
 
@@ -234,19 +304,27 @@ std::string format_quality(const QualityReport& q) {
   o.precision(4);
   o << "mesh quality\n";
   o << "  nodes                 " << q.nodes << "\n";
-  o << "  domain elements       " << q.triangles << " (6-node triangles)\n";
+  if (q.quadrilaterals == 0)
+    o << "  domain elements       " << q.triangles << " (6-node triangles)\n";
+  else if (q.triangles == 0)
+    o << "  domain elements       " << q.quadrilaterals << " (9-node quadrilaterals)\n";
+  else
+    o << "  domain elements       " << q.domain_elements() << " (" << q.triangles << " 6-node triangles, "
+      << q.quadrilaterals << " 9-node quadrilaterals)\n";
   o << "  boundary elements     " << q.boundary_edges << " (3-node edges)\n";
   o << "  angle min / max       " << std::setprecision(2) << q.min_angle << " / " << q.max_angle << " deg\n";
   o << std::setprecision(3);
-  o << "  aspect ratio max/mean " << q.max_aspect_ratio << " / " << q.mean_aspect_ratio << " (1 = equilateral)\n";
+  o << "  aspect ratio max/mean " << q.max_aspect_ratio << " / " << q.mean_aspect_ratio
+    << (q.quadrilaterals == 0 ? " (1 = equilateral)\n" : q.triangles == 0 ? " (1 = square)\n" : " (1 = equilateral / square)\n");
   o << std::setprecision(6);
   o << "  smallest element      " << q.min_area << " mm^2\n";
   o << "  edge length min / max " << q.min_edge << " / " << q.max_edge << " mm\n";
   o << std::setprecision(4);
   o << "  jacobian ratio min    " << q.min_jacobian_ratio << " (" << q.inverted << " inverted)\n";
-  o << "  through thickness     fewest triangles crossed " << q.through_thickness_min << " (where "
+  const char* what = q.quadrilaterals == 0 ? "triangles" : q.triangles == 0 ? "quadrilaterals" : "elements";
+  o << "  through thickness     fewest " << what << " crossed " << q.through_thickness_min << " (where "
     << q.thickness_at_min << " mm thick); thinnest wall " << q.min_thickness << " mm: median " << std::setprecision(1)
-    << q.through_thickness_median << " triangles crossed, at least " << q.layers_min << " element sizes\n";
+    << q.through_thickness_median << " " << what << " crossed, at least " << q.layers_min << " element sizes\n";
   o << std::setprecision(6);
   o << "  area                  " << q.area << " mm^2\n";
   o << "  volume 2 pi int r dA  " << q.volume << " mm^3\n";

@@ -1,5 +1,6 @@
 #pragma once
-// Mesh quality and integral checks for 6-node triangle meshes of axisymmetric sections.
+// Mesh quality and integral checks for meshes of axisymmetric sections (6-node triangles, 9-node
+// quadrilaterals or both).
 #include <array>
 #include <string>
 #include <vector>
@@ -10,11 +11,15 @@ namespace diaphragm::mesh {
 
 struct QualityReport {
   int nodes = 0;
-  int triangles = 0;       // domain elements
+  int triangles = 0;       // domain elements: triangles
+  int quadrilaterals = 0;  //   and quadrilaterals
   int boundary_edges = 0;  // boundary elements
-  // Of the straight-sided corner triangles:
-  double min_angle = 0.0, max_angle = 0.0;                 // degrees
-  double max_aspect_ratio = 0.0, mean_aspect_ratio = 0.0;  // longest edge / (2 sqrt(3) inradius): 1 = equilateral
+  int domain_elements() const { return triangles + quadrilaterals; }
+  // Of the straight-sided corner polygons:
+  double min_angle = 0.0, max_angle = 0.0;  // degrees
+  // Triangles: longest edge / (2 sqrt(3) inradius), 1 = equilateral; quadrilaterals: the longer over the
+  // shorter of the lines joining opposite edge midpoints, 1 = square.
+  double max_aspect_ratio = 0.0, mean_aspect_ratio = 0.0;
   double min_area = 0.0;                                   // smallest element, mm^2
   double min_edge = 0.0, max_edge = 0.0;                   // mm
   // Of the quadratic map: min over elements of (min det J / max det J) at the corners, mid-sides and centroid;
@@ -23,12 +28,12 @@ struct QualityReport {
   int inverted = 0;
   // Elements through the thickness, along the inward normal from the middle of (up to 400) boundary edges to
   // the opposite boundary; the ray's length is the local thickness T.
-  //   through_thickness_min     fewest triangles a ray crosses (all rays)
+  //   through_thickness_min     fewest elements a ray crosses (all rays)
   //   thickness_at_min          T of that ray, mm
   //   min_thickness             smallest T, mm
-  //   through_thickness_median  median triangles crossed over the thin-wall rays (T <= 1.5 min_thickness)
+  //   through_thickness_median  median elements crossed over the thin-wall rays (T <= 1.5 min_thickness)
   //   layers_min                min over the thin-wall rays of T / mean longest edge of the crossed
-  //                             triangles: comparable with MeshOptions::min_elements_through_thickness
+  //                             elements: comparable with MeshOptions::min_elements_through_thickness
   int through_thickness_min = 0;
   double thickness_at_min = 0.0, min_thickness = 0.0;
   double through_thickness_median = 0.0;
@@ -46,8 +51,12 @@ std::string format_quality(const QualityReport& q);
 // min det J / max det J of the quadratic map of one triangle, sampled at corners, mid-sides and centroid
 // (1 for a straight-sided triangle with mid-side nodes at the midpoints; <= 0 when inverted).
 double jacobian_ratio(const Mesh& mesh, const std::array<int, 6>& triangle);
+// The same for a 9-node quadrilateral, sampled at its nine nodes (1 for a parallelogram with its nodes at
+// the affine positions).
+double jacobian_ratio(const Mesh& mesh, const std::array<int, 9>& quadrilateral);
 
-// Integrals over the quadratic (isoparametric) geometry, exact for it: Gauss rules of degree 5 on triangles.
+// Integrals over the quadratic (isoparametric) geometry, exact for it: Gauss rules of degree 5 on triangles,
+// 3 x 3 Gauss-Legendre on quadrilaterals (degree 5 per coordinate).
 double mesh_area(const Mesh& mesh);
 double mesh_volume(const Mesh& mesh);  // 2 pi int r dA
 // Total length of the boundary edges carrying tag index `tag` (curved edges by 8-point Gauss-Legendre).

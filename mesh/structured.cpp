@@ -5,7 +5,7 @@
 
 namespace diaphragm::mesh {
 
-Mesh structured_mesh(int nu, int nv, const ParamMap& map) {
+Mesh structured_mesh(int nu, int nv, const ParamMap& map, CellShape shape) {
   if (nu < 1 || nv < 1) throw std::invalid_argument("structured_mesh: need at least one cell each way");
   Mesh m;
   const int NU = 2 * nu + 1, NV = 2 * nv + 1;
@@ -16,6 +16,11 @@ Mesh structured_mesh(int nu, int nv, const ParamMap& map) {
   for (int j = 0; j < nv; ++j)
     for (int i = 0; i < nu; ++i) {
       const int I = 2 * i, J = 2 * j;
+      if (shape == CellShape::quadrilateral) {
+        m.quads.push_back({id(I, J), id(I + 2, J), id(I + 2, J + 2), id(I, J + 2), id(I + 1, J), id(I + 2, J + 1),
+                           id(I + 1, J + 2), id(I, J + 1), id(I + 1, J + 1)});
+        continue;
+      }
       m.triangles.push_back({id(I, J), id(I + 2, J), id(I + 2, J + 2), id(I + 1, J), id(I + 2, J + 1), id(I + 1, J + 1)});
       m.triangles.push_back({id(I, J), id(I + 2, J + 2), id(I, J + 2), id(I + 1, J + 1), id(I + 1, J + 2), id(I, J + 1)});
     }
@@ -30,13 +35,12 @@ Mesh structured_mesh(int nu, int nv, const ParamMap& map) {
   return m;
 }
 
-Mesh rectangle_mesh(double r0, double r1, double z0, double z1, int nr, int nz) {
-  return structured_mesh(nr, nz, [=](double u, double v) {
-    return Eigen::Vector2d(r0 + (r1 - r0) * u, z0 + (z1 - z0) * v);
-  });
+Mesh rectangle_mesh(double r0, double r1, double z0, double z1, int nr, int nz, CellShape shape) {
+  return structured_mesh(
+      nr, nz, [=](double u, double v) { return Eigen::Vector2d(r0 + (r1 - r0) * u, z0 + (z1 - z0) * v); }, shape);
 }
 
-Mesh annular_sector_mesh(double a, double b, double theta0, double theta1, int nrho, int ntheta) {
+Mesh annular_sector_mesh(double a, double b, double theta0, double theta1, int nrho, int ntheta, CellShape shape) {
   Mesh m = structured_mesh(nrho, ntheta, [=](double u, double v) {
     const double rho = a + (b - a) * u, th = theta0 + (theta1 - theta0) * v;
     // Snap to exact zeros so nodes on the axis have R = 0 exactly.
@@ -44,7 +48,7 @@ Mesh annular_sector_mesh(double a, double b, double theta0, double theta1, int n
     if (std::abs(R) < 1e-14 * b) R = 0.0;
     if (std::abs(Z) < 1e-14 * b) Z = 0.0;
     return Eigen::Vector2d(R, Z);
-  });
+  }, shape);
   m.tag_names = {"start", "outer", "end", "inner"};  // bottom, right, top, left in parameter space
   return m;
 }

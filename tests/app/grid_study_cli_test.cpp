@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 namespace fs = std::filesystem;
@@ -132,4 +133,40 @@ TEST(GridStudyCli, AForceBeyondTheLimitPointSaysTheLargestForceReached) {
   EXPECT_TRUE(has(r.err, "did not carry 8.7 N")) << r.err;
   EXPECT_TRUE(has(r.err, "the largest force reached is")) << r.err;
   EXPECT_TRUE(has(r.err, "limit point")) << r.err;
+}
+
+TEST(GridStudyCli, BothElementFamiliesRunAndAreReportedApart) {
+  // The ring as triangles (P2/P1) and as a mapped mesh of quadrilaterals (Q2/Q1): a row per level and family,
+  // a GCI study per family, and the finest displacements of the two within 1% (the same physics, two
+  // discretisations well inside the study's 2% deviation criterion).
+  const fs::path d = scratch_dir("grid_families", true);
+  std::string s = kStudy;
+  s.replace(s.find("quantities = ["), 14, "families = [\"triangle\", \"quadrilateral\"]\nquantities = [");
+  const ProgramRun r = run_program("grid-study " + write(d, "g.toml", s).string() + " --out " + (d / "a").string() +
+                                   " --jobs 2");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(has(r.err, "(quadrilateral")) << r.err;
+  const std::string csv = slurp(d / "a" / "grid_study.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 7) << csv;
+  const std::string gci = slurp(d / "a" / "gci.json");
+  EXPECT_TRUE(has(gci, "\"family\": \"triangle\"")) << gci;
+  EXPECT_TRUE(has(gci, "\"family\": \"quadrilateral\"")) << gci;
+  EXPECT_TRUE(fs::exists(d / "a" / "jobs/quadrilateral_3/quadrilateral_3.json"));
+  EXPECT_TRUE(has(slurp(d / "a" / "report.md"), "quadrilateral"));
+  // The finest level's displacement of each family (column 8 of its row).
+  auto finest = [&](const std::string& family) {
+    std::istringstream in(csv);
+    std::string line, value;
+    double x = 0;
+    while (std::getline(in, line))
+      if (line.rfind(family + ",3,", 0) == 0) {
+        std::istringstream row(line);
+        for (int c = 0; c < 8; ++c) std::getline(row, value, ',');
+        x = std::stod(value);
+      }
+    return x;
+  };
+  const double tri = finest("triangle"), quad = finest("quadrilateral");
+  EXPECT_GT(tri, 0);
+  EXPECT_NEAR(quad / tri, 1.0, 0.01) << "triangles " << tri << " mm, quadrilaterals " << quad << " mm";
 }

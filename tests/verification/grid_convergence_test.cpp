@@ -43,3 +43,34 @@ TEST(GridConvergence, ThickSphereTrianglesReachTheirFormalOrder) {
   // The GCI brackets the finest grid's true error.
   EXPECT_GT(r.gci_fine, std::abs(g.front().value - exact) / exact);
 }
+
+TEST(GridConvergence, ThickSphereQuadrilateralsReachTheirFormalOrder) {
+  // The same study with Taylor-Hood Q2/Q1 on n x n cells of 9-node quadrilaterals (one per cell, mid-side
+  // nodes on the arcs). Q2 displacements of a smooth solution converge like h^3, as P2's (the biquadratic
+  // space holds the complete quadratics; Brezzi & Fortin 1991, Sec. VI.6 for the pair's inf-sup stability), so
+  // the formal order expected is 3 again.
+  auto rubber = materials::rubber_from_shore("HNBR70", 70, 0.25);
+  rubber.volumetric = "incompressible";
+  fem::SolverSettings s;
+  s.newton.residual_rtol = 1e-12;
+  s.newton.residual_atol = 1e-12;
+  s.newton.increment_rtol = 1e-12;
+  std::vector<calib::GridValue> g;  // fine to coarse
+  for (int n : {32, 16, 8, 4}) {
+    const fem::VerificationCase c = fem::thick_sphere_case(rubber, 1.5, n, n, s, mesh::CellShape::quadrilateral);
+    ASSERT_TRUE(c.solved) << c.failure;
+    EXPECT_EQ(c.elements, n * n);
+    g.push_back({1.0 / n, c.rows.at(0).computed});
+  }
+  const double exact = 1.5;
+  calib::GciOptions o;
+  o.expected_order = 3;
+  const calib::GciResult r = calib::grid_convergence_index(g, o);
+  std::printf("  quadrilaterals: apparent order %.3f, extrapolated %.10f, finest %.10f (exact 1.5), GCI_fine %.2e\n",
+              r.apparent_order, r.extrapolated, g.front().value, r.gci_fine);
+  EXPECT_EQ(r.convergence, calib::Convergence::monotonic);
+  EXPECT_NEAR(r.apparent_order, 3.0, 0.3) << "within 10% of the formal order";
+  EXPECT_LT(std::abs(r.extrapolated - exact), std::abs(g.front().value - exact));
+  EXPECT_TRUE(r.warnings.empty());
+  EXPECT_GT(r.gci_fine, std::abs(g.front().value - exact) / exact);
+}

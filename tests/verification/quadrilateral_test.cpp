@@ -1,0 +1,101 @@
+// The foundation's verification cases (analytic_test.cpp) with the 9-node quadrilaterals: the Taylor-Hood
+// Q2/Q1 element must pass them with the triangles' tolerances, whose reasons are restated beside each check.
+#include "fem/verification.hpp"
+#include "mesh/structured.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+using namespace diaphragm;
+using namespace diaphragm::fem;
+
+namespace {
+
+constexpr auto kQuad = mesh::CellShape::quadrilateral;
+
+materials::RubberSpec hnbr(double bulk_ratio = 1000, const std::string& law = "quadratic") {
+  auto r = materials::rubber_from_shore("HNBR70", 70, 0.25);
+  r.bulk_ratio = bulk_ratio;
+  r.volumetric = law;
+  return r;
+}
+
+void expect_rows(const VerificationCase& c) {
+  ASSERT_TRUE(c.solved) << c.failure;
+  for (const auto& r : c.rows) {
+    std::printf("  %-50s computed %.8g  %s %.8g  rel. error %.2e (tol %.0e)\n", r.quantity.c_str(), r.computed,
+                r.reference_name.c_str(), r.reference, r.relative_error(), r.tolerance);
+    EXPECT_LE(r.relative_error(), r.tolerance) << r.quantity << " vs " << r.reference_name;
+  }
+}
+
+}  // namespace
+
+// Case 1: 1e-6 against the exact solution of the same compressible energy (a homogeneous deformation is in
+// the Q2 space: only the Newton tolerance remains); 1e-3 against the incompressible formula (K/mu = 1000
+// contributes ~5e-4).
+TEST(QuadVerification, UniaxialTensionCylinder) {
+  const VerificationCase c = uniaxial_tension_case(hnbr(), {1.5, 2.0}, 2, 4, {}, kQuad);
+  EXPECT_EQ(c.elements, 8);
+  expect_rows(c);
+}
+
+// Case 2, 0.3% (the issue's): the compressibility error ~5e-4 dominates the discretisation's.
+TEST(QuadVerification, ThickCylinderInternalPressure) { expect_rows(thick_cylinder_case(hnbr(), 1.5, 8, {}, kQuad)); }
+
+// Case 3, 0.3%: as case 2; curved boundaries exact at the nodes (isoparametric Q2, mid-side nodes on the arcs).
+TEST(QuadVerification, ThickSphereInternalPressure) { expect_rows(thick_sphere_case(hnbr(), 1.5, 6, 8, {}, kQuad)); }
+
+TEST(QuadVerification, ThickSphereIncompressible) {
+  const VerificationCase c = thick_sphere_case(hnbr(1000, "incompressible"), 1.5, 6, 8, {}, kQuad);
+  ASSERT_TRUE(c.solved) << c.failure;
+  // 2e-4, the triangles' bound: with K = infinity only the discretisation error remains.
+  for (const auto& r : c.rows) {
+    std::printf("  %-50s rel. error %.2e\n", r.quantity.c_str(), r.relative_error());
+    EXPECT_LE(r.relative_error(), 2e-4) << r.quantity;
+  }
+}
+
+// Case 6, locking: a clamped circular plate (radius 10, thickness 1 mm) under a small uniform load. Q2/Q1
+// gives the same centre deflection at K/mu = 1e4 as at 100 (the physical difference through nu is ~0.7%);
+// the bilinear displacement quadrilateral on the same mesh locks.
+namespace {
+double plate_deflection(ElementType el, double bulk_ratio) {
+  Model m;
+  m.mesh = std::make_shared<mesh::Mesh>(mesh::rectangle_mesh(0, 10, 0, 1, 20, 2, kQuad));
+  m.material = hnbr(bulk_ratio).make();
+  m.element = el;
+  m.displacements = {{"right", kR, 0.0}, {"right", kZ, 0.0}};
+  m.tractions = {{"top", Eigen::Vector2d(0, -1e-4)}};
+  SolverSettings s;
+  s.stepping.initial_step = 1.0;
+  s.stepping.max_step = 1.0;
+  SolvedProblem sp = solve(m, s);
+  EXPECT_TRUE(sp.summary.completed) << sp.summary.failure;
+  return -sp.solid->displacement(sp.x, 0).y();  // node 0 is (0, 0), the centre of the bottom face
+}
+}  // namespace
+
+TEST(QuadVerification, Q2Q1DoesNotLockQ1Does) {
+  const double th100 = plate_deflection(ElementType::TaylorHoodP2P1, 100);
+  const double th1e4 = plate_deflection(ElementType::TaylorHoodP2P1, 1e4);
+  const double q1_1e4 = plate_deflection(ElementType::DisplacementP1, 1e4);
+  std::printf("  centre deflection (mm): Q2/Q1 K/mu=100 %.6g, 1e4 %.6g; Q1 1e4 %.6g\n", th100, th1e4, q1_1e4);
+  EXPECT_NEAR(th1e4 / th100, 1.0, 0.02);
+  EXPECT_LT(q1_1e4 / th1e4, 0.5);
+}
+
+// Triangles and quadrilaterals converge to the same thick-sphere solution: on the same 8 x 8 grid the two
+// inner stretches agree far below either's error bound (each within 2e-4 of the exact 1.5, incompressible).
+TEST(QuadVerification, QuadrilateralsAndTrianglesAgree) {
+  const auto rubber = hnbr(1000, "incompressible");
+  const VerificationCase q = thick_sphere_case(rubber, 1.5, 8, 8, {}, kQuad);
+  const VerificationCase t = thick_sphere_case(rubber, 1.5, 8, 8, {});
+  ASSERT_TRUE(q.solved && t.solved);
+  std::printf("  inner stretch: quadrilaterals %.9f (%d elements), triangles %.9f (%d elements)\n",
+              q.rows[0].computed, q.elements, t.rows[0].computed, t.elements);
+  EXPECT_NEAR(q.rows[0].computed, t.rows[0].computed, 2e-4);
+}
