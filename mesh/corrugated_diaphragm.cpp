@@ -103,7 +103,8 @@ void CorrugatedDiaphragm::validate() const {
                                         " mm) so something is clamped, got " + num(clamp_width) + " mm");
   if (corrugations == 0) return;
 
-  const auto [ra, rb] = corrugated_zone();
+  const auto zone = corrugated_zone();
+  const double ra = zone.first, rb = zone.second;
   const double w = rb - ra, lambda = w / corrugations, a = std::abs(corrugation_depth), t = thickness;
   if (!(w > 0))
     throw InputError("inner_flat", "inner_flat + outer_flat (" + num(inner_flat + outer_flat) +
@@ -162,7 +163,8 @@ namespace {
 
 // Mid-surface of the corrugated zone as edges from (ra, z0) to (rb, z0), for the exact shapes.
 std::vector<Edge> mid_curve(const CorrugatedDiaphragm& cd, double z0) {
-  const auto [ra, rb] = cd.corrugated_zone();
+  const auto zone = cd.corrugated_zone();  // (no structured binding: lambdas below capture them)
+  const double ra = zone.first, rb = zone.second;
   const int n = cd.corrugations;
   const double lambda = (rb - ra) / n, d = cd.corrugation_depth, sg = d > 0 ? 1.0 : -1.0, a = std::abs(d);
   std::vector<Edge> out;
@@ -195,7 +197,8 @@ std::vector<Edge> mid_curve(const CorrugatedDiaphragm& cd, double z0) {
 
 // One face of the corrugated zone (offset d_off to the left of +r travel, i.e. +z), from ra to rb.
 std::vector<Edge> corrugated_face(const CorrugatedDiaphragm& cd, double z0, double d_off) {
-  const auto [ra, rb] = cd.corrugated_zone();
+  const auto zone = cd.corrugated_zone();  // (no structured binding: lambdas below capture them)
+  const double ra = zone.first, rb = zone.second;
   if (cd.shape != CorrugationShape::sinusoidal) {
     std::vector<Edge> face;
     for (const Edge& e : mid_curve(cd, z0)) face.push_back(offset(e, d_off));
@@ -315,7 +318,8 @@ double CorrugatedDiaphragm::effective_area() const {
 
 double CorrugatedDiaphragm::mid_surface(double r) const {
   if (corrugations == 0) return 0.0;
-  const auto [ra, rb] = corrugated_zone();
+  const auto zone = corrugated_zone();
+  const double ra = zone.first, rb = zone.second;
   if (r <= ra || r >= rb) return 0.0;
   if (shape == CorrugationShape::sinusoidal) {
     const double lambda = (rb - ra) / corrugations;
