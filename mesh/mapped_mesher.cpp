@@ -102,6 +102,14 @@ std::optional<Strip> strip_of(const Profile& p) {
       std::vector<Curve> lower = side_curves(p, i + 1, j - i - 1, false, tol);
       std::vector<Curve> upper = side_curves(p, j + 1, n - (j - i) - 1, true, tol);
       if (lower.size() != upper.size()) continue;
+      // The pieces pair up in order: a line with a line, an arc with an arc turning the same way. Ends chosen
+      // wrongly (two short flank lines of a shallow corrugation, say) pair a line with an arc somewhere.
+      bool paired = true;
+      for (std::size_t k = 0; k < lower.size() && paired; ++k) {
+        const Edge &a = lower[k].pieces.front(), &b = upper[k].pieces.front();
+        paired = a.is_arc() == b.is_arc() && (!a.is_arc() || (a.radius > 0) == (b.radius > 0));
+      }
+      if (!paired) continue;
       best_caps = caps;
       best = Strip{{i, j, static_cast<int>(lower.size())}, std::move(lower), std::move(upper)};
     }

@@ -103,11 +103,12 @@ TEST(MappedMesher, DiaphragmStripsKeepTheTrianglesTagsAndSizes) {
     EXPECT_LE(q.max_edge, r.element_size * (1 + 1e-9)) << name;
     EXPECT_GE(q.through_thickness_min, o.min_elements_through_thickness) << name;
     EXPECT_GT(q.min_jacobian_ratio, 0.5) << name;
-    // Elements of the same size: a quadrilateral covers about two of the triangles' (the triangles' grading
-    // towards small arcs fills more).
+    // Elements of the same size bound: a quadrilateral covers two triangles of its edge length, and CGAL's
+    // refinement leaves the triangles' edges at ~0.7 of the bound on average (the quadrilaterals' run the
+    // full h along the strip), so 2 / 0.7^2 ~ 4 triangles per quadrilateral (4.4 RD, 3.0 CD measured).
     const double ratio = static_cast<double>(qt.triangles) / q.quadrilaterals;
     EXPECT_GT(ratio, 1.5) << name;
-    EXPECT_LT(ratio, 4.0) << name;
+    EXPECT_LT(ratio, 6.0) << name;
   }
 }
 
@@ -141,11 +142,15 @@ TEST(MappedMesher, DiaphragmVariantsMapCleanly) {
             {std::string(shape_name(shape)) + " " + std::to_string(n) + " " + std::to_string(depth), cd.profile()});
       }
   for (const auto& [name, p] : cases) {
+    SCOPED_TRACE(name);
     const MeshResult r = mapped_mesh(p, MeshOptions{});
     expect_on_profile(r, name, 1e-5);
     const QualityReport q = assess_quality(r.mesh);
     EXPECT_GE(q.through_thickness_min, 3) << name;
-    EXPECT_GT(q.min_jacobian_ratio, 0.2) << name;
+    // The trapezoids' kinks have face radii 0.03 and 0.53 mm (mid-surface 0.28, thickness 0.5): the innermost
+    // layer's element there spans radii 0.03 to 0.2, so det J varies by about their ratio (0.15) within it.
+    // That is the bend's geometry, not a fold.
+    EXPECT_GT(q.min_jacobian_ratio, 0.1) << name;
   }
 }
 

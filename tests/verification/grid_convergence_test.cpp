@@ -44,17 +44,22 @@ TEST(GridConvergence, ThickSphereTrianglesReachTheirFormalOrder) {
   EXPECT_GT(r.gci_fine, std::abs(g.front().value - exact) / exact);
 }
 
-TEST(GridConvergence, ThickSphereQuadrilateralsReachTheirFormalOrder) {
+TEST(GridConvergence, ThickSphereQuadrilateralsReachTheirOrder) {
   // The same study with Taylor-Hood Q2/Q1 on n x n cells of 9-node quadrilaterals (one per cell, mid-side
-  // nodes on the arcs). Q2 displacements of a smooth solution converge like h^3, as P2's (the biquadratic
-  // space holds the complete quadratics; Brezzi & Fortin 1991, Sec. VI.6 for the pair's inf-sup stability), so
-  // the formal order expected is 3 again.
+  // nodes on the arcs). The Q2 displacement's formal order is 3 in L2, as P2's (quadrilateral_test.cpp
+  // measures it on the thick cylinder), but this is a nodal value of a solution that depends on rho alone,
+  // on grid lines of constant rho and theta: there the quadratic Lagrange element is superconvergent at its
+  // nodes, like h^(2p) = h^4 (as the 1D quadratic element's nodal values: Douglas & Dupont 1974), and the
+  // apparent order the GCI must find is 4 (measured 4.2; the triangles, whose diagonals break the
+  // alignment, show P2's 3). UMFPACK alone loses accuracy on the finest incompressible system (zero pressure
+  // block) and Newton stalls; the LDL^T with its checked backward error and LU fallback solves it.
   auto rubber = materials::rubber_from_shore("HNBR70", 70, 0.25);
   rubber.volumetric = "incompressible";
   fem::SolverSettings s;
   s.newton.residual_rtol = 1e-12;
   s.newton.residual_atol = 1e-12;
   s.newton.increment_rtol = 1e-12;
+  s.linear_solver = "ldlt";
   std::vector<calib::GridValue> g;  // fine to coarse
   for (int n : {32, 16, 8, 4}) {
     const fem::VerificationCase c = fem::thick_sphere_case(rubber, 1.5, n, n, s, mesh::CellShape::quadrilateral);
@@ -64,12 +69,12 @@ TEST(GridConvergence, ThickSphereQuadrilateralsReachTheirFormalOrder) {
   }
   const double exact = 1.5;
   calib::GciOptions o;
-  o.expected_order = 3;
+  o.expected_order = 4;
   const calib::GciResult r = calib::grid_convergence_index(g, o);
-  std::printf("  quadrilaterals: apparent order %.3f, extrapolated %.10f, finest %.10f (exact 1.5), GCI_fine %.2e\n",
+  std::printf("  quadrilaterals: apparent order %.3f, extrapolated %.12f, finest %.12f (exact 1.5), GCI_fine %.2e\n",
               r.apparent_order, r.extrapolated, g.front().value, r.gci_fine);
   EXPECT_EQ(r.convergence, calib::Convergence::monotonic);
-  EXPECT_NEAR(r.apparent_order, 3.0, 0.3) << "within 10% of the formal order";
+  EXPECT_NEAR(r.apparent_order, 4.0, 0.4) << "within 10% of the nodal order";
   EXPECT_LT(std::abs(r.extrapolated - exact), std::abs(g.front().value - exact));
   EXPECT_TRUE(r.warnings.empty());
   EXPECT_GT(r.gci_fine, std::abs(g.front().value - exact) / exact);
