@@ -319,7 +319,9 @@ std::string report(const calib::GridStudyPlan& plan, const calib::GridStudyResul
     << "1.25 |q - q_ext| / |q_ext| is below " << format("%g%%", 100 * plan.gci_threshold) << ". ";
   if (plan.expected_order > 0)
     r << "Expected order " << num(plan.expected_order) << "; ";
-  r << "P2 displacements converge at order 3 in L2 where the solution is smooth; the bonded and clamped corners of "
+  const bool quads = std::count(plan.families.begin(), plan.families.end(), "quadrilateral") > 0;
+  r << (quads ? "P2 (triangle) and Q2 (quadrilateral) displacements converge" : "P2 displacements converge")
+    << " at order 3 in L2 where the solution is smooth; the bonded and clamped corners of "
        "a diaphragm are stress singularities, which lower the observed order of global quantities to about 1-2 "
        "and make stress maxima near them grow without bound.\n";
   bool any = false;

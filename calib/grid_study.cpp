@@ -164,6 +164,21 @@ GridStudyPlan load_grid_study(const std::string& config_path, const std::vector<
     }
     for (const auto& l : d->levels) plan.levels.push_back({l.name, l.scale, 0});
   }
+  // A quadrilateral study needs a section the mapped mesher can do: say so here, naming the study's key,
+  // rather than in every job.
+  if (std::count(plan.families.begin(), plan.families.end(), "quadrilateral") > 0) {
+    std::vector<Override> o = overrides;
+    o.push_back({d->mesh_key + ".family", "quadrilateral"});
+    try {
+      build_case(config_path, o);
+    } catch (const ConfigError& e) {
+      std::string problem = e.what();
+      const auto at = problem.find("': ", problem.find("key '"));  // keep the problem after "key '...': "
+      if (at != std::string::npos) problem = problem.substr(at + 3);
+      ConfigTable again = ConfigTable::parse_file(config_path, overrides);
+      again.require_subtable("grid_study").fail("families", "quadrilateral: " + problem);
+    }
+  }
   if (plan.load == GridLoad::sweep && d->options.load_case != LoadCase::stroke) {
     ConfigTable again = ConfigTable::parse_file(config_path, overrides);
     again.require_subtable("grid_study").fail("load", "load = \"sweep\" needs the stroke load case of [characterise." + plan.diaphragm + "]");

@@ -118,7 +118,18 @@ TEST(GridStudyCli, StudiesThatCannotBeRunAreNamed) {
   const ProgramRun n = bad(with("diaphragm = \"ring\"", "diaphragm = \"rung\""));
   EXPECT_EQ(n.code, 2);
   EXPECT_TRUE(has(n.err, "no diaphragm named 'rung'")) << n.err;
-  for (const auto* r : {&two, &up, &q, &f, &n}) EXPECT_EQ(std::count(r->err.begin(), r->err.end(), '\n'), 1) << r->err;
+  // A ring with a half-round bead on top is no strip (its sides have one and three pieces): the quadrilateral
+  // family is refused up front, naming the study's key and the profile.
+  std::string beaded = with("  { end = [2.0, 1.0], tags = [\"wetted\"] },",
+                            "  { end = [6.0, 1.0], tags = [\"wetted\"] },\n"
+                            "  { end = [4.0, 1.0], radius = 1.0, tags = [\"wetted\"] },\n"
+                            "  { end = [2.0, 1.0], tags = [\"wetted\"] },");
+  beaded.replace(beaded.find("quantities = ["), 14, "families = [\"triangle\", \"quadrilateral\"]\nquantities = [");
+  const ProgramRun strip = bad(beaded);
+  EXPECT_EQ(strip.code, 2);
+  EXPECT_TRUE(has(strip.err, "key 'grid_study.families': quadrilateral: profile 'ring': the section is not a strip"))
+      << strip.err;
+  for (const auto* r : {&two, &up, &q, &f, &n, &strip}) EXPECT_EQ(std::count(r->err.begin(), r->err.end(), '\n'), 1) << r->err;
 }
 
 TEST(GridStudyCli, AForceBeyondTheLimitPointSaysTheLargestForceReached) {
