@@ -73,12 +73,30 @@ std::string solution_vtu(const AxisymmetricSolid& solid, const Vector& x) {
 void write_quadrature_vtu(const std::filesystem::path& path, const AxisymmetricSolid& solid, const Vector& x) {
   const auto qs = solid.quadrature_stresses(x);
   const auto X = solid.quadrature_points();
+  const auto& m = solid.mesh();
   const int nq = solid.points_per_element();
-  const auto U = solid.quadrature_displacements(x);
+  // Displacement at the points, for warping the point cloud: the element's interpolation on quadrilaterals;
+  // on triangles the linear interpolation of the corners, which is enough for that (and keeps these files
+  // as they were before the quadrilaterals).
+  const bool quad = solid.cell_shape() == mesh::CellShape::quadrilateral;
+  const auto U = quad ? solid.quadrature_displacements(x) : std::vector<Eigen::Vector2d>{};
+  const Vector u = quad ? Vector() : solid.full_state(x);
   std::vector<double> pts, disp, srr, szz, stt, srz, vm, mp, pr, J, elem;
   for (std::size_t i = 0; i < qs.size(); ++i) {
     pts.insert(pts.end(), {X[i].x(), X[i].y(), 0.0});
-    const Eigen::Vector2d& ui = U[i];
+    Eigen::Vector2d ui = Eigen::Vector2d::Zero();
+    if (quad) {
+      ui = U[i];
+    } else {
+      // Barycentric coordinates of X in the straight triangle of the corners.
+      const auto& tri = m.triangles[i / nq];
+      const Eigen::Vector2d a = m.nodes[tri[0]], b = m.nodes[tri[1]], c = m.nodes[tri[2]];
+      Eigen::Matrix2d T;
+      T << b - a, c - a;
+      const Eigen::Vector2d l = T.inverse() * (X[i] - a);
+      const double w[3] = {1 - l[0] - l[1], l[0], l[1]};
+      for (int k = 0; k < 3; ++k) ui += w[k] * Eigen::Vector2d(u[2 * tri[k]], u[2 * tri[k] + 1]);
+    }
     disp.insert(disp.end(), {ui.x(), ui.y(), 0.0});
     srr.push_back(qs[i].srr), szz.push_back(qs[i].szz), stt.push_back(qs[i].stt), srz.push_back(qs[i].srz);
     vm.push_back(qs[i].von_mises), mp.push_back(qs[i].max_principal), pr.push_back(qs[i].pressure);

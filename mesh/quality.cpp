@@ -171,11 +171,10 @@ QualityReport assess_quality(const Mesh& m) {
     Vec2 p[4];
     double len[4];
     for (int k = 0; k < n; ++k) p[k] = m.nodes[cell.c[k]];
-    double A = 0;
-    for (int k = 0; k < n; ++k) {
-      len[k] = (p[(k + 1) % n] - p[k]).norm();
-      A += 0.5 * cross(p[k], p[(k + 1) % n]);
-    }
+    for (int k = 0; k < n; ++k) len[k] = (p[(k + 1) % n] - p[k]).norm();
+    // Area of the corner polygon (the quadrilateral's as two triangles on the diagonal 0-2).
+    double A = 0.5 * cross(p[1] - p[0], p[2] - p[0]);
+    if (n == 4) A += 0.5 * cross(p[2] - p[0], p[3] - p[0]);
     for (int k = 0; k < n; ++k) {
       // Angle at corner k between the edges to its two neighbours.
       const Vec2 u = p[(k + 1) % n] - p[k], v = p[(k + n - 1) % n] - p[k];
