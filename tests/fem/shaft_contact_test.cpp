@@ -166,52 +166,56 @@ TEST(Contact, PlatenCompressionEqualsPrescribedDisplacement) {
 TEST(Contact, TangentWithMovingCurvedSurfaceAndForceControl) {
   // A rigid ball (arc, radius 4) on the shaft pressed into a block by a force: the assembled tangent with
   // the contact terms (curvature of the surface, coupling to the shaft unknown) against finite differences.
-  Model m;
-  m.mesh = std::make_shared<mesh::Mesh>(mesh::rectangle_mesh(0, 6, 0, 3, 6, 3));
-  m.material = hnbr().make();
-  m.displacements = {{"bottom", kZ, 0.0}};
-  m.shaft = RigidShaft{"", true, -20.0};
-  mesh::RigidPart ball;
-  ball.name = "ball";
-  ball.moves_with_shaft = true;
-  mesh::Edge arc;  // centre (0, 6.8), radius 4: overlaps the block's top (z = 3) by 0.2 mm near the axis
-  arc.start = {0, 2.8};
-  arc.end = {4, 6.8};
-  arc.radius = 4;
-  arc.centre = Eigen::Vector2d(0, 6.8);
-  ball.surface = {arc};
-  // Outward normal must point away from the ball (down at its bottom point): flip the arc if needed.
-  if (ball.closest_point({0, 2}).distance < 0) {
-    std::swap(ball.surface[0].start, ball.surface[0].end);
-    ball.surface[0].radius = -ball.surface[0].radius;
+  // Both element families: 6-node triangles (P2/P1) and 9-node quadrilaterals (Q2/Q1).
+  for (const auto shape : {mesh::CellShape::triangle, mesh::CellShape::quadrilateral}) {
+    SCOPED_TRACE(std::string(mesh::cell_shape_name(shape)));
+    Model m;
+    m.mesh = std::make_shared<mesh::Mesh>(mesh::rectangle_mesh(0, 6, 0, 3, 6, 3, shape));
+    m.material = hnbr().make();
+    m.displacements = {{"bottom", kZ, 0.0}};
+    m.shaft = RigidShaft{"", true, -20.0};
+    mesh::RigidPart ball;
+    ball.name = "ball";
+    ball.moves_with_shaft = true;
+    mesh::Edge arc;  // centre (0, 6.8), radius 4: overlaps the block's top (z = 3) by 0.2 mm near the axis
+    arc.start = {0, 2.8};
+    arc.end = {4, 6.8};
+    arc.radius = 4;
+    arc.centre = Eigen::Vector2d(0, 6.8);
+    ball.surface = {arc};
+    // Outward normal must point away from the ball (down at its bottom point): flip the arc if needed.
+    if (ball.closest_point({0, 2}).distance < 0) {
+      std::swap(ball.surface[0].start, ball.surface[0].end);
+      ball.surface[0].radius = -ball.surface[0].radius;
+    }
+    ASSERT_GT(ball.closest_point({0, 2}).distance, 0);
+    ASSERT_LT(ball.closest_point({1, 3}).distance, 0);
+    m.contacts = {{"top", ball}};
+    AxisymmetricSolid solid(m);
+    solid.set_parameter(0.5);
+    // An off-equilibrium state with several nodes inside the ball, none near the contact switch.
+    std::mt19937 gen(11);
+    std::uniform_real_distribution<double> dist(-1, 1);
+    Vector x(solid.size());
+    for (auto& v : x) v = 0.01 * dist(gen);
+    ASSERT_GT(solid.contact_state(x).active_nodes, 1);
+    Vector r, rp, rm;
+    SparseMatrix J;
+    ASSERT_TRUE(solid.linearize(x, r, J));
+    const Eigen::MatrixXd Jd(J);
+    double err = 0;
+    const double h = std::cbrt(std::numeric_limits<double>::epsilon());
+    for (Eigen::Index j = 0; j < x.size(); ++j) {
+      const double hj = h * (solid.pressure_equations()[j] ? 1.0 : 0.1);
+      Vector xp = x, xm = x;
+      xp[j] += hj;
+      xm[j] -= hj;
+      ASSERT_TRUE(solid.residual(xp, rp));
+      ASSERT_TRUE(solid.residual(xm, rm));
+      err = std::max(err, ((rp - rm) / (2 * hj) - Jd.col(j)).cwiseAbs().maxCoeff());
+    }
+    // 1e-5 relative: the residual is smooth away from contact switching (no node sits within h of its
+    // switch here), so only the O(h^2) truncation remains.
+    EXPECT_LT(err / Jd.cwiseAbs().maxCoeff(), 1e-5);
   }
-  ASSERT_GT(ball.closest_point({0, 2}).distance, 0);
-  ASSERT_LT(ball.closest_point({1, 3}).distance, 0);
-  m.contacts = {{"top", ball}};
-  AxisymmetricSolid solid(m);
-  solid.set_parameter(0.5);
-  // An off-equilibrium state with several nodes inside the ball, none near the contact switch.
-  std::mt19937 gen(11);
-  std::uniform_real_distribution<double> dist(-1, 1);
-  Vector x(solid.size());
-  for (auto& v : x) v = 0.01 * dist(gen);
-  ASSERT_GT(solid.contact_state(x).active_nodes, 1);
-  Vector r, rp, rm;
-  SparseMatrix J;
-  ASSERT_TRUE(solid.linearize(x, r, J));
-  const Eigen::MatrixXd Jd(J);
-  double err = 0;
-  const double h = std::cbrt(std::numeric_limits<double>::epsilon());
-  for (Eigen::Index j = 0; j < x.size(); ++j) {
-    const double hj = h * (solid.pressure_equations()[j] ? 1.0 : 0.1);
-    Vector xp = x, xm = x;
-    xp[j] += hj;
-    xm[j] -= hj;
-    ASSERT_TRUE(solid.residual(xp, rp));
-    ASSERT_TRUE(solid.residual(xm, rm));
-    err = std::max(err, ((rp - rm) / (2 * hj) - Jd.col(j)).cwiseAbs().maxCoeff());
-  }
-  // 1e-5 relative: the residual is smooth away from contact switching (no node sits within h of its
-  // switch here), so only the O(h^2) truncation remains.
-  EXPECT_LT(err / Jd.cwiseAbs().maxCoeff(), 1e-5);
 }
