@@ -9,11 +9,11 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <optional>
 #include <sstream>
 
 #include "app/command.hpp"
 #include "app/dynamics_output.hpp"
-#include "app/output.hpp"
 #include "app/progress.hpp"
 #include "dynamics/amplifier_model.hpp"
 #include "dynamics/bode_points.hpp"
@@ -27,6 +27,8 @@
 #include "dynamics/time_response.hpp"
 #include "dynamics/time_series.hpp"
 #include "common/atomic_file.hpp"
+#include "common/output_folder.hpp"
+#include "common/provenance.hpp"
 #include "common/config.hpp"
 #include "common/plot.hpp"
 #include "common/format.hpp"
@@ -266,13 +268,20 @@ int dynamics_command(const DynamicsArgs& args) {
   const dynamics::DynamicModel model = dynamics::make_amplifier_model(params, s.model);
   Progress progress(args.quiet);
 
-  Provenance prov = make_provenance(root, args.config, s.integrator.describe());
-  prov.extra.push_back("params: " + s.params_path + " (fnv1a64:" + hash_hex(slurp(s.params_path)) + ")");
+  Provenance prov = make_provenance(root);
+  prov.note("solver", s.integrator.describe());
+  prov.note("params", s.params_path + " (fnv1a64:" + hash_hex(slurp(s.params_path)) + ")");
   if (!s.csv_path.empty() && s.kind == "csv")
-    prov.extra.push_back("voltage series: " + s.csv_path + " (fnv1a64:" + hash_hex(slurp(s.csv_path)) + ")");
-  prov.extra.push_back("settings: " + describe_settings(s));
-  const fs::path out = args.out;
-  if (!args.out.empty()) fs::create_directories(out);
+    prov.note("voltage series", s.csv_path + " (fnv1a64:" + hash_hex(slurp(s.csv_path)) + ")");
+  prov.note("settings", describe_settings(s));
+  // Results appear whole or not at all (an --out that cannot be written is found before the runs).
+  std::optional<OutputFolder> folder;
+  if (!args.out.empty()) folder.emplace(args.out);
+  auto file = [&](const std::string& name) { return folder->path(name); };
+  const auto finish = [&] {
+    write_text_atomically(file("provenance.json"), prov.to_json().dump(2) + "\n");
+    folder->commit();
+  };
 
   // The linearised model (friction off), and the small-signal model with friction sticking.
   const dynamics::LinearAnalysis lin = dynamics::reduced_transfer_function(params);
@@ -358,25 +367,26 @@ int dynamics_command(const DynamicsArgs& args) {
 
     std::fputs(report.c_str(), stdout);
     if (!args.out.empty()) {
-      write_text_atomically(out / "bode.csv", prov.csv_header() + bode_csv(bode));
+      write_text_atomically(file("bode.csv"), bode_csv(bode));
       write_figure(bode_figure("x2 / U: simulated (" + std::string(s.model.friction ? "friction on" : "friction off") +
                                    ", ks = " + num(params.get("ks")) + " N s/m)",
                                {{"simulated", &bode}}, &lin, s.sweep.reference_frequency, s.overlays, true),
-                   out, "bode");
+                   file("bode.png").parent_path(), "bode");
       for (std::size_t k = 0; k < records.size(); ++k)
-        write_text_atomically(out / ("time_" + freq_name(freqs[k]) + "Hz.csv"), prov.csv_header() + records[k].csv());
+        write_text_atomically(file("time_" + freq_name(freqs[k]) + "Hz.csv"), records[k].csv());
       if (!ks_runs.empty()) {
-        write_text_atomically(out / "ks_sensitivity.csv", prov.csv_header() + ks_csv);
+        write_text_atomically(file("ks_sensitivity.csv"), ks_csv);
         std::vector<std::pair<std::string, const dynamics::BodeResult*>> runs;
         for (std::size_t i = 0; i < ks_runs.size(); ++i)
           runs.emplace_back("ks = " + num(s.ks_values[i]) + " N s/m", &ks_runs[i]);
         auto fig = bode_figure("ks sensitivity (phase: fundamental)", runs, nullptr, s.sweep.reference_frequency,
                                s.overlays, false);
         fig.panels[1].legend = plot::LegendPosition::none;  // the same series as above
-        write_figure(fig, out, "ks_sensitivity");
+        write_figure(fig, file("ks_sensitivity.png").parent_path(), "ks_sensitivity");
       }
-      write_text_atomically(out / "dynamics.txt", prov.text_header() + report);
-      progress.say("wrote " + args.out + "/bode.csv, bode.png, bode.svg, dynamics.txt" +
+      write_text_atomically(file("dynamics.txt"), prov.text_header() + report);
+      finish();
+      progress.say("wrote " + args.out + "/bode.csv, bode.png, bode.svg, dynamics.txt, provenance.json" +
                    (records.empty() ? "" : ", time_<f>Hz.csv") + (ks_runs.empty() ? "" : ", ks_sensitivity.*"));
     }
     return 0;
@@ -444,10 +454,11 @@ int dynamics_command(const DynamicsArgs& args) {
   }
   std::fputs(report.c_str(), stdout);
   if (!args.out.empty()) {
-    write_text_atomically(out / "time.csv", prov.csv_header() + rec.csv());
-    write_figure(time_figure(rec, input->describe()), out, "time");
-    write_text_atomically(out / "dynamics.txt", prov.text_header() + report);
-    progress.say("wrote " + args.out + "/time.csv, time.png, time.svg, dynamics.txt");
+    write_text_atomically(file("time.csv"), rec.csv());
+    write_figure(time_figure(rec, input->describe()), file("time.png").parent_path(), "time");
+    write_text_atomically(file("dynamics.txt"), prov.text_header() + report);
+    finish();
+    progress.say("wrote " + args.out + "/time.csv, time.png, time.svg, dynamics.txt, provenance.json");
   }
   return 0;
 }

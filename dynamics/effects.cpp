@@ -211,7 +211,8 @@ const std::vector<Effect>& effects() {
        "degrees, a lag growing in proportion to frequency, while the gain and the current are unaffected.",
        false,
        {"Td"},
-       [](const ParameterSet& p, ModelBuilder& b) { b.sensor_delay_s = v(p, "Td"); }},
+       [](const ParameterSet& p, ModelBuilder& b) { b.sensor_delay_s = v(p, "Td"); },
+       true},
   };
   return e;
 }
@@ -258,6 +259,11 @@ ParameterSet paper_parameters() {
   for (const auto& s : specs())
     if (find_effect(s.effect)->paper) p.set(s.name, s.default_value);
   return p;
+}
+
+bool is_measurement_parameter(std::string_view name) {
+  const ParameterSpec* s = find_parameter(name);
+  return s && find_effect(s->effect)->measurement;
 }
 
 const std::vector<std::string>& fe_parameter_names() {

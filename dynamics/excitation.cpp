@@ -48,6 +48,33 @@ std::string SineInput::describe() const {
   return "sine U = " + num(offset_) + " + " + num(amplitude_) + " sin(2 pi " + num(f_) + " Hz t) V";
 }
 
+FourierInput::FourierInput(double frequency_hz, double c0, std::vector<double> a, std::vector<double> b)
+    : f_(frequency_hz), omega_(2 * std::numbers::pi * frequency_hz), c0_(c0), a_(std::move(a)), b_(std::move(b)) {
+  if (!(frequency_hz > 0) || !std::isfinite(frequency_hz))
+    throw InputError("frequency", "must be > 0 Hz, got " + num(frequency_hz));
+  if (a_.size() != b_.size()) throw InputError("harmonics", "needs as many sine as cosine terms");
+  bool finite = std::isfinite(c0);
+  for (std::size_t k = 0; k < a_.size(); ++k) finite = finite && std::isfinite(a_[k]) && std::isfinite(b_[k]);
+  if (!finite) throw InputError("harmonics", "must be finite");
+}
+
+double FourierInput::voltage(double t) const {
+  double u = c0_;
+  for (std::size_t k = 0; k < a_.size(); ++k) {
+    const double w = static_cast<double>(k + 1) * omega_ * t;
+    u += a_[k] * std::cos(w) + b_[k] * std::sin(w);
+  }
+  return u;
+}
+
+std::string FourierInput::describe() const {
+  std::string s = "periodic U = " + num(c0_);
+  for (std::size_t k = 0; k < a_.size(); ++k)
+    s += " + " + num(a_[k]) + " cos(" + std::to_string(k + 1) + " w t) + " + num(b_[k]) + " sin(" +
+         std::to_string(k + 1) + " w t)";
+  return s + " V, w = 2 pi " + num(f_) + " Hz";
+}
+
 StepInput::StepInput(double before_v, double after_v, double t_step_s)
     : before_(before_v), after_(after_v), t_step_(t_step_s) {
   if (!std::isfinite(before_v) || !std::isfinite(after_v)) throw InputError("level", "must be finite");

@@ -42,6 +42,7 @@ IntegratorStats& IntegratorStats::operator+=(const IntegratorStats& o) {
   nonlinear_failures += o.nonlinear_failures;
   restarts += o.restarts;
   kinks += o.kinks;
+  sensitivity_rhs_evaluations += o.sensitivity_rhs_evaluations;
   return *this;
 }
 
@@ -49,7 +50,9 @@ std::string IntegratorStats::brief() const {
   char b[200];
   std::snprintf(b, sizeof b, "%ld steps, %ld rhs, %ld Jacobians, %ld error-test failures, %ld restarts", steps,
                 rhs_evaluations, jacobian_evaluations, error_test_failures, restarts);
-  return b;
+  std::string s = b;
+  if (sensitivity_rhs_evaluations > 0) s += ", " + std::to_string(sensitivity_rhs_evaluations) + " sensitivity rhs";
+  return s;
 }
 
 struct OdeIntegrator::Impl {
@@ -67,11 +70,18 @@ struct OdeIntegrator::Impl {
   bool stop_time_set = false;
   IntegratorStats done;  // counters of the CVODE runs before the last (re)initialisation
   std::string last_error;
+  // Sensitivities.
+  SensitivitySystem sens;
+  std::vector<DynamicModel::Workspace> ws_plus, ws_minus;
+  std::vector<double> yp, ym, fp, fm;
+  N_Vector* yS = nullptr;
+  int Ns = 0;
 
   Impl(const DynamicModel& m, const Excitation& in, const IntegratorOptions& o) : model(m), input(in), options(o) {
     ws = model.workspace();
   }
   ~Impl() {
+    if (yS) N_VDestroyVectorArray(yS, Ns);
     if (mem) CVodeFree(&mem);
     if (LS) SUNLinSolFree(LS);
     if (A) SUNMatDestroy(A);
@@ -83,6 +93,28 @@ struct OdeIntegrator::Impl {
   static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
     auto* self = static_cast<Impl*>(user);
     self->model.rhs(t, self->input.voltage(t), N_VGetArrayPointer(y), N_VGetArrayPointer(ydot), self->ws);
+    return 0;
+  }
+  // s_k' by directional differences (SensitivitySystem).
+  static int sensitivity_rhs(int Ns, sunrealtype t, N_Vector y, N_Vector, N_Vector* yS, N_Vector* ySdot, void* user,
+                             N_Vector, N_Vector) {
+    auto* self = static_cast<Impl*>(user);
+    const int n = self->model.size();
+    const double U = self->input.voltage(t);
+    const double* yv = N_VGetArrayPointer(y);
+    for (int k = 0; k < Ns; ++k) {
+      const auto& p = self->sens.parameters[static_cast<std::size_t>(k)];
+      const double* s = N_VGetArrayPointer(yS[k]);
+      double* out = N_VGetArrayPointer(ySdot[k]);
+      for (int i = 0; i < n; ++i) {
+        self->yp[i] = yv[i] + p.h_plus * s[i];
+        self->ym[i] = yv[i] - p.h_minus * s[i];
+      }
+      p.plus->rhs(t, U, self->yp.data(), self->fp.data(), self->ws_plus[static_cast<std::size_t>(k)]);
+      p.minus->rhs(t, U, self->ym.data(), self->fm.data(), self->ws_minus[static_cast<std::size_t>(k)]);
+      const double inv = 1.0 / (p.h_plus + p.h_minus);
+      for (int i = 0; i < n; ++i) out[i] = (self->fp[i] - self->fm[i]) * inv;
+    }
     return 0;
   }
   static int roots(sunrealtype t, N_Vector y, sunrealtype* g, void* user) {
@@ -116,18 +148,25 @@ struct OdeIntegrator::Impl {
     s.error_test_failures = v;
     CVodeGetNumNonlinSolvConvFails(mem, &v);
     s.nonlinear_failures = v;
+    if (Ns > 0) {
+      CVodeGetSensNumRhsEvals(mem, &v);
+      s.sensitivity_rhs_evaluations = v * Ns;
+    }
     return s;
   }
 
   void restart(double t) {
     done += current();
     ++done.restarts;
+    sunrealtype tr = 0;
+    if (Ns > 0) check(CVodeGetSens(mem, &tr, yS), "CVodeGetSens");  // the sensitivities where y was returned
     check(CVodeReInit(mem, t, y), "CVodeReInit");
+    if (Ns > 0) check(CVodeSensReInit(mem, CV_STAGGERED, yS), "CVodeSensReInit");
   }
 };
 
 OdeIntegrator::OdeIntegrator(const DynamicModel& model, const Excitation& input, const IntegratorOptions& options,
-                             double t0, const std::vector<double>& y0)
+                             double t0, const std::vector<double>& y0, const SensitivitySystem* sensitivities)
     : impl_(std::make_unique<Impl>(model, input, options)), t_(t0), y_(y0) {
   options.validate();
   const int n = model.size();
@@ -157,6 +196,29 @@ OdeIntegrator::OdeIntegrator(const DynamicModel& model, const Excitation& input,
   for (double b : input.breakpoints())
     if (b > t0) m.breakpoints.push_back(b);
   std::sort(m.breakpoints.begin(), m.breakpoints.end());
+  if (sensitivities && !sensitivities->parameters.empty()) {
+    m.sens = *sensitivities;
+    m.Ns = static_cast<int>(m.sens.parameters.size());
+    for (const auto& p : m.sens.parameters) {
+      if (!p.plus || !p.minus || p.plus->size() != n || p.minus->size() != n || !(p.h_plus > 0) || !(p.h_minus >= 0) ||
+          static_cast<int>(p.initial.size()) != n)
+        throw std::invalid_argument(
+            "OdeIntegrator: a sensitivity parameter's models, steps or initial values do not fit");
+      m.ws_plus.push_back(p.plus->workspace());
+      m.ws_minus.push_back(p.minus->workspace());
+    }
+    m.yp.resize(n), m.ym.resize(n), m.fp.resize(n), m.fm.resize(n);
+    m.yS = N_VCloneVectorArray(m.Ns, m.y);
+    for (int k = 0; k < m.Ns; ++k)
+      for (int i = 0; i < n; ++i) NV_Ith_S(m.yS[k], i) = m.sens.parameters[static_cast<std::size_t>(k)].initial[i];
+    m.check(CVodeSensInit(m.mem, m.Ns, CV_STAGGERED, &Impl::sensitivity_rhs, m.yS), "CVodeSensInit");
+    std::vector<N_Vector> abs(static_cast<std::size_t>(m.Ns), m.abstol);
+    m.check(CVodeSensSVtolerances(m.mem, options.rtol, abs.data()), "CVodeSensSVtolerances");
+    m.check(CVodeSetSensErrCon(m.mem, m.sens.error_control ? SUNTRUE : SUNFALSE), "CVodeSetSensErrCon");
+    s_.assign(static_cast<std::size_t>(m.Ns), std::vector<double>(static_cast<std::size_t>(n), 0.0));
+    for (int k = 0; k < m.Ns; ++k)
+      s_[static_cast<std::size_t>(k)] = m.sens.parameters[static_cast<std::size_t>(k)].initial;
+  }
 }
 
 OdeIntegrator::~OdeIntegrator() = default;
@@ -202,6 +264,14 @@ void OdeIntegrator::advance(double t_out) {
   t_ = t_out;
   const double* y = N_VGetArrayPointer(m.y);
   std::copy(y, y + y_.size(), y_.begin());
+  if (m.Ns > 0) {
+    sunrealtype tret = 0;
+    m.check(CVodeGetSens(m.mem, &tret, m.yS), "CVodeGetSens");
+    for (int k = 0; k < m.Ns; ++k) {
+      const double* s = N_VGetArrayPointer(m.yS[k]);
+      std::copy(s, s + y_.size(), s_[static_cast<std::size_t>(k)].begin());
+    }
+  }
 }
 
 IntegratorStats OdeIntegrator::stats() const {

@@ -27,16 +27,36 @@ struct IntegratorOptions {
 
 struct IntegratorStats {
   long steps = 0, rhs_evaluations = 0, jacobian_evaluations = 0, error_test_failures = 0, nonlinear_failures = 0,
-       restarts = 0, kinks = 0;
+       restarts = 0, kinks = 0, sensitivity_rhs_evaluations = 0;
   IntegratorStats& operator+=(const IntegratorStats& o);
   std::string brief() const;  // "1234 steps, 2345 rhs, 45 Jacobians, 3 restarts"
+};
+
+// Forward sensitivities s_k = dy/dp_k of parameters p_k along the solution (CVODES, staggered corrector). The
+// sensitivity equations s_k' = (df/dy) s_k + df/dp_k are evaluated as the directional difference of the
+// model's right-hand side along (s_k, e_k),
+//   s_k' = [f_k+(y + h_k+ s_k) - f_k-(y - h_k- s_k)] / (h_k+ + h_k-),
+// f_k+- the model with p_k + h_k+ and p_k - h_k-: central differences (error O(h^2) against the exact
+// derivative), or one-sided at a bound of p_k (h_k- = 0, f_k- the nominal model). The sensitivities are then
+// integrated with the states' own error control and step sequence. Scale p_k so that s_k has the units of y
+// (the tolerances are the states').
+struct SensitivitySystem {
+  struct Parameter {
+    const DynamicModel* plus = nullptr;   // same state layout as the nominal model; outlives the integrator
+    const DynamicModel* minus = nullptr;  // the nominal model for a one-sided difference
+    double h_plus = 0, h_minus = 0;       // > 0, >= 0
+    std::vector<double> initial;          // s_k(t0), model.size() values
+  };
+  std::vector<Parameter> parameters;
+  bool error_control = false;  // include the sensitivities in the local error test (more steps)
 };
 
 // One integration from (t0, y0). The model and the input must outlive the integrator.
 class OdeIntegrator {
  public:
+  // `sensitivities` (may be null; copied) adds forward sensitivities, read with sensitivities().
   OdeIntegrator(const DynamicModel& model, const Excitation& input, const IntegratorOptions& options, double t0,
-                const std::vector<double>& y0);
+                const std::vector<double>& y0, const SensitivitySystem* sensitivities = nullptr);
   ~OdeIntegrator();
   OdeIntegrator(const OdeIntegrator&) = delete;
   OdeIntegrator& operator=(const OdeIntegrator&) = delete;
@@ -47,6 +67,8 @@ class OdeIntegrator {
   void advance(double t_out);
   double t() const { return t_; }
   const std::vector<double>& state() const { return y_; }
+  // dy/dp_k at t(), one vector per parameter (empty without sensitivities).
+  const std::vector<std::vector<double>>& sensitivities() const { return s_; }
   IntegratorStats stats() const;
 
  private:
@@ -54,6 +76,7 @@ class OdeIntegrator {
   std::unique_ptr<Impl> impl_;
   double t_;
   std::vector<double> y_;
+  std::vector<std::vector<double>> s_;
 };
 
 }  // namespace diaphragm::dynamics

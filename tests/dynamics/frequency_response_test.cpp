@@ -7,10 +7,10 @@
 #include <cmath>
 #include <numbers>
 
+#include "common/error.hpp"
 #include "dynamics/amplifier_model.hpp"
 #include "dynamics/effects.hpp"
 #include "dynamics/linear_model.hpp"
-#include "common/error.hpp"
 
 using namespace diaphragm;
 using namespace diaphragm::dynamics;

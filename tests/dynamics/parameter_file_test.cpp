@@ -113,15 +113,15 @@ TEST(ParameterFile, WrongTypeAndMalformedJson) {
 // An added effect is present when its parameter is: a back-EMF term joins the model, and an out-of-range value
 // is named like any other.
 TEST(ParameterFile, AddedEffectsArePresentWhenTheirParametersAre) {
-  const ParameterSet p = read_parameter_file(write("ke.json", replaced(kGood, "\"ks\": 2000", "\"ks\": 2000, \"Ke\": 20")).string());
+  const ParameterSet p =
+      read_parameter_file(write("ke.json", replaced(kGood, "\"ks\": 2000", "\"ks\": 2000, \"Ke\": 20")).string());
   EXPECT_EQ(p.get("Ke"), 20);
   std::vector<std::string> ids;
   for (const Effect* e : active_effects(p)) ids.push_back(e->id);
   EXPECT_NE(std::find(ids.begin(), ids.end(), "back_emf"), ids.end());
   EXPECT_EQ(std::find(ids.begin(), ids.end(), "sensor_delay"), ids.end());
   EXPECT_EQ(to_json(p)["dynamic_model"]["Ke"], 20);
-  const std::string e =
-      error_of(write("td.json", replaced(kGood, "\"ks\": 2000", "\"ks\": 2000, \"Td\": -0.001")));
+  const std::string e = error_of(write("td.json", replaced(kGood, "\"ks\": 2000", "\"ks\": 2000, \"Td\": -0.001")));
   EXPECT_NE(e.find("td.json:6: key 'dynamic_model.Td': must be >= 0 (s), got -0.001"), std::string::npos) << e;
 }
 
@@ -171,8 +171,8 @@ TEST(Parameters, EveryParameterIsDeclared) {
     EXPECT_FALSE(e.explanation.empty()) << e.id;
     for (const auto& n : e.parameters) EXPECT_NE(find_parameter(n), nullptr) << e.id << ": " << n;
   }
-  for (const char* id : {"back_emf", "fluid_compliance", "fluid_inertia", "sensor_delay", "coulomb_friction",
-                         "initial_volume"})
+  for (const char* id :
+       {"back_emf", "fluid_compliance", "fluid_inertia", "sensor_delay", "coulomb_friction", "initial_volume"})
     EXPECT_NE(find_effect(id), nullptr) << id;
 }
 
