@@ -7,3 +7,4 @@ target_include_directories(diaphragm_dynamics PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(diaphragm_dynamics PUBLIC diaphragm_common Eigen3::Eigen
   PRIVATE SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
   SUNDIALS::sunlinsoldense_shared)
+add_subdirectory(diagnose)

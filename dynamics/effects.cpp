@@ -82,7 +82,7 @@ const std::vector<ParameterSpec>& specs() {
       spec("Cf", "mm/N", 0, from(0, 10), "liquid compliance, x1 - kp1 x2 - x0 = Cf F2V (trapped air, compressibility)",
            {}, "fluid_compliance"),
       spec("mf", "kg", 0, from(0, 100), "the liquid's moving mass, referred to shaft 1", {}, "fluid_inertia"),
-      spec("Fc", "N", 0, from(0, 1e3), "Coulomb friction on shaft 1 beyond Ff1 (smoothed with ks, Eq. 11)", {},
+      spec("Fc", "N", 0, from(0, 1e3), "Coulomb friction on shaft 1 beyond Ff1: its level becomes Ff1 + Fc (Eq. 11)", {},
            "coulomb_friction"),
       spec("x0", "mm", 0, from(-20, 20), "chamber pre-fill as RD stroke: x1 = kp1 x2 + x0 at zero pressure", {},
            "initial_volume"),
@@ -192,8 +192,11 @@ const std::vector<Effect>& effects() {
        false,
        {"Fc"},
        [](const ParameterSet& p, ModelBuilder& b) {
-         if (!b.friction) return;
-         b.terms.push_back(std::make_unique<StaticFriction>("Fc", kRd, v(p, "Fc"), v(p, "ks") * kNsPerM));
+         // The same law at a higher level: shaft 1's friction term becomes Ff1 + Fc (a second term of its own
+         // would double the sticking slope and add a kink the rig does not have).
+         for (auto& t : b.terms)
+           if (t->name() == "Ff1")
+             t = std::make_unique<StaticFriction>("Ff1", kRd, v(p, "Ff1") + v(p, "Fc"), v(p, "ks") * kNsPerM);
        }},
       {"initial_volume",
        "chamber pre-fill offset: x1 = kp1 x2 + x0 at zero pressure (not in the paper)",

@@ -12,8 +12,8 @@ namespace diaphragm::dynamics {
 
 namespace {
 
-// Difference step in z: theta moves by 1e-6 of its scale, so the central difference's truncation error
-// (~h^2 times the third derivative) and its rounding error (~eps / h) both stay near 1e-10 of the result.
+// Difference step in z: theta moves by 1e-6 of its scale. Central differences then err by ~h^2 (truncation) and
+// ~eps / h (rounding), 1e-10 of the result; one-sided ones by ~h, 1e-6.
 constexpr double kStep = 1e-6;
 
 double channel_value(const DynamicModel& m, Channel c, double t, double U, const double* y) {
@@ -91,7 +91,9 @@ Observation observe(const ParameterSet& p, const AmplifierOptions& options, cons
       up.set(q.name, theta + h);
       q.plus = std::make_unique<DynamicModel>(build_amplifier_model(up, options));
       q.h_plus = kStep;
-      if (spec->range.contains(theta - h)) {
+      // Central differences when the derivatives are to be accurate (error control), else one-sided: one
+      // right-hand side per parameter instead of two, errors ~h (1e-6 relative), plenty for Gauss-Newton.
+      if (r.error_control && spec->range.contains(theta - h)) {
         down.set(q.name, theta - h);
         q.minus = std::make_unique<DynamicModel>(build_amplifier_model(down, options));
         q.h_minus = kStep;

@@ -96,8 +96,8 @@ struct OdeIntegrator::Impl {
     return 0;
   }
   // s_k' by directional differences (SensitivitySystem).
-  static int sensitivity_rhs(int Ns, sunrealtype t, N_Vector y, N_Vector, N_Vector* yS, N_Vector* ySdot, void* user,
-                             N_Vector, N_Vector) {
+  static int sensitivity_rhs(int Ns, sunrealtype t, N_Vector y, N_Vector ydot, N_Vector* yS, N_Vector* ySdot,
+                             void* user, N_Vector, N_Vector) {
     auto* self = static_cast<Impl*>(user);
     const int n = self->model.size();
     const double U = self->input.voltage(t);
@@ -111,9 +111,14 @@ struct OdeIntegrator::Impl {
         self->ym[i] = yv[i] - p.h_minus * s[i];
       }
       p.plus->rhs(t, U, self->yp.data(), self->fp.data(), self->ws_plus[static_cast<std::size_t>(k)]);
-      p.minus->rhs(t, U, self->ym.data(), self->fm.data(), self->ws_minus[static_cast<std::size_t>(k)]);
+      // One-sided from the nominal model: CVODES hands over f(t, y) itself.
+      const double* fm = self->fm.data();
+      if (p.minus == &self->model && p.h_minus == 0)
+        fm = N_VGetArrayPointer(ydot);
+      else
+        p.minus->rhs(t, U, self->ym.data(), self->fm.data(), self->ws_minus[static_cast<std::size_t>(k)]);
       const double inv = 1.0 / (p.h_plus + p.h_minus);
-      for (int i = 0; i < n; ++i) out[i] = (self->fp[i] - self->fm[i]) * inv;
+      for (int i = 0; i < n; ++i) out[i] = (self->fp[i] - fm[i]) * inv;
     }
     return 0;
   }

@@ -17,8 +17,12 @@ foreach(dir materials mesh fem verification calib app)
 endforeach()
 # The lumped dynamic model's tests link the model alone: they build and run without CGAL, SuiteSparse or the FE.
 diaphragm_add_test_dir(dynamics diaphragm_dynamics diaphragm_common)
+# The discrepancy workflow: its library and the dataset generator (generator.cpp), nothing of the FE either.
+diaphragm_add_test_dir(diagnose diaphragm_diagnose diaphragm_dynamics diaphragm_common)
+add_executable(diagnose_make_dataset diagnose/tools/make_dataset.cpp diagnose/generator.cpp)
+target_link_libraries(diagnose_make_dataset PRIVATE diaphragm_dynamics diaphragm_common)
 # Tests that run the program need it built.
-foreach(t test_app test_calib test_verification test_dynamics)
+foreach(t test_app test_calib test_verification test_dynamics test_diagnose)
   if(TARGET ${t})
     add_dependencies(${t} diaphragm)
   endif()
@@ -30,7 +34,7 @@ endforeach()
 #    program itself, which links the FE, finds them (so the check is not blind).
 include(LinkClosure)
 set(DYNAMICS_FORBIDDEN "diaphragm_fem;diaphragm_mesh;diaphragm_materials;diaphragm_calib;CGAL;SuiteSparse;umfpack;cholmod;gmp;mpfr")
-foreach(t diaphragm_dynamics test_dynamics)
+foreach(t diaphragm_dynamics test_dynamics diaphragm_diagnose test_diagnose)
   diaphragm_link_closure(${t} closure)
   foreach(lib IN LISTS closure)
     foreach(bad IN LISTS DYNAMICS_FORBIDDEN)

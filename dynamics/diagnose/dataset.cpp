@@ -67,7 +67,7 @@ std::string node_text(const toml::node& n) {
   if (auto d = n.value<double>()) return num(*d, 12);
   if (auto b = n.value_exact<bool>()) return *b ? "true" : "false";
   std::ostringstream o;
-  o << n;
+  n.visit([&](const auto& v) { o << v; });  // arrays and tables as TOML
   return o.str();
 }
 

@@ -1,0 +1,221 @@
+#include "dynamics/diagnose/experiment.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "common/error.hpp"
+#include "common/format.hpp"
+
+namespace diaphragm::diagnose {
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+dynamics::Channel channel_of(const std::string& name) {
+  if (name == "I_A") return dynamics::Channel::current;
+  if (name == "x1_mm") return dynamics::Channel::x1;
+  if (name == "F1_N") return dynamics::Channel::F1;
+  if (name == "F2_N") return dynamics::Channel::F2;
+  return dynamics::Channel::x2;
+}
+
+double rms_about_mean(const std::vector<double>& y, std::size_t a, std::size_t b) {
+  double m = 0;
+  for (std::size_t i = a; i < b; ++i) m += y[i];
+  m /= static_cast<double>(b - a);
+  double s = 0;
+  for (std::size_t i = a; i < b; ++i) s += (y[i] - m) * (y[i] - m);
+  return std::sqrt(s / static_cast<double>(b - a));
+}
+
+}  // namespace
+
+std::vector<double> fourier_fit(const std::vector<double>& t, const std::vector<double>& y, double f, int H,
+                                std::size_t first, std::size_t last) {
+  const int n = 2 * H + 1;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
+  Eigen::VectorXd r = Eigen::VectorXd::Zero(n), phi(n);
+  const double w = 2 * kPi * f;
+  for (std::size_t i = first; i < last; ++i) {
+    phi(0) = 1;
+    // cos(h w t), sin(h w t) by the angle-addition recurrence from h = 1.
+    const double c1 = std::cos(w * t[i]), s1 = std::sin(w * t[i]);
+    double c = c1, s = s1;
+    for (int h = 1; h <= H; ++h) {
+      phi(2 * h - 1) = c;
+      phi(2 * h) = s;
+      const double cn = c * c1 - s * s1;
+      s = s * c1 + c * s1;
+      c = cn;
+    }
+    A.selfadjointView<Eigen::Lower>().rankUpdate(phi);
+    r += phi * y[i];
+  }
+  A = A.selfadjointView<Eigen::Lower>();
+  const Eigen::VectorXd x = A.ldlt().solve(r);
+  return std::vector<double>(x.data(), x.data() + n);
+}
+
+double fourier_value(const std::vector<double>& coef, double f, double t) {
+  double v = coef[0];
+  const int H = static_cast<int>(coef.size() - 1) / 2;
+  const double w = 2 * kPi * f;
+  for (int h = 1; h <= H; ++h) v += coef[2 * h - 1] * std::cos(h * w * t) + coef[2 * h] * std::sin(h * w * t);
+  return v;
+}
+
+std::vector<double> PreparedExperiment::coefficients(const std::vector<double>& samples) const {
+  if (!periodic) return samples;
+  const int M = points_per_period, K = periods, H = harmonics;
+  std::vector<double> s(static_cast<std::size_t>(M), 0.0), c(static_cast<std::size_t>(2 * H + 1), 0.0);
+  for (int k = 0; k < K; ++k)
+    for (int j = 0; j < M; ++j) s[j] += samples[static_cast<std::size_t>(k * M + j)] / K;
+  for (int j = 0; j < M; ++j) c[0] += s[j] / M;
+  for (int h = 1; h <= H; ++h)
+    for (int j = 0; j < M; ++j) {
+      const double a = 2 * kPi * h * j / M;
+      c[2 * h - 1] += 2.0 / M * s[j] * std::cos(a);
+      c[2 * h] += 2.0 / M * s[j] * std::sin(a);
+    }
+  return c;
+}
+
+double PreparedExperiment::value(const std::vector<double>& coef, double t) const {
+  if (periodic) return fourier_value(coef, f, t);
+  if (t <= model_times.front()) return coef.front();
+  if (t >= model_times.back()) return coef.back();
+  const auto it = std::upper_bound(model_times.begin(), model_times.end(), t);
+  const std::size_t i = static_cast<std::size_t>(it - model_times.begin());
+  const double w = (t - model_times[i - 1]) / (model_times[i] - model_times[i - 1]);
+  return coef[i - 1] + w * (coef[i] - coef[i - 1]);
+}
+
+const MeasuredSignal* PreparedExperiment::signal(const std::string& name) const {
+  for (const auto& s : signals)
+    if (s.name == name) return &s;
+  return nullptr;
+}
+
+PreparedExperiment prepare(const Experiment& e, const PrepareOptions& o) {
+  PreparedExperiment p;
+  p.data = &e;
+  p.periodic = e.periodic();
+  const std::vector<double>& t = e.t;
+  const std::size_t n = t.size();
+  // Samples before the drive starts (t < 0) are not compared.
+  const std::size_t start = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), 0.0) - t.begin());
+  auto signal_base = [&](const std::string& name, const std::vector<double>& y) {
+    MeasuredSignal m;
+    m.name = name;
+    m.channel = channel_of(name);
+    m.fitted = std::find(o.fit_signals.begin(), o.fit_signals.end(), name) != o.fit_signals.end();
+    m.samples = static_cast<long>(p.last - p.first);
+    m.rms = rms_about_mean(y, p.first, p.last);
+    return m;
+  };
+
+  if (p.periodic) {
+    p.f = e.frequency_hz;
+    p.T = 1 / p.f;
+    const int P = static_cast<int>(std::floor(t.back() / p.T + 1e-6));
+    if (P < 2)
+      throw ConfigError(e.file + ": " + num(t.back(), 6) + " s of data at " + num(p.f) +
+                        " Hz: at least two whole periods are needed (one to settle, one to compare)");
+    int S = std::max(1, static_cast<int>(std::ceil(o.settle_s * p.f - 1e-9)));
+    S = std::min(S, P - 1);
+    p.periods = std::min(P - S, o.max_periods);
+    p.window_start = (P - p.periods) * p.T;
+    p.window_end = P * p.T;
+    p.first = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), p.window_start - 1e-9 * p.T) - t.begin());
+    p.last = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), p.window_end - 1e-9 * p.T) - t.begin());
+    const double per_period = static_cast<double>(p.last - p.first) / p.periods;
+    p.harmonics = std::min(o.max_harmonics, static_cast<int>((per_period - 1) / 4));
+    if (p.harmonics < 1)
+      throw ConfigError(e.file + ": " + num(per_period, 3) + " samples per period at " + num(p.f) +
+                        " Hz: at least 5 are needed");
+    p.points_per_period = 4 * (p.harmonics + 1);
+    for (int k = 0; k < p.periods; ++k)
+      for (int j = 0; j < p.points_per_period; ++j)
+        p.model_times.push_back(p.window_start + (k + static_cast<double>(j) / p.points_per_period) * p.T);
+    for (const auto& name : signal_names()) {
+      auto it = e.signals.find(name);
+      if (it == e.signals.end()) continue;
+      MeasuredSignal m = signal_base(name, it->second);
+      m.coef = fourier_fit(t, it->second, p.f, p.harmonics, p.first, p.last);
+      double ss = 0;
+      for (std::size_t i = p.first; i < p.last; ++i) {
+        const double r = it->second[i] - fourier_value(m.coef, p.f, t[i]);
+        ss += r * r;
+      }
+      m.sigma = std::sqrt(ss / std::max<double>(1.0, static_cast<double>(m.samples - (2 * p.harmonics + 1))));
+      m.sigma_used = std::max(m.sigma, o.noise_floor_rel * m.rms);
+      if (!(m.sigma_used > 0)) m.sigma_used = 1e-12;
+      const double w0 = std::sqrt(static_cast<double>(m.samples)) / m.sigma_used;
+      m.weight.assign(m.coef.size(), w0 / std::sqrt(2.0));
+      m.weight[0] = w0;
+      p.signals.push_back(std::move(m));
+    }
+    // The drive: 5 harmonics over the whole record from t = 0.
+    const int HU = std::min(5, p.harmonics);
+    const std::vector<double> u = fourier_fit(t, e.U, p.f, HU, start, n);
+    double ss = 0;
+    for (std::size_t i = start; i < n; ++i) ss += std::pow(e.U[i] - fourier_value(u, p.f, t[i]), 2);
+    const double resid = std::sqrt(ss / static_cast<double>(n - start)), urms = rms_about_mean(e.U, start, n);
+    if (resid <= 0.05 * urms) {
+      std::vector<double> a, b;
+      for (int h = 1; h <= HU; ++h) a.push_back(u[2 * h - 1]), b.push_back(u[2 * h]);
+      p.drive = std::make_shared<dynamics::FourierInput>(p.f, u[0], a, b);
+      p.drive_note = "drive fitted by " + std::to_string(HU) + " harmonics of " + num(p.f) + " Hz (residual " +
+                     format("%.2f", 100 * resid / std::max(urms, 1e-300)) + " % of its RMS)";
+    } else {
+      p.drive = std::make_shared<dynamics::SeriesInput>(std::vector<double>(t.begin() + start, t.end()),
+                                                        std::vector<double>(e.U.begin() + start, e.U.end()), e.file);
+      p.drive_note = "drive used as measured: it is not periodic at " + num(p.f) + " Hz (residual " +
+                     format("%.1f", 100 * resid / std::max(urms, 1e-300)) + " % of its RMS)";
+    }
+    return p;
+  }
+
+  // A transient: the whole record, in bins.
+  p.first = start;
+  p.last = n;
+  if (p.last - p.first < 8) throw ConfigError(e.file + ": fewer than 8 samples from t = 0 on");
+  p.window_start = t[p.first];
+  p.window_end = t[p.last - 1];
+  const std::size_t N = p.last - p.first, B = std::min<std::size_t>(N, 400);
+  std::vector<std::size_t> edges;
+  for (std::size_t b = 0; b <= B; ++b) edges.push_back(p.first + b * N / B);
+  for (std::size_t b = 0; b < B; ++b) {
+    double tm = 0;
+    for (std::size_t i = edges[b]; i < edges[b + 1]; ++i) tm += t[i];
+    p.model_times.push_back(tm / static_cast<double>(edges[b + 1] - edges[b]));
+  }
+  for (const auto& name : signal_names()) {
+    auto it = e.signals.find(name);
+    if (it == e.signals.end()) continue;
+    const std::vector<double>& y = it->second;
+    MeasuredSignal m = signal_base(name, y);
+    double d2 = 0;
+    for (std::size_t i = p.first + 1; i + 1 < p.last; ++i) d2 += std::pow(y[i + 1] - 2 * y[i] + y[i - 1], 2);
+    m.sigma = std::sqrt(d2 / (6.0 * static_cast<double>(N - 2)));
+    m.sigma_used = std::max(m.sigma, o.noise_floor_rel * m.rms);
+    if (!(m.sigma_used > 0)) m.sigma_used = 1e-12;
+    for (std::size_t b = 0; b < B; ++b) {
+      double s = 0;
+      for (std::size_t i = edges[b]; i < edges[b + 1]; ++i) s += y[i];
+      const double cnt = static_cast<double>(edges[b + 1] - edges[b]);
+      m.coef.push_back(s / cnt);
+      m.weight.push_back(std::sqrt(cnt) / m.sigma_used);
+    }
+    p.signals.push_back(std::move(m));
+  }
+  p.drive = std::make_shared<dynamics::SeriesInput>(std::vector<double>(t.begin() + start, t.end()),
+                                                    std::vector<double>(e.U.begin() + start, e.U.end()), e.file);
+  p.drive_note = "drive used as measured (no frequency: compared as a transient)";
+  return p;
+}
+
+}  // namespace diaphragm::diagnose
