@@ -18,5 +18,6 @@ Command add_materials_command(CLI::App& app);
 Command add_dynamics_command(CLI::App& app);
 Command add_mesh_command(CLI::App& app);
 Command add_characterise_command(CLI::App& app);
+Command add_diagnose_command(CLI::App& app);
 
 }  // namespace diaphragm::app

@@ -55,6 +55,7 @@ int run(int argc, char** argv) {
       add_dynamics_command(app),
       add_mesh_command(app),
       add_characterise_command(app),
+      add_diagnose_command(app),
   };
 
   try {

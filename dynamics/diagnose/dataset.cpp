@@ -207,8 +207,22 @@ Dataset read_dataset(const std::string& dir) {
     d.name = root.filename().string();
     d.notes.push_back("dataset.toml has no name; using the folder's");
   }
+  if (const toml::node* n = t.get("uncertainty")) {
+    const toml::table* u = n->as_table();
+    if (!u) throw ConfigError(where(n) + ": key 'uncertainty': must be a table of NAME = \"5%\" or \"x3\"");
+    for (auto&& [k, v] : *u) {
+      std::string text;
+      if (auto s = v.value_exact<std::string>())
+        text = *s;
+      else if (auto d = v.value<double>())
+        text = num(*d * 100, 12) + "%";  // a bare number is a fraction
+      else
+        throw ConfigError(where(&v) + ": key 'uncertainty." + std::string(k.str()) + "': must be \"5%\" or \"x3\"");
+      d.uncertainty.push_back({std::string(k.str()), text, where(&v)});
+    }
+  }
   for (auto&& [k, v] : t)
-    if (k.str() != "name" && k.str() != "experiment")
+    if (k.str() != "name" && k.str() != "experiment" && k.str() != "uncertainty")
       d.notes.push_back("dataset.toml: key '" + std::string(k.str()) + "' kept as " + node_text(v));
   const toml::array* exps = t.get_as<toml::array>("experiment");
   if (!exps || exps->empty())

@@ -8,6 +8,8 @@
 //     frequency_hz the drive's frequency, for sine experiments (optional; without it the record is compared
 //                  as a whole, as a transient)
 //     other keys are kept as text for the report.
+//   and optionally [uncertainty]: NAME = "5%" (relative) or "x3" (within a factor 3), overriding the declared
+//   uncertainty of a nominal parameter (dynamics/effects.cpp) for this rig.
 //   CSV: a header row of column names with units, then numbers, comma separated. t_s, U_V and x2_mm are
 //   required; I_A, x1_mm, F1_N, F2_N optional; other columns are ignored with a note. A few other units of the
 //   same quantities are converted: t_ms, U_mV, I_mA, x1_um/x2_um, x1_m/x2_m. Time starts where the drive
@@ -39,6 +41,10 @@ struct Experiment {
 struct Dataset {
   std::string name, dir;
   std::vector<Experiment> experiments;  // in file order
+  struct Override {
+    std::string name, text, where;  // "Kf", "5%", "DIR/dataset.toml:12"
+  };
+  std::vector<Override> uncertainty;  // the [uncertainty] table
   std::vector<std::string> notes;
 };
 

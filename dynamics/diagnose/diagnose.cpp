@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <numbers>
 #include <set>
 #include <stdexcept>
@@ -78,6 +79,28 @@ double wrap180(double d) {
 }  // namespace
 
 const std::vector<CandidateSearch>& candidate_searches() { return searches(); }
+
+bool parse_uncertainty(const std::string& text, dynamics::Uncertainty& u) {
+  std::string t;
+  for (char c : text)
+    if (c != ' ') t += c;
+  char* end = nullptr;
+  if (!t.empty() && (t[0] == 'x' || t.rfind("factor", 0) == 0)) {
+    const std::string v = t.substr(t[0] == 'x' ? 1 : 6);
+    const double f = std::strtod(v.c_str(), &end);
+    if (v.empty() || end != v.c_str() + v.size() || !(f > 1) || !std::isfinite(f)) return false;
+    u = {dynamics::Uncertainty::Kind::factor, f, "given"};
+    return true;
+  }
+  const bool percent = !t.empty() && t.back() == '%';
+  const std::string v = percent ? t.substr(0, t.size() - 1) : t;
+  double r = std::strtod(v.c_str(), &end);
+  if (v.empty() || end != v.c_str() + v.size() || !std::isfinite(r)) return false;
+  if (percent) r /= 100;
+  if (!(r > 0 && r < 1)) return false;
+  u = {dynamics::Uncertainty::Kind::relative, r, "given"};
+  return true;
+}
 
 const CandidateSearch* find_search(const std::string& parameter) {
   for (const auto& s : searches())

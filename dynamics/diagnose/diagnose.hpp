@@ -33,9 +33,9 @@ namespace diaphragm::diagnose {
 // How a candidate effect's parameter is searched (physics in dynamics/effects.cpp, search here).
 struct CandidateSearch {
   std::string effect, parameter;
-  double typical = 1;         // file units: the scale of z
-  double lo = 0, hi = 1;      // file units
-  bool log = false;           // search log(theta) (a quantity known only to its order of magnitude)
+  double typical = 1;          // file units: the scale of z
+  double lo = 0, hi = 1;       // file units
+  bool log = false;            // search log(theta) (a quantity known only to its order of magnitude)
   std::vector<double> starts;  // file units
 };
 const std::vector<CandidateSearch>& candidate_searches();
@@ -64,8 +64,8 @@ struct DiagnoseOptions {
 struct SignalGap {
   std::string name;
   bool fitted = true;
-  double gap = 0;          // percent: RMS(measured - model) / RMS(measured about its mean)
-  double noise_floor = 0;  // percent
+  double gap = 0;                                      // percent: RMS(measured - model) / RMS(measured about its mean)
+  double noise_floor = 0;                              // percent
   double magnitude_error_db = 0, phase_error_deg = 0;  // fundamental, model against measurement (periodic only)
 };
 struct ExperimentGap {
@@ -99,27 +99,27 @@ struct ModelFit {
 
 struct Candidate {
   std::string id;
-  ModelFit model;                // the full calibration, or the screening fit when screened out
+  ModelFit model;  // the full calibration, or the screening fit when screened out
   bool screened_out = false;
   double screen_improvement = 0;  // chi-square decrease of the screening fit
-  double delta_bic = 0;          // BIC of the reference (recalibration or the last accepted model) minus this one
-  double explained = 0;          // fraction of the reference's excess chi-square this removes
-  bool identifiable = false;     // every effect parameter's interval excludes 0
+  double delta_bic = 0;           // BIC of the reference (recalibration or the last accepted model) minus this one
+  double explained = 0;           // fraction of the reference's excess chi-square this removes
+  bool identifiable = false;      // every effect parameter's interval excludes 0
   bool wins = false;
-  std::string reason;            // the verdict in words
+  std::string reason;              // the verdict in words
   std::vector<std::string> notes;  // e.g. strong correlations with nominal parameters
 };
 
 struct Round {
-  std::string reference;  // label of the model the candidates are compared with
-  std::vector<Candidate> candidates;  // ranked by BIC
-  std::string winner;     // "" when none won
+  std::string reference;                       // label of the model the candidates are compared with
+  std::vector<Candidate> candidates;           // ranked by BIC
+  std::string winner;                          // "" when none won
   std::vector<std::string> indistinguishable;  // other winners within the margin of the winner
 };
 
 struct Identifiability {
   std::string name;
-  double information = 0;   // data's Fisher information on z (the uncertainty range is z in [-1, 1])
+  double information = 0;      // data's Fisher information on z (the uncertainty range is z in [-1, 1])
   double posterior_ratio = 0;  // posterior sigma / prior sigma (1: the data say nothing)
   bool recalibrated = false;
 };
@@ -149,6 +149,9 @@ struct Diagnosis {
 // Throws ConfigError for bad data (prepare), InputError for a bad option; a model that cannot be simulated at
 // the given parameters is a std::runtime_error naming the experiment.
 Diagnosis diagnose(const Dataset& data, const dynamics::ParameterSet& given, const DiagnoseOptions& options = {});
+
+// "5%" or "0.05" (relative), "x3" or "factor 3" (a factor); false when the text is neither.
+bool parse_uncertainty(const std::string& text, dynamics::Uncertainty& u);
 
 // Gap of the model whose coefficients are `model` ([experiment][signal]).
 GapReport gap_report(const std::vector<PreparedExperiment>& experiments,

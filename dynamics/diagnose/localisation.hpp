@@ -21,8 +21,8 @@ std::vector<std::string> localise(const std::vector<PreparedExperiment>& experim
 // The x2 residual of one periodic experiment split by its shape (fractions of its mean square).
 struct ResidualShape {
   double offset = 0, gain = 0, lag = 0, rest = 0;
-  double lag_s = 0;            // the time by which the measurement lags the model (s), from the lag part
-  double reversal_ratio = 0;   // mean square of the rest near velocity reversals / overall (1: no preference)
+  double lag_s = 0;           // the time by which the measurement lags the model (s), from the lag part
+  double reversal_ratio = 0;  // mean square of the rest near velocity reversals / overall (1: no preference)
 };
 ResidualShape residual_shape(const PreparedExperiment& e, const std::vector<double>& measured,
                              const std::vector<double>& model);
