@@ -476,7 +476,8 @@ void Workflow::run() {
       say("  candidate " + label_of(effects) + " ...");
       const auto tc = Clock::now();
       ModelFit m = screen(id, reference);
-      const double improvement = reference.chi2 - m.chi2;
+      // The effect switched off is the reference itself: a fit that ends above it gained nothing.
+      const double improvement = std::max(0.0, reference.chi2 - m.chi2);
       const double excess = reference.chi2 + reference.prior - static_cast<double>(residuals_);
       const bool promising = improvement >= std::max(2.0, o_.screen_fraction * excess);
       if (promising) m = fit_model(effects, &reference);
