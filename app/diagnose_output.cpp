@@ -289,7 +289,7 @@ std::string effect_params_text(const diagnose::Candidate& c) {
     for (const auto& e : c.model.estimates)
       if (e.name == name)
         s += (s.empty() ? "" : "; ") + name + " = " + format("%.4g", e.value) + " " + e.unit + " [" +
-             format("%.3g", e.lo) + ", " + format("%.3g", e.hi) + "]";
+             format("%.4g", e.lo) + ", " + format("%.4g", e.hi) + "]";
   return s;
 }
 

@@ -82,8 +82,8 @@ const std::vector<ParameterSpec>& specs() {
       spec("Cf", "mm/N", 0, from(0, 10), "liquid compliance, x1 - kp1 x2 - x0 = Cf F2V (trapped air, compressibility)",
            {}, "fluid_compliance"),
       spec("mf", "kg", 0, from(0, 100), "the liquid's moving mass, referred to shaft 1", {}, "fluid_inertia"),
-      spec("Fc", "N", 0, from(0, 1e3), "Coulomb friction on shaft 1 beyond Ff1: its level becomes Ff1 + Fc (Eq. 11)", {},
-           "coulomb_friction"),
+      spec("Fc", "N", 0, from(0, 1e3), "Coulomb friction on shaft 1 beyond Ff1: its level becomes Ff1 + Fc (Eq. 11)",
+           {}, "coulomb_friction"),
       spec("x0", "mm", 0, from(-20, 20), "chamber pre-fill as RD stroke: x1 = kp1 x2 + x0 at zero pressure", {},
            "initial_volume"),
       spec("Td", "s", 0, from(0, 1), "delay of the displacement sensors: x1, x2 observed at t - Td", {},
@@ -186,7 +186,7 @@ const std::vector<Effect>& effects() {
       {"coulomb_friction",
        "extra Coulomb friction Fc on shaft 1 (friction missing or misjudged)",
        "Friction larger than the identified Ff1' (a tighter seal, a diaphragm rubbing, friction measured without "
-       "diaphragms): a force Fc against the motion whenever the shaft slides (smoothed as Eq. 11 with ks). It "
+       "diaphragms): shaft 1's friction level Ff1 + Fc instead of Ff1 (Eq. 11, the same smoothing ks). It "
        "shows at velocity reversals, where the shaft sticks, and matters most at low frequency and small "
        "amplitude: a flattened displacement near the turning points and a lag that shrinks with frequency.",
        false,

@@ -27,7 +27,7 @@ constexpr double kZ95 = 1.959964;  // two-sided 95 % of the normal distribution
 const std::vector<CandidateSearch>& searches() {
   static const std::vector<CandidateSearch> s = {
       {"back_emf", "Ke", 10, 0, 75, false, {1}},
-      {"fluid_compliance", "Cf", 0.01, 2e-3, 0.5, true, {0.01, 0.05}},
+      {"fluid_compliance", "Cf", 0.01, 2e-3, 0.5, true, {0.02}},
       {"fluid_inertia", "mf", 0.05, 0, 2, false, {0.005}},
       {"coulomb_friction", "Fc", 1, 0, 20, false, {0.1, 2}},
       {"initial_volume", "x0", 0.1, -3, 3, false, {0}},
@@ -372,8 +372,8 @@ Candidate Workflow::judge(const std::string& id, ModelFit m, const ModelFit& ref
     for (const auto& e : m.estimates)
       if (e.name == name) {
         c.identifiable = c.identifiable && (e.lo > 0 || e.hi < 0);
-        params += (params.empty() ? "" : ", ") + name + " = " + format("%.4g", e.value) + " [" + format("%.3g", e.lo) +
-                  ", " + format("%.3g", e.hi) + "] " + e.unit;
+        params += (params.empty() ? "" : ", ") + name + " = " + format("%.4g", e.value) + " [" + format("%.4g", e.lo) +
+                  ", " + format("%.4g", e.hi) + "] " + e.unit;
       }
   // Strong correlations of the effect's parameter with nominal ones: the priors decide between them.
   const auto& cov = m.fit.covariance;

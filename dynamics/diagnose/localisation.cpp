@@ -55,7 +55,7 @@ std::string trend(const std::vector<double>& f, const std::vector<double>& err, 
 }  // namespace
 
 ResidualShape residual_shape(const PreparedExperiment& e, const std::vector<double>& measured,
-                             const std::vector<double>& model) {
+                             const std::vector<double>& model, const std::vector<double>* motion) {
   ResidualShape s;
   const int G = 256;
   const int H = e.harmonics;
@@ -84,14 +84,24 @@ ResidualShape residual_shape(const PreparedExperiment& e, const std::vector<doub
   s.lag = b * b * vv / rr;
   s.rest = std::max(0.0, 1 - s.offset - s.gain - s.lag);
   s.lag_s = -b;  // measured ~ model(t + b): the measurement lags by -b
+  // Reversals: where the shaft's velocity (x2's derivative) is small.
+  std::vector<double> vel = v;
+  if (motion)
+    for (int g = 0; g < G; ++g) {
+      const double t = e.window_start + e.T * g / G;
+      double d = 0;
+      for (int h = 1; h <= H; ++h)
+        d += h * w * (-(*motion)[2 * h - 1] * std::sin(h * w * t) + (*motion)[2 * h] * std::cos(h * w * t));
+      vel[g] = d;
+    }
   double vmax = 0;
-  for (double q : v) vmax = std::max(vmax, std::abs(q));
+  for (double q : vel) vmax = std::max(vmax, std::abs(q));
   double near = 0, all = 0;
   int n_near = 0;
   for (int g = 0; g < G; ++g) {
     const double q = r[g] - c0 - a * x[g] - b * v[g];
     all += q * q;
-    if (std::abs(v[g]) < 0.2 * vmax) near += q * q, ++n_near;
+    if (std::abs(vel[g]) < 0.2 * vmax) near += q * q, ++n_near;
   }
   if (all > 0 && n_near > 0) s.reversal_ratio = (near / n_near) / (all / G);
   return s;
@@ -156,31 +166,37 @@ std::vector<std::string> localise(const std::vector<PreparedExperiment>& ex, con
         out.push_back("In " + pretty(n) + " the phase error of the fundamental " + trend(f, ph, "deg") + ".");
     }
   }
-  // Which part of the cycle (x2).
-  double off = 0, gain = 0, lag = 0, rest = 0, wsum = 0, rev = 0, mean_off = 0;
-  std::vector<double> lags;
-  for (std::size_t i : order) {
-    const MeasuredSignal* s = ex[i].signal("x2_mm");
-    if (!s) continue;
-    const std::size_t c = static_cast<std::size_t>(s - ex[i].signals.data());
-    const ResidualShape r = residual_shape(ex[i], s->coef, model[i][c]);
-    const double w = std::pow(gap.experiments[i].signal("x2_mm")->gap, 2);
-    off += w * r.offset, gain += w * r.gain, lag += w * r.lag, rest += w * r.rest, rev += w * r.rest * r.reversal_ratio;
-    mean_off += s->coef[0] - model[i][c][0];
-    wsum += w;
-    lags.push_back(r.lag_s);
-  }
-  if (wsum > 0 && !order.empty()) {
+  // Which part of the cycle: the displacement's residual and, when it disagrees, the current's.
+  for (const std::string name : {"x2_mm", "I_A"}) {
+    if (std::find(disagree.begin(), disagree.end(), name) == disagree.end()) continue;
+    const std::string what = name == "x2_mm" ? "x2" : "the current";
+    const std::string unit = name == "x2_mm" ? "mm" : "A";
+    double off = 0, gain = 0, lag = 0, rest = 0, wsum = 0, rev = 0, mean_off = 0;
+    std::vector<double> lags;
+    for (std::size_t i : order) {
+      const MeasuredSignal* s = ex[i].signal(name);
+      const MeasuredSignal* x2 = ex[i].signal("x2_mm");
+      if (!s || !x2) continue;
+      const std::size_t c = static_cast<std::size_t>(s - ex[i].signals.data());
+      const std::size_t cx = static_cast<std::size_t>(x2 - ex[i].signals.data());
+      const ResidualShape r = residual_shape(ex[i], s->coef, model[i][c], &model[i][cx]);
+      const double w = std::pow(gap.experiments[i].signal(name)->gap, 2);
+      off += w * r.offset, gain += w * r.gain, lag += w * r.lag, rest += w * r.rest;
+      rev += w * r.rest * r.reversal_ratio;
+      mean_off += s->coef[0] - model[i][c][0];
+      wsum += w;
+      lags.push_back(r.lag_s);
+    }
+    if (!(wsum > 0)) continue;
     rev = rest > 0 ? rev / rest : 0;  // the reversal ratio, weighted by each experiment's share of the rest
     off /= wsum, gain /= wsum, lag /= wsum, rest /= wsum;
-    mean_off /= static_cast<double>(order.size());
+    mean_off /= static_cast<double>(lags.size());
     auto pc = [](double x) { return format("%.0f", 100 * x) + " %"; };
-    std::string s = "Over the cycle the x2 residual is " + pc(off) + " offset, " + pc(gain) + " gain error, " +
-                    pc(lag) + " lag, " + pc(rest) + " other shape.";
-    out.push_back(s);
+    out.push_back("Over the cycle the residual of " + what + " is " + pc(off) + " offset, " + pc(gain) +
+                  " gain error, " + pc(lag) + " lag, " + pc(rest) + " other shape.");
     if (off > 0.5)
-      out.push_back("An offset: the measured x2 sits " + format("%.3g", std::abs(mean_off)) + " mm " +
-                    (mean_off < 0 ? "below" : "above") + " the model on average, at every frequency.");
+      out.push_back("An offset: the measured " + what + " sits " + format("%.3g", std::abs(mean_off)) + " " + unit +
+                    " " + (mean_off < 0 ? "below" : "above") + " the model on average, at every frequency.");
     if (lag > 0.5) {
       double m = 0, sd = 0;
       for (double l : lags) m += l;
@@ -188,14 +204,15 @@ std::vector<std::string> localise(const std::vector<PreparedExperiment>& ex, con
       for (double l : lags) sd += (l - m) * (l - m);
       sd = std::sqrt(sd / static_cast<double>(lags.size()));
       out.push_back(std::abs(sd) < 0.3 * std::abs(m)
-                        ? "A constant lag: the measured x2 follows the model " + format("%.3g", std::abs(m) * 1e3) +
-                              " ms " + (m > 0 ? "late" : "early") + " at every frequency."
-                        : "A lag that changes with frequency (" + format("%.3g", lags.front() * 1e3) +
+                        ? "A constant lag: the measured " + what + " follows the model " +
+                              format("%.3g", std::abs(m) * 1e3) + " ms " + (m > 0 ? "late" : "early") +
+                              " at every frequency."
+                        : "A lag of " + what + " that changes with frequency (" + format("%.3g", lags.front() * 1e3) +
                               " ms at the lowest, " + format("%.3g", lags.back() * 1e3) + " ms at the highest).");
     }
-    if (gain > 0.5) out.push_back("A gain error: the residual is in phase with the motion itself.");
+    if (gain > 0.5) out.push_back("A gain error: the residual of " + what + " is in phase with the signal itself.");
     if (rest > 0.3 && rev > 2)
-      out.push_back("Locked to velocity reversals: the rest of the residual is " + format("%.1f", rev) +
+      out.push_back("Locked to velocity reversals: the rest of the residual of " + what + " is " + format("%.1f", rev) +
                     " times larger where the shaft turns round (friction, sticking).");
   }
   return out;

@@ -24,7 +24,8 @@ struct ResidualShape {
   double lag_s = 0;           // the time by which the measurement lags the model (s), from the lag part
   double reversal_ratio = 0;  // mean square of the rest near velocity reversals / overall (1: no preference)
 };
+// `motion`: the model's x2 coefficients, whose velocity marks the reversals (default: the signal's own).
 ResidualShape residual_shape(const PreparedExperiment& e, const std::vector<double>& measured,
-                             const std::vector<double>& model);
+                             const std::vector<double>& model, const std::vector<double>* motion = nullptr);
 
 }  // namespace diaphragm::diagnose

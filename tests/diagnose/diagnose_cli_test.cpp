@@ -69,8 +69,8 @@ TEST_F(DiagnoseCli, WritesItsFilesDeterministicallyAndTheUpdateReadsBack) {
     EXPECT_EQ(slurp(a / "out" / f), slurp(b / "out" / f)) << f << " differs between runs";
   }
   const auto j = nlohmann::json::parse(slurp(a / "out" / "diagnosis.json"));
-  for (const char* k : {"missing_effect", "effects_added", "gap_before", "gap_recalibrated", "gap_after", "noise_floor",
-                        "candidates"})
+  for (const char* k :
+       {"missing_effect", "effects_added", "gap_before", "gap_recalibrated", "gap_after", "noise_floor", "candidates"})
     EXPECT_TRUE(j.contains(k)) << k;
   EXPECT_EQ(j["missing_effect"], "back_emf");
   const auto& c = j["candidates"][0];
@@ -93,7 +93,8 @@ TEST_F(DiagnoseCli, WritesItsFilesDeterministicallyAndTheUpdateReadsBack) {
 // from explains it: none.
 TEST_F(DiagnoseCli, DynamicsOutputIsADatasetWithNothingMissing) {
   const fs::path d = scratch("dyn");
-  ASSERT_EQ(run_program("dynamics --params " + kParams + " --frequencies 0.5,2,5 -q --out " + (d / "run").string()).code, 0);
+  ASSERT_EQ(
+      run_program("dynamics --params " + kParams + " --frequencies 0.5,2,5 -q --out " + (d / "run").string()).code, 0);
   const auto r = run_program("diagnose --params " + kParams + " --data " + (d / "run").string() + " -q");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("missing effect: none"), std::string::npos) << r.out;
@@ -105,7 +106,8 @@ TEST_F(DiagnoseCli, BadDataIsOneLineNamingFileRowAndColumn) {
   auto dataset = [&](const std::string& name, const std::string& csv) {
     const fs::path dir = d / name;
     fs::create_directories(dir);
-    std::ofstream(dir / "dataset.toml") << "name = \"" << name << "\"\n[[experiment]]\nid = \"e1\"\nkind = \"dynamic\"\n"
+    std::ofstream(dir / "dataset.toml") << "name = \"" << name
+                                        << "\"\n[[experiment]]\nid = \"e1\"\nkind = \"dynamic\"\n"
                                         << "file = \"e1.csv\"\nfrequency_hz = 1\n";
     if (!csv.empty()) std::ofstream(dir / "e1.csv") << csv;
     return dir;
@@ -118,13 +120,16 @@ TEST_F(DiagnoseCli, BadDataIsOneLineNamingFileRowAndColumn) {
   const std::vector<Case> cases = {
       {"missing", "t_s,U_V\n0,1\n", "e1.csv:1: missing column 'x2_mm'"},
       {"units", "t_s,U,x2_mm\n" + rows, "e1.csv:1: column 2 'U': the header names each column with its unit"},
-      {"nan", "t_s,U_V,x2_mm\n0,1,0.1\n0.1,1,nan\n" + rows, "e1.csv:3: column 'x2_mm' (data row 2): not a finite number"},
-      {"time", "t_s,U_V,x2_mm\n0,1,0.1\n0.2,1,0.1\n0.1,1,0.1\n" + rows, "e1.csv:4: column 't_s' (data row 3): time must increase"},
+      {"nan", "t_s,U_V,x2_mm\n0,1,0.1\n0.1,1,nan\n" + rows,
+       "e1.csv:3: column 'x2_mm' (data row 2): not a finite number"},
+      {"time", "t_s,U_V,x2_mm\n0,1,0.1\n0.2,1,0.1\n0.1,1,0.1\n" + rows,
+       "e1.csv:4: column 't_s' (data row 3): time must increase"},
       {"nofile", "", "key 'experiment[1].file': 'e1.csv' does not exist"},
   };
   for (const auto& c : cases) {
     const fs::path dir = dataset(c.name, c.csv);
-    const auto r = run_program("diagnose --params " + kParams + " --data " + dir.string() + " --out " + (d / "o").string());
+    const auto r =
+        run_program("diagnose --params " + kParams + " --data " + dir.string() + " --out " + (d / "o").string());
     EXPECT_EQ(r.code, 2) << c.name << ": " << r.err;
     EXPECT_EQ(lines(r.err), 1) << c.name << ": " << r.err;
     EXPECT_NE(r.err.find(c.expected), std::string::npos) << c.name << ": " << r.err;

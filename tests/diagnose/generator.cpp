@@ -6,6 +6,7 @@
 #include <fstream>
 #include <numbers>
 #include <random>
+#include <sstream>
 
 #include "common/format.hpp"
 #include "dynamics/amplifier_model.hpp"
@@ -35,7 +36,12 @@ std::vector<double> write_dataset(const std::string& dir, const DatasetSpec& spe
   tight.atol = 1e-11;
   std::mt19937_64 rng(spec.seed);
   std::normal_distribution<double> normal(0.0, 1.0);
-  std::string toml = "name = \"" + spec.name + "\"\n";
+  std::string toml;
+  if (!spec.comment.empty()) {
+    std::istringstream in(spec.comment);
+    for (std::string line; std::getline(in, line);) toml += "# " + line + "\n";
+  }
+  toml += "name = \"" + spec.name + "\"\n";
   std::vector<double> sigmas;
   for (double f : spec.frequencies) {
     const double T = 1 / f;

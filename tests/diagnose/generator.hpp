@@ -23,6 +23,7 @@ struct DatasetSpec {
   std::vector<std::string> signals = {"I_A", "x1_mm", "x2_mm"};
   unsigned seed = 1;
   std::string name = "synthetic";
+  std::string comment;  // '#' lines at the top of dataset.toml (how the data were made)
 };
 
 // Writes DIR/dataset.toml and DIR/<id>.csv; returns the noise sigma of x2 per experiment (mm).

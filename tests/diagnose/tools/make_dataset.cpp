@@ -53,6 +53,15 @@ int main(int argc, char** argv) {
       }
     }
     spec.truth = dynamics::canonical(spec.truth);
+    std::string args;
+    for (int i = 2; i < argc; ++i) {
+      const std::string x = argv[i];
+      args += x.find(' ') == std::string::npos ? " " + x : " \"" + x + "\"";
+    }
+    spec.comment =
+        "Synthetic measurements made by the model itself with hidden parameters and effects, plus noise:\n"
+        "  diagnose_make_dataset DIR" +
+        args + "\n(tests/diagnose/tools/make_dataset.cpp; built with the tests).";
     testing::write_dataset(argv[1], spec);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "diagnose_make_dataset: %s\n", e.what());
