@@ -14,6 +14,8 @@
 
 #include "app/command.hpp"
 #include "app/dynamics_output.hpp"
+#include "common/output_folder.hpp"
+#include "common/provenance.hpp"
 #include "app/progress.hpp"
 #include "dynamics/amplifier_model.hpp"
 #include "dynamics/bode_points.hpp"
@@ -27,8 +29,6 @@
 #include "dynamics/time_response.hpp"
 #include "dynamics/time_series.hpp"
 #include "common/atomic_file.hpp"
-#include "common/output_folder.hpp"
-#include "common/provenance.hpp"
 #include "common/config.hpp"
 #include "common/plot.hpp"
 #include "common/format.hpp"
@@ -258,6 +258,9 @@ void require_steady(const dynamics::SinePoint& p, const dynamics::SteadyStateOpt
                              "); raise sweep.max_periods or sweep.steady_tolerance");
 }
 
+constexpr double kMaxSimulatedTime = 3600;  // s
+constexpr double kMaxSamples = 1e7;         // rows of a time series
+
 }  // namespace
 
 int dynamics_command(const DynamicsArgs& args) {
@@ -269,19 +272,14 @@ int dynamics_command(const DynamicsArgs& args) {
   Progress progress(args.quiet);
 
   Provenance prov = make_provenance(root);
-  prov.note("solver", s.integrator.describe());
+  prov.note("integrator", s.integrator.describe());
   prov.note("params", s.params_path + " (fnv1a64:" + hash_hex(slurp(s.params_path)) + ")");
   if (!s.csv_path.empty() && s.kind == "csv")
     prov.note("voltage series", s.csv_path + " (fnv1a64:" + hash_hex(slurp(s.csv_path)) + ")");
   prov.note("settings", describe_settings(s));
-  // Results appear whole or not at all (an --out that cannot be written is found before the runs).
-  std::optional<OutputFolder> folder;
-  if (!args.out.empty()) folder.emplace(args.out);
-  auto file = [&](const std::string& name) { return folder->path(name); };
-  const auto finish = [&] {
-    write_text_atomically(file("provenance.json"), prov.to_json().dump(2) + "\n");
-    folder->commit();
-  };
+  // Staged: a failure later (a bad voltage series, no steady state) leaves --out as it was.
+  std::optional<OutputFolder> out;
+  if (!args.out.empty()) out.emplace(args.out);
 
   // The linearised model (friction off), and the small-signal model with friction sticking.
   const dynamics::LinearAnalysis lin = dynamics::reduced_transfer_function(params);
@@ -307,7 +305,7 @@ int dynamics_command(const DynamicsArgs& args) {
     std::vector<dynamics::TimeSeriesRecorder> records;
     std::vector<double> freqs = s.sweep.frequencies;
     std::sort(freqs.begin(), freqs.end());
-    const bool record = s.time_series && !args.out.empty();
+    const bool record = s.time_series && out;
     if (record)
       for (std::size_t k = 0; k < freqs.size(); ++k) records.emplace_back(model);
     const auto t0 = std::chrono::steady_clock::now();
@@ -366,26 +364,27 @@ int dynamics_command(const DynamicsArgs& args) {
     }
 
     std::fputs(report.c_str(), stdout);
-    if (!args.out.empty()) {
-      write_text_atomically(file("bode.csv"), bode_csv(bode));
+    if (out) {
+      write_text_atomically(out->path("bode.csv"), bode_csv(bode));
       write_figure(bode_figure("x2 / U: simulated (" + std::string(s.model.friction ? "friction on" : "friction off") +
                                    ", ks = " + num(params.get("ks")) + " N s/m)",
                                {{"simulated", &bode}}, &lin, s.sweep.reference_frequency, s.overlays, true),
-                   file("bode.png").parent_path(), "bode");
+                   out->dir(), "bode");
       for (std::size_t k = 0; k < records.size(); ++k)
-        write_text_atomically(file("time_" + freq_name(freqs[k]) + "Hz.csv"), records[k].csv());
+        write_text_atomically(out->path("time_" + freq_name(freqs[k]) + "Hz.csv"), records[k].csv());
       if (!ks_runs.empty()) {
-        write_text_atomically(file("ks_sensitivity.csv"), ks_csv);
+        write_text_atomically(out->path("ks_sensitivity.csv"), ks_csv);
         std::vector<std::pair<std::string, const dynamics::BodeResult*>> runs;
         for (std::size_t i = 0; i < ks_runs.size(); ++i)
           runs.emplace_back("ks = " + num(s.ks_values[i]) + " N s/m", &ks_runs[i]);
         auto fig = bode_figure("ks sensitivity (phase: fundamental)", runs, nullptr, s.sweep.reference_frequency,
                                s.overlays, false);
         fig.panels[1].legend = plot::LegendPosition::none;  // the same series as above
-        write_figure(fig, file("ks_sensitivity.png").parent_path(), "ks_sensitivity");
+        write_figure(fig, out->dir(), "ks_sensitivity");
       }
-      write_text_atomically(file("dynamics.txt"), prov.text_header() + report);
-      finish();
+      write_text_atomically(out->path("dynamics.txt"), prov.text_header() + report);
+      write_text_atomically(out->path("provenance.json"), prov.to_json().dump(2) + "\n");
+      out->commit();
       progress.say("wrote " + args.out + "/bode.csv, bode.png, bode.svg, dynamics.txt, provenance.json" +
                    (records.empty() ? "" : ", time_<f>Hz.csv") + (ks_runs.empty() ? "" : ", ks_sensitivity.*"));
     }
@@ -432,6 +431,17 @@ int dynamics_command(const DynamicsArgs& args) {
   }
   if (t_end >= 0) {
     if (!(t_end > t_start)) throw ConfigError(s.csv_path + ": the series spans no time; give --duration");
+    // Bounded before any work: the samples kept and the simulated time (an hour of a millimetre-scale
+    // amplifier is already 1e5 of its slowest time constants).
+    const std::string what = s.kind == "csv" && std::isnan(s.duration) ? s.csv_path + ": the voltage series"
+                                                                      : std::string("command line: --duration");
+    if (t_end - t_start > kMaxSimulatedTime)
+      throw ConfigError(what + " spans " + num(t_end - t_start) + " s; at most " + num(kMaxSimulatedTime) +
+                        " s can be simulated");
+    if ((t_end - t_start) * rate > kMaxSamples)
+      throw ConfigError(what + ": " + num(t_end - t_start) + " s at " + num(rate) +
+                        " samples/s gives " + num((t_end - t_start) * rate) + " samples; at most " + num(kMaxSamples) +
+                        " (shorten it or lower sample_rate)");
     dynamics::TimeResponse response = dynamics::simulate(model, *input, s.integrator, {t_start, t_end, rate});
     rec = std::move(response.series);
     const auto x2 = rec.column("x2_mm");
@@ -453,11 +463,12 @@ int dynamics_command(const DynamicsArgs& args) {
     report += "integrator: " + response.stats.brief() + "\n";
   }
   std::fputs(report.c_str(), stdout);
-  if (!args.out.empty()) {
-    write_text_atomically(file("time.csv"), rec.csv());
-    write_figure(time_figure(rec, input->describe()), file("time.png").parent_path(), "time");
-    write_text_atomically(file("dynamics.txt"), prov.text_header() + report);
-    finish();
+  if (out) {
+    write_text_atomically(out->path("time.csv"), rec.csv());
+    write_figure(time_figure(rec, input->describe()), out->dir(), "time");
+    write_text_atomically(out->path("dynamics.txt"), prov.text_header() + report);
+    write_text_atomically(out->path("provenance.json"), prov.to_json().dump(2) + "\n");
+    out->commit();
     progress.say("wrote " + args.out + "/time.csv, time.png, time.svg, dynamics.txt, provenance.json");
   }
   return 0;
@@ -476,19 +487,19 @@ Command add_dynamics_command(CLI::App& app) {
   c.sub->add_option("--out", a->out, "directory for bode.csv/.png/.svg, time series and dynamics.txt");
   c.sub->add_option("--input", a->input, "sweep (default), sine, step or csv")
       ->check(CLI::IsMember({"sweep", "sine", "step", "csv"}));
-  c.sub->add_option("--frequencies", a->frequencies, "sweep frequencies, Hz (comma-separated)")->delimiter(',');
-  c.sub->add_option("--frequency", a->frequency, "sine frequency, Hz");
-  c.sub->add_option("--offset", a->offset, "sine offset, V (default 1)");
-  c.sub->add_option("--amplitude", a->amplitude, "sine amplitude, V (default 2)");
-  c.sub->add_option("--level", a->level, "step voltage, V (default 1)");
-  c.sub->add_option("--step-time", a->step_time, "time of the step, s (default 0)");
+  c.sub->add_option("--frequencies", a->frequencies, "sweep frequencies, Hz (comma-separated)")->delimiter(',')->check(finite_number());
+  c.sub->add_option("--frequency", a->frequency, "sine frequency, Hz")->check(finite_number());
+  c.sub->add_option("--offset", a->offset, "sine offset, V (default 1)")->check(finite_number());
+  c.sub->add_option("--amplitude", a->amplitude, "sine amplitude, V (default 2)")->check(finite_number());
+  c.sub->add_option("--level", a->level, "step voltage, V (default 1)")->check(finite_number());
+  c.sub->add_option("--step-time", a->step_time, "time of the step, s (default 0)")->check(finite_number());
   c.sub->add_option("--csv", a->csv, "voltage series, CSV with columns t_s,U_V")->check(CLI::ExistingFile);
-  c.sub->add_option("--duration", a->duration, "simulated time, s (sine: default to periodic steady state)");
-  c.sub->add_option("--reference-frequency", a->reference_frequency, "magnitude reference, Hz (default 0.1)");
+  c.sub->add_option("--duration", a->duration, "simulated time, s (sine: default to periodic steady state)")->check(finite_number());
+  c.sub->add_option("--reference-frequency", a->reference_frequency, "magnitude reference, Hz (default 0.1)")->check(finite_number());
   c.sub->add_option("--measured", a->measured, "Bode points to overlay (CSV: frequency_hz,magnitude_db[,phase_deg])")
       ->check(CLI::ExistingFile);
-  c.sub->add_option("--rtol", a->rtol, "integrator relative tolerance (default 1e-8)");
-  c.sub->add_option("--atol", a->atol, "integrator absolute tolerance (default 1e-10)");
+  c.sub->add_option("--rtol", a->rtol, "integrator relative tolerance (default 1e-8)")->check(finite_number());
+  c.sub->add_option("--atol", a->atol, "integrator absolute tolerance (default 1e-10)")->check(finite_number());
   c.sub->add_flag("--no-friction", a->no_friction, "switch the static friction terms off");
   c.sub->add_flag("--quiet,-q", a->quiet, "no progress on stderr");
   c.run = [a] { return dynamics_command(*a); };

@@ -11,6 +11,7 @@ namespace diaphragm {
 
 bool Range::contains(double x) const {
   if (std::isnan(x)) return false;
+  if (std::isinf(x) && !allow_infinite) return false;
   if (lo_open ? !(x > lo) : !(x >= lo)) return false;
   if (hi_open ? !(x < hi) : !(x <= hi)) return false;
   return true;
@@ -24,6 +25,11 @@ std::string Range::describe() const {
   if (has_lo && has_hi)
     return std::string("in ") + (lo_open ? "(" : "[") + num(lo, 12) + ", " + num(hi, 12) + (hi_open ? ")" : "]");
   return "finite";
+}
+
+std::string Range::problem(double x) const {
+  if (std::isnan(x) || (std::isinf(x) && !allow_infinite)) return "must be a finite number, got " + num(x, 12);
+  return "must be " + describe() + ", got " + num(x, 12);
 }
 
 std::string ResolvedConfig::to_toml() const {
@@ -182,6 +188,33 @@ void apply_override(toml::table& root, const Override& o) {
   merge(*cur, snippet, path, where);
 }
 
+// The dotted key a line of TOML text assigns ("[rd]" above, "bore_diameter = 1e999" on it -> "rd.bore_diameter"),
+// or "" when the line assigns none: so that a syntax error can name the key the user wrote.
+std::string key_on_line(const std::string& text, std::size_t line) {
+  std::string table, key;
+  std::size_t n = 1, pos = 0;
+  while (pos <= text.size() && n <= line) {
+    const std::size_t end = std::min(text.find('\n', pos), text.size());
+    std::string l = text.substr(pos, end - pos);
+    const std::size_t a = l.find_first_not_of(" \t");
+    l = a == std::string::npos ? "" : l.substr(a);
+    if (n < line && !l.empty() && l[0] == '[') {
+      const std::size_t close = l.find(']');
+      table = close == std::string::npos ? "" : l.substr(l[1] == '[' ? 2 : 1, close - (l[1] == '[' ? 2 : 1));
+    }
+    if (n == line) {
+      std::size_t k = 0;
+      while (k < l.size() && (bare_key_char(l[k]) || l[k] == '.')) ++k;
+      std::size_t e = l.find_first_not_of(" \t", k);
+      if (k > 0 && e != std::string::npos && l[e] == '=') key = l.substr(0, k);
+    }
+    pos = end + 1;
+    ++n;
+  }
+  if (key.empty()) return {};
+  return table.empty() ? key : table + "." + key;
+}
+
 }  // namespace
 
 ConfigTable ConfigTable::parse_string(std::string_view text, std::string source_name,
@@ -193,8 +226,9 @@ ConfigTable ConfigTable::parse_string(std::string_view text, std::string source_
     doc = std::make_shared<toml::table>(toml::parse(*copy, *file));
   } catch (const toml::parse_error& e) {
     const auto& b = e.source().begin;
-    throw ConfigError(*file + ":" + std::to_string(b.line) + ":" + std::to_string(b.column) +
-                      ": malformed TOML: " + std::string(e.description()));
+    const std::string key = key_on_line(*copy, b.line);
+    throw ConfigError(*file + ":" + std::to_string(b.line) + ":" + std::to_string(b.column) + ": " +
+                      (key.empty() ? "" : "key '" + key + "': ") + "malformed TOML: " + std::string(e.description()));
   }
   for (const Override& o : overrides) apply_override(*doc, o);
   const toml::table* t = doc.get();
@@ -305,7 +339,7 @@ std::optional<double> ConfigTable::optional_number(std::string_view key, std::st
   if (!n) return std::nullopt;
   auto v = as_number(*n);
   if (!v) fail(key, "must be a number, got " + type_name(*n));
-  if (!range.contains(*v)) fail(key, "must be " + range.describe() + ", got " + num(*v, 12));
+  if (!range.contains(*v)) fail(key, range.problem(*v));
   mark(key, num(*v, 12));
   return v;
 }
@@ -332,7 +366,8 @@ long ConfigTable::get_int(std::string_view key, long def, std::string_view doc, 
   }
   auto v = n->value_exact<int64_t>();
   if (!v) fail(key, "must be an integer, got " + type_name(*n));
-  if (!range.contains(static_cast<double>(*v))) fail(key, "must be " + range.describe() + ", got " + std::to_string(*v));
+  if (!range.contains(static_cast<double>(*v)))
+    fail(key, "must be an integer " + range.describe() + ", got " + std::to_string(*v));
   mark(key, std::to_string(*v));
   return static_cast<long>(*v);
 }
@@ -391,7 +426,7 @@ std::vector<double> ConfigTable::get_numbers(std::string_view key, std::vector<d
       auto v = as_number((*a)[i]);
       std::string k = std::string(key) + "[" + std::to_string(i) + "]";
       if (!v) fail(key, "element " + std::to_string(i) + " must be a number, got " + type_name((*a)[i]));
-      if (!range.contains(*v)) fail(key, "element " + std::to_string(i) + " must be " + range.describe() + ", got " + num(*v, 12));
+      if (!range.contains(*v)) fail(key, "element " + std::to_string(i) + " " + range.problem(*v));
       out.push_back(*v);
     }
   }
@@ -434,7 +469,7 @@ std::optional<std::array<double, 2>> ConfigTable::optional_pair(std::string_view
     auto v = as_number((*a)[i]);
     if (!v) fail(key, "element " + std::to_string(i) + " must be a number, got " + type_name((*a)[i]));
     if (!range.contains(*v))
-      fail(key, "element " + std::to_string(i) + " must be " + range.describe() + ", got " + num(*v, 12));
+      fail(key, "element " + std::to_string(i) + " " + range.problem(*v));
     out[i] = *v;
   }
   mark(key, "[" + num(out[0], 12) + ", " + num(out[1], 12) + "]");

@@ -359,6 +359,19 @@ ModelFit Workflow::screen(const std::string& id, const ModelFit& ref) {
   return m;
 }
 
+// Per fitted signal: its gap over its noise floor, both averaged over the experiments.
+std::vector<std::pair<std::string, double>> gap_ratios(const GapReport& g) {
+  std::vector<std::pair<std::string, double>> out;
+  for (const std::string& name : signal_names()) {
+    double gap = 0, floor = 0;
+    int n = 0;
+    for (const auto& e : g.experiments)
+      if (const SignalGap* s = e.signal(name); s && s->fitted) gap += s->gap, floor += s->noise_floor, ++n;
+    if (n > 0 && floor > 0) out.emplace_back(name, gap / floor);
+  }
+  return out;
+}
+
 Candidate Workflow::judge(const std::string& id, ModelFit m, const ModelFit& ref) const {
   Candidate c;
   c.id = id;
@@ -388,7 +401,10 @@ Candidate Workflow::judge(const std::string& id, ModelFit m, const ModelFit& ref
             c.notes.push_back(name + " and " + m.estimates[j].name + " correlate (" + format("%.2f", rho) +
                               "): the data alone do not separate them; " + m.estimates[j].name + "'s uncertainty does");
         }
-  c.wins = c.delta_bic >= o_.bic_margin && c.explained >= o_.explained_fraction && c.identifiable;
+  // A misfit worth explaining shows in the gaps: some fitted signal more than 10 % above its noise floor.
+  bool visible = false;
+  for (const auto& [name, ratio] : gap_ratios(ref.gap)) visible = visible || ratio > 1.1;
+  c.wins = c.delta_bic >= o_.bic_margin && c.explained >= o_.explained_fraction && c.identifiable && visible;
   if (c.wins)
     c.reason = "named: BIC " + format("%.1f", c.delta_bic) + " below " + ref.label + ", explains " +
                format("%.0f", 100 * c.explained) + " % of its excess misfit, " + params;
@@ -396,6 +412,8 @@ Candidate Workflow::judge(const std::string& id, ModelFit m, const ModelFit& ref
     c.reason = "not named: BIC " +
                (c.delta_bic >= 0 ? format("%.1f", c.delta_bic) + " below" : format("%.1f", -c.delta_bic) + " above") +
                " " + ref.label + " (a clear margin is " + format("%.0f", o_.bic_margin) + "); " + params;
+  else if (!visible)
+    c.reason = "not named: " + ref.label + " already fits every signal to within 10 % of its noise floor; " + params;
   else if (!c.identifiable)
     c.reason = "not named: its parameter is not identifiable (the 95 % interval includes 0): " + params;
   else
@@ -516,9 +534,11 @@ void Workflow::run() {
     out_.effects_added.push_back(w.id);
     model_effects.push_back(w.id);
     reference = w.model;
-    // Stop when what is left is within the statistics of the noise: excess < 3 sqrt(2 n).
+    // Stop when what is left is within the noise: no gap 10 % above its floor, or an excess below 3 sqrt(2 n).
     const double excess = reference.chi2 + reference.prior - static_cast<double>(residuals_);
-    if (excess < 3 * std::sqrt(2.0 * static_cast<double>(residuals_))) break;
+    bool visible = false;
+    for (const auto& [name, ratio] : gap_ratios(reference.gap)) visible = visible || ratio > 1.1;
+    if (!visible || excess < 3 * std::sqrt(2.0 * static_cast<double>(residuals_))) break;
   }
   if (!out_.effects_added.empty()) out_.missing_effect = out_.effects_added.front();
   out_.final_model = reference;

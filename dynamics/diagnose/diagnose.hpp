@@ -13,8 +13,10 @@
 //     the set), each with its uncertainty as bound and prior; then each candidate: its parameters plus those.
 //  5. Selection: BIC = chi^2 + prior + k ln n (k free parameters, n measured samples). A candidate is named
 //     only when it beats recalibration by a clear margin (delta BIC >= 10), explains a fair part of what
-//     recalibration left unexplained (the excess chi-square over its noise expectation, >= 1/3 of it) and every
-//     parameter of it is identifiable (its 95 % interval from the Fisher information excludes 0); otherwise
+//     recalibration left unexplained (the excess chi-square over its noise expectation, >= 1/3 of it), every
+//     parameter of it is identifiable (its 95 % interval from the Fisher information excludes 0) and the
+//     misfit it explains is visible (some fitted signal's gap more than 10 % above its noise floor, so that
+//     slight differences of numerics or modelling between simulators are not read as physics); otherwise
 //     the verdict is none. Candidates within the margin of the winner are reported as indistinguishable. While
 //     one wins and misfit is left, the search repeats with the winner in the model (up to max_effects).
 //  6. The winner(s) added, recalibrated: the gap after.

@@ -35,9 +35,16 @@ double rms_about_mean(const std::vector<double>& y, std::size_t a, std::size_t b
 
 std::vector<double> fourier_fit(const std::vector<double>& t, const std::vector<double>& y, double f, int H,
                                 std::size_t first, std::size_t last) {
+  return fourier_fits(t, {&y}, f, H, first, last).front();
+}
+
+std::vector<std::vector<double>> fourier_fits(const std::vector<double>& t,
+                                              const std::vector<const std::vector<double>*>& ys, double f, int H,
+                                              std::size_t first, std::size_t last) {
   const int n = 2 * H + 1;
-  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
-  Eigen::VectorXd r = Eigen::VectorXd::Zero(n), phi(n);
+  const Eigen::Index m = static_cast<Eigen::Index>(ys.size());
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n), r = Eigen::MatrixXd::Zero(n, m);
+  Eigen::VectorXd phi(n), yi(m);
   const double w = 2 * kPi * f;
   for (std::size_t i = first; i < last; ++i) {
     phi(0) = 1;
@@ -52,11 +59,14 @@ std::vector<double> fourier_fit(const std::vector<double>& t, const std::vector<
       c = cn;
     }
     A.selfadjointView<Eigen::Lower>().rankUpdate(phi);
-    r += phi * y[i];
+    for (Eigen::Index k = 0; k < m; ++k) yi(k) = (*ys[static_cast<std::size_t>(k)])[i];
+    r.noalias() += phi * yi.transpose();
   }
   A = A.selfadjointView<Eigen::Lower>();
-  const Eigen::VectorXd x = A.ldlt().solve(r);
-  return std::vector<double>(x.data(), x.data() + n);
+  const Eigen::MatrixXd x = A.ldlt().solve(r);
+  std::vector<std::vector<double>> out;
+  for (Eigen::Index k = 0; k < m; ++k) out.emplace_back(x.col(k).data(), x.col(k).data() + n);
+  return out;
 }
 
 double fourier_value(const std::vector<double>& coef, double f, double t) {
@@ -126,9 +136,10 @@ PreparedExperiment prepare(const Experiment& e, const PrepareOptions& o) {
                         " Hz: at least two whole periods are needed (one to settle, one to compare)");
     int S = std::max(1, static_cast<int>(std::ceil(o.settle_s * p.f - 1e-9)));
     S = std::min(S, P - 1);
+    // The K whole periods right after the settling time: a long record costs no longer simulations.
     p.periods = std::min(P - S, o.max_periods);
-    p.window_start = (P - p.periods) * p.T;
-    p.window_end = P * p.T;
+    p.window_start = S * p.T;
+    p.window_end = (S + p.periods) * p.T;
     p.first = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), p.window_start - 1e-9 * p.T) - t.begin());
     p.last = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), p.window_end - 1e-9 * p.T) - t.begin());
     const double per_period = static_cast<double>(p.last - p.first) / p.periods;
@@ -140,11 +151,15 @@ PreparedExperiment prepare(const Experiment& e, const PrepareOptions& o) {
     for (int k = 0; k < p.periods; ++k)
       for (int j = 0; j < p.points_per_period; ++j)
         p.model_times.push_back(p.window_start + (k + static_cast<double>(j) / p.points_per_period) * p.T);
-    for (const auto& name : signal_names()) {
-      auto it = e.signals.find(name);
-      if (it == e.signals.end()) continue;
-      MeasuredSignal m = signal_base(name, it->second);
-      m.coef = fourier_fit(t, it->second, p.f, p.harmonics, p.first, p.last);
+    std::vector<const std::vector<double>*> ys;
+    std::vector<std::string> names;
+    for (const auto& name : signal_names())
+      if (auto it = e.signals.find(name); it != e.signals.end()) ys.push_back(&it->second), names.push_back(name);
+    const std::vector<std::vector<double>> fits = fourier_fits(t, ys, p.f, p.harmonics, p.first, p.last);
+    for (std::size_t q = 0; q < ys.size(); ++q) {
+      auto it = e.signals.find(names[q]);
+      MeasuredSignal m = signal_base(names[q], it->second);
+      m.coef = fits[q];
       double ss = 0;
       for (std::size_t i = p.first; i < p.last; ++i) {
         const double r = it->second[i] - fourier_value(m.coef, p.f, t[i]);

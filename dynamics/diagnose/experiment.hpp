@@ -1,8 +1,8 @@
 #pragma once
 // One measured experiment made ready for comparison with the model.
 //
-// Sine experiments (frequency_hz given): the analysis window is the last K whole periods of the record after a
-// settling time (the periodic steady state); each measured signal is fitted there by a Fourier series of H
+// Sine experiments (frequency_hz given): the analysis window is K whole periods right after a settling time
+// (the periodic steady state; at most 8, so that a long record does not lengthen the simulations); each measured signal is fitted there by a Fourier series of H
 // harmonics of the drive's frequency (least squares on the raw samples). The fit is the signal, its residual
 // the noise: sigma, and the noise floor sigma / RMS. The model is sampled at M points per period over the
 // same K periods, averaged per phase and transformed to the same H harmonics, so that model and measurement
@@ -72,6 +72,10 @@ PreparedExperiment prepare(const Experiment& e, const PrepareOptions& o = {});
 // Least-squares Fourier coefficients (mean, A_1, B_1, ...) of y(t) at frequency f over the samples.
 std::vector<double> fourier_fit(const std::vector<double>& t, const std::vector<double>& y, double f, int H,
                                 std::size_t first, std::size_t last);
+// The same for several signals sampled at the same times (one normal matrix).
+std::vector<std::vector<double>> fourier_fits(const std::vector<double>& t,
+                                              const std::vector<const std::vector<double>*>& ys, double f, int H,
+                                              std::size_t first, std::size_t last);
 double fourier_value(const std::vector<double>& coef, double f, double t);
 
 }  // namespace diaphragm::diagnose
