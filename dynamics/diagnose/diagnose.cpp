@@ -26,12 +26,9 @@ constexpr double kZ95 = 1.959964;  // two-sided 95 % of the normal distribution
 //   mf up to ten times m1; Fc up to three times the drive's force; x0 +-3 mm of RD stroke; Td up to 50 ms.
 const std::vector<CandidateSearch>& searches() {
   static const std::vector<CandidateSearch> s = {
-      {"back_emf", "Ke", 10, 0, 75, false, {1}},
-      {"fluid_compliance", "Cf", 0.01, 2e-3, 0.5, true, {0.02}},
-      {"fluid_inertia", "mf", 0.05, 0, 2, false, {0.005}},
-      {"coulomb_friction", "Fc", 1, 0, 20, false, {0.1, 2}},
-      {"initial_volume", "x0", 0.1, -3, 3, false, {0}},
-      {"sensor_delay", "Td", 1e-3, 0, 0.05, false, {1e-4}},
+      {"back_emf", "Ke", 10, 0, 75, false, {1}},           {"fluid_compliance", "Cf", 0.01, 2e-3, 0.5, true, {0.02}},
+      {"fluid_inertia", "mf", 0.05, 0, 2, false, {0.005}}, {"coulomb_friction", "Fc", 1, 0, 20, false, {0.1, 2}},
+      {"initial_volume", "x0", 0.1, -3, 3, false, {0}},    {"sensor_delay", "Td", 1e-3, 0, 0.05, false, {1e-4}},
   };
   return s;
 }
@@ -132,11 +129,19 @@ GapReport gap_report(const std::vector<PreparedExperiment>& ex,
     eg.frequency_hz = x.periodic ? x.f : std::numeric_limits<double>::quiet_NaN();
     for (std::size_t c = 0; c < x.signals.size(); ++c) {
       const MeasuredSignal& s = x.signals[c];
-      const std::vector<double>& y = x.data->signals.at(s.name);
+      // Periodic: mean (x - s)^2 = mean (x - m)^2 + mean (m - s)^2 over whole periods (m, s orthogonal
+      // series; exact for uniform sampling), the second from the coefficients. Transients: sample by sample.
       double ss = 0;
-      for (std::size_t i = x.first; i < x.last; ++i) {
-        const double r = y[i] - x.value(model[e][c], x.data->t[i]);
-        ss += r * r;
+      if (x.periodic) {
+        double d = std::pow(s.coef[0] - model[e][c][0], 2);
+        for (std::size_t q = 1; q < s.coef.size(); ++q) d += 0.5 * std::pow(s.coef[q] - model[e][c][q], 2);
+        ss = (s.residual_ms + d) * static_cast<double>(x.last - x.first);
+      } else {
+        const std::vector<double>& y = x.data->signals.at(s.name);
+        for (std::size_t i = x.first; i < x.last; ++i) {
+          const double r = y[i] - x.value(model[e][c], x.data->t[i]);
+          ss += r * r;
+        }
       }
       SignalGap sg;
       sg.name = s.name;
@@ -404,6 +409,7 @@ Candidate Workflow::judge(const std::string& id, ModelFit m, const ModelFit& ref
   // A misfit worth explaining shows in the gaps: some fitted signal more than 10 % above its noise floor.
   bool visible = false;
   for (const auto& [name, ratio] : gap_ratios(ref.gap)) visible = visible || ratio > 1.1;
+  c.parameters = params;
   c.wins = c.delta_bic >= o_.bic_margin && c.explained >= o_.explained_fraction && c.identifiable && visible;
   if (c.wins)
     c.reason = "named: BIC " + format("%.1f", c.delta_bic) + " below " + ref.label + ", explains " +
@@ -507,7 +513,7 @@ void Workflow::run() {
         c.wins = false;
         c.reason = "not named: alone it lowers the chi-square by only " + format("%.3g", improvement) +
                    " (a full calibration needs at least " + format("%.3g", std::max(2.0, o_.screen_fraction * excess)) +
-                   "); " + c.reason.substr(c.reason.find(';') == std::string::npos ? 0 : c.reason.find(';') + 2);
+                   "); " + c.parameters;
       }
       say("    gap " + format("%.2f", c.model.gap.x2) + " %, delta BIC " + format("%.1f", c.delta_bic) + ": " +
           (c.wins ? "wins" : "no") + " (" + format("%.1f", seconds) + " s, " + std::to_string(c.model.fit.iterations) +

@@ -109,6 +109,7 @@ struct Candidate {
   bool identifiable = false;      // every effect parameter's interval excludes 0
   bool wins = false;
   std::string reason;              // the verdict in words
+  std::string parameters;          // the effect's: "Ke = 15.01 [14.98, 15.04] V s/m"
   std::vector<std::string> notes;  // e.g. strong correlations with nominal parameters
 };
 

@@ -165,6 +165,7 @@ PreparedExperiment prepare(const Experiment& e, const PrepareOptions& o) {
         const double r = it->second[i] - fourier_value(m.coef, p.f, t[i]);
         ss += r * r;
       }
+      m.residual_ms = ss / static_cast<double>(m.samples);
       m.sigma = std::sqrt(ss / std::max<double>(1.0, static_cast<double>(m.samples - (2 * p.harmonics + 1))));
       m.sigma_used = std::max(m.sigma, o.noise_floor_rel * m.rms);
       if (!(m.sigma_used > 0)) m.sigma_used = 1e-12;

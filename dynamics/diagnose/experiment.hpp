@@ -2,11 +2,11 @@
 // One measured experiment made ready for comparison with the model.
 //
 // Sine experiments (frequency_hz given): the analysis window is K whole periods right after a settling time
-// (the periodic steady state; at most 8, so that a long record does not lengthen the simulations); each measured signal is fitted there by a Fourier series of H
-// harmonics of the drive's frequency (least squares on the raw samples). The fit is the signal, its residual
-// the noise: sigma, and the noise floor sigma / RMS. The model is sampled at M points per period over the
-// same K periods, averaged per phase and transformed to the same H harmonics, so that model and measurement
-// are compared coefficient by coefficient; for N samples spread over whole periods
+// (the periodic steady state; at most 4, so that a long record does not lengthen the simulations); each measured signal
+// is fitted there by a Fourier series of H harmonics of the drive's frequency (least squares on the raw samples). The
+// fit is the signal, its residual the noise: sigma, and the noise floor sigma / RMS. The model is sampled at M points
+// per period over the same K periods, averaged per phase and transformed to the same H harmonics, so that model and
+// measurement are compared coefficient by coefficient; for N samples spread over whole periods
 //   sum_i (x_i - s(t_i))^2 = sum_i (x_i - m(t_i))^2 + N [(m0 - s0)^2 + 1/2 sum_h (dA_h^2 + dB_h^2)]
 // (m the measured series, s the model's, orthogonality on whole periods), so weighting the coefficients by
 // sqrt(N) / sigma and sqrt(N / 2) / sigma gives the raw samples' chi-square without handling every sample.
@@ -28,7 +28,7 @@ namespace diaphragm::diagnose {
 
 struct PrepareOptions {
   double settle_s = 0.25;         // at least this long (and one period) excluded before the window
-  int max_periods = 8;            // K at most
+  int max_periods = 4;            // K at most (more: less noise in the coefficients, longer runs)
   int max_harmonics = 20;         // H at most (fewer when the sampling is coarse: 4 H + 1 samples per period)
   double noise_floor_rel = 1e-3;  // sigma used >= this times the signal's RMS (noise-free data: numerical level)
   std::vector<std::string> fit_signals = {"x2_mm", "I_A", "x1_mm"};  // in the objective when measured
@@ -40,6 +40,7 @@ struct MeasuredSignal {
   std::vector<double> coef;    // periodic: mean, A_1, B_1, ..., A_H, B_H; transient: bin means
   std::vector<double> weight;  // per coefficient, 1/units: chi^2 = sum (weight (coef - model))^2
   double sigma = 0;            // noise standard deviation estimated from the data alone
+  double residual_ms = 0;      // mean square of the samples about the measured series over the window
   double sigma_used = 0;       // max(sigma, noise_floor_rel RMS)
   double rms = 0;              // RMS of the raw samples about their mean over the window
   long samples = 0;            // raw samples in the window

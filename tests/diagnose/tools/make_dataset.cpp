@@ -1,5 +1,5 @@
 // diagnose_make_dataset DIR [EFFECT=VALUE ...] [--frequencies 0.1,0.3,...] [--periods N] [--noise REL]
-//   [--seed S] [--samples N] [--params PARAMS.json]
+//   [--seed S] [--samples N] [--params PARAMS.json] [--signals I_A,x1_mm,x2_mm]
 // Writes a synthetic measured dataset (tests/diagnose/generator.hpp) from the parameter file (default: Table 6)
 // with the given parameters changed or added (Ke=15 adds a back-EMF): for the benchmark and the example.
 #include <cstdio>
@@ -16,7 +16,7 @@ int main(int argc, char** argv) {
   if (argc < 2) {
     std::fprintf(stderr,
                  "usage: %s DIR [NAME=VALUE ...] [--frequencies F,F,...] [--periods N] [--noise REL] "
-                 "[--seed S] [--samples N] [--params P.json]\n",
+                 "[--seed S] [--samples N] [--params P.json] [--signals I_A,x1_mm,x2_mm]\n",
                  argv[0]);
     return 2;
   }
@@ -44,6 +44,10 @@ int main(int argc, char** argv) {
         spec.samples_per_period = std::stoi(next());
       } else if (a == "--params") {
         spec.truth = dynamics::read_parameter_file(next());
+      } else if (a == "--signals") {
+        spec.signals.clear();
+        std::stringstream s(next());
+        for (std::string f; std::getline(s, f, ',');) spec.signals.push_back(f);
       } else if (a == "--name") {
         spec.name = next();
       } else {
