@@ -8,6 +8,7 @@
 #include <fstream>
 #include <numbers>
 #include <sstream>
+#include <tuple>
 
 #include "common/atomic_file.hpp"
 #include "common/format.hpp"
@@ -278,6 +279,53 @@ plot::Figure traces_figure(const Diagnosis& d, std::size_t i) {
   return f;
 }
 
+// The candidates of each round by rank: their gap of x2 (one marker each, named in the legend) against the
+// reference's and the noise floor.
+plot::Figure ranking_figure(const Diagnosis& d) {
+  plot::Figure f;
+  f.title = "candidate ranking (by BIC)";
+  const plot::Marker markers[] = {plot::Marker::circle,  plot::Marker::square, plot::Marker::triangle,
+                                  plot::Marker::diamond, plot::Marker::cross,  plot::Marker::plus};
+  for (std::size_t k = 0; k < d.rounds.size(); ++k) {
+    const auto& round = d.rounds[k];
+    plot::Panel p;
+    p.title =
+        (d.rounds.size() > 1 ? "round " + std::to_string(k + 1) + ": " : std::string()) + "against " + round.reference;
+    // Room on the right for the legend.
+    p.x = {"rank", false, std::make_pair(0.5, static_cast<double>(round.candidates.size()) + 4.5)};
+    p.y = {"gap of x2 (%)", true, {}};
+    p.legend = plot::LegendPosition::top_right;
+    for (std::size_t i = 0; i < round.candidates.size(); ++i) {
+      const auto& c = round.candidates[i];
+      plot::Series s;
+      s.label = c.id + (c.wins ? (c.id == round.winner ? " (named)" : " (wins too)") : "");
+      s.style = plot::Style::markers;
+      s.marker = markers[i % 6];
+      s.marker_size = 1.6;
+      s.x = {static_cast<double>(i + 1)};
+      s.y = {c.model.gap.x2};
+      p.series.push_back(s);
+    }
+    const diagnose::GapReport* ref = &d.recalibrated.gap;
+    if (k > 0)
+      for (const auto& c : d.rounds[k - 1].candidates)
+        if (c.id == d.rounds[k - 1].winner) ref = &c.model.gap;
+    for (const auto& [label, value, dash] : std::vector<std::tuple<std::string, double, plot::Dash>>{
+             {round.reference, ref->x2, plot::Dash::dashed},
+             {"noise floor", d.before.noise_floor, plot::Dash::dotted}}) {
+      plot::Series h;
+      h.label = label;
+      h.color = 7;
+      h.dash = dash;
+      h.x = {0.5, static_cast<double>(round.candidates.size()) + 4.5};
+      h.y = {value, value};
+      p.series.push_back(h);
+    }
+    f.panels.push_back(p);
+  }
+  return f;
+}
+
 void write_figure(const plot::Figure& f, const OutputFolder& out, const std::string& stem) {
   plot::write_png(f, out.path(stem + ".png"));
   plot::write_svg(f, out.path(stem + ".svg"));
@@ -358,6 +406,7 @@ std::string report(const Diagnosis& d, const std::string& params_path, const Pro
         << format("%.1f", c.delta_bic) << " | " << format("%.0f", 100 * c.explained) << " % | "
         << (c.wins ? (c.id == round.winner ? "**named**" : "wins too") : "no") << " |\n";
     }
+    if (k == 0) r << "\n![ranking](ranking.png)\n";
     r << "\nA candidate is named when it lowers the BIC (chi-square + prior + k ln n) by at least 10 against the "
          "reference, explains at least a third of the misfit the reference leaves above the noise, and its "
          "parameter's 95 % interval (Fisher information, inflated by the reduced chi-square when above 1) "
@@ -524,6 +573,7 @@ void write_diagnosis_files(const OutputFolder& out, const Diagnosis& d, const st
            {"x2_mm", "x2", "mm"}, {"I_A", "I", "A"}, {"x1_mm", "x1", "mm"}})
     for (auto& p : bode_panels(d, name, what, unit)) bode.panels.push_back(p);
   if (!bode.panels.empty()) write_figure(bode, out, "bode");
+  if (!d.rounds.empty()) write_figure(ranking_figure(d), out, "ranking");
   std::vector<std::string> traces;
   for (std::size_t i = 0; i < d.experiments.size(); ++i) {
     std::string stem = "traces_" + d.experiments[i].data->id;

@@ -7,7 +7,8 @@
 //                       (readable by `diaphragm dynamics` and by `diagnose` itself)
 //   gaps.csv            per experiment and signal: noise floor, gaps and fundamental errors before and after
 //   report.md           the diagnosis in words with its pictures: overview.png (gaps per experiment, Bode of x2),
-//                       bode.png (measured against the model before, recalibrated and after), traces_<id>.png
+//                       bode.png (measured against the model before, recalibrated and after), ranking.png
+//                       (the candidates' gaps by rank), traces_<id>.png
 //                       (one period of each experiment with the residuals before and after)
 #include <string>
 

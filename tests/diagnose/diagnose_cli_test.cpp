@@ -64,7 +64,7 @@ TEST_F(DiagnoseCli, WritesItsFilesDeterministicallyAndTheUpdateReadsBack) {
                 .code,
             0);
   for (const char* f : {"diagnosis.json", "params_updated.json", "gaps.csv", "report.md", "overview.png", "bode.png",
-                        "traces_sine_1Hz.png", "provenance.json"}) {
+                        "ranking.png", "traces_sine_1Hz.png", "provenance.json"}) {
     ASSERT_TRUE(fs::exists(a / "out" / f)) << f;
     EXPECT_EQ(slurp(a / "out" / f), slurp(b / "out" / f)) << f << " differs between runs";
   }
