@@ -26,9 +26,12 @@ constexpr double kZ95 = 1.959964;  // two-sided 95 % of the normal distribution
 //   mf up to ten times m1; Fc up to three times the drive's force; x0 +-3 mm of RD stroke; Td up to 50 ms.
 const std::vector<CandidateSearch>& searches() {
   static const std::vector<CandidateSearch> s = {
-      {"back_emf", "Ke", 10, 0, 75, false, {1}},           {"fluid_compliance", "Cf", 0.01, 2e-3, 0.5, true, {0.02}},
-      {"fluid_inertia", "mf", 0.05, 0, 2, false, {0.005}}, {"coulomb_friction", "Fc", 1, 0, 20, false, {0.1, 2}},
-      {"initial_volume", "x0", 0.1, -3, 3, false, {0}},    {"sensor_delay", "Td", 1e-3, 0, 0.05, false, {1e-4}},
+      {"back_emf", "Ke", 10, 0, 75, false, {1}},                   // smooth in Ke: one start
+      {"fluid_compliance", "Cf", 0.01, 2e-3, 0.5, true, {0.02}},   // one start: each run is costly
+      {"fluid_inertia", "mf", 0.05, 0, 2, false, {0.005}},         // smooth: one start
+      {"coulomb_friction", "Fc", 1, 0, 20, false, {0.1, 2}},       // sticking makes it non-convex: two
+      {"initial_volume", "x0", 0.1, -3, 3, false, {0}},            // linear in x0: one start
+      {"sensor_delay", "Td", 1e-3, 0, 0.05, false, {1e-4, 5e-3}},  // phase wraps at large delays: two
   };
   return s;
 }

@@ -228,9 +228,22 @@ PreparedExperiment prepare(const Experiment& e, const PrepareOptions& o) {
     }
     p.signals.push_back(std::move(m));
   }
-  p.drive = std::make_shared<dynamics::SeriesInput>(std::vector<double>(t.begin() + start, t.end()),
-                                                    std::vector<double>(e.U.begin() + start, e.U.end()), e.file);
-  p.drive_note = "drive used as measured (no frequency: compared as a transient)";
+  // The drive as measured, averaged over groups of samples down to at most 4000 points (at 10 kHz over a
+  // second: 0.25 ms, near the coil's L/R): its noise would otherwise hold the integrator to the sampling rate.
+  {
+    const std::size_t M = n - start, G = std::max<std::size_t>(1, (M + 3999) / 4000);
+    std::vector<double> tu, uu;
+    for (std::size_t i = start; i < n; i += G) {
+      const std::size_t j = std::min(n, i + G);
+      double tm = 0, um = 0;
+      for (std::size_t k = i; k < j; ++k) tm += t[k], um += e.U[k];
+      tu.push_back(G == 1 ? t[i] : tm / static_cast<double>(j - i));
+      uu.push_back(um / static_cast<double>(j - i));
+    }
+    p.drive = std::make_shared<dynamics::SeriesInput>(tu, uu, e.file);
+    p.drive_note = "drive as measured" + (G > 1 ? ", averaged over " + std::to_string(G) + " samples" : std::string()) +
+                   " (no frequency: compared as a transient)";
+  }
   return p;
 }
 
