@@ -56,6 +56,7 @@ int run(int argc, char** argv) {
       add_mesh_command(app),
       add_characterise_command(app),
       add_diagnose_command(app),
+      add_grid_study_command(app),
   };
 
   try {

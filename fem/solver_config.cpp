@@ -14,8 +14,12 @@ SolverSettings read_solver(ConfigTable& root) {
                                        "p2p1 (Taylor-Hood, default), p2 or p1 (displacement only)", {"p2p1", "p2", "p1"});
   s.element = element_type_from_string(el);
   s.linear_solver = t->get_string("linear_solver", "auto",
-                                  "auto, umfpack (LU) or cholmod (Cholesky for SPD systems, falls back to LU)",
-                                  {"auto", "umfpack", "cholmod"});
+                                  "auto, umfpack (LU), cholmod (Cholesky for SPD systems) or ldlt (symmetric "
+                                  "indefinite); both fall back to LU",
+                                  {"auto", "umfpack", "cholmod", "ldlt"});
+  // Not part of describe(): results do not depend on it (bitwise), so neither does the provenance.
+  s.threads = static_cast<int>(
+      t->get_int("threads", s.threads, "threads for assembly; 0 = one per core", Range::closed(0, 256)));
   if (auto n = t->subtable("newton")) {
     auto& o = s.newton;
     o.max_iterations = static_cast<int>(n->get_int("max_iterations", o.max_iterations, "Newton iteration limit per step",
