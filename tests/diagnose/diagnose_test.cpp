@@ -42,6 +42,8 @@ struct Hidden {
   std::string effect, parameter;
   double value;
 };
+// Named in test listings (otherwise GoogleTest prints the object's bytes).
+void PrintTo(const Hidden& h, std::ostream* os) { *os << h.effect << " (" << h.parameter << " = " << h.value << ")"; }
 
 Diagnosis run(const std::string& name, const dynamics::ParameterSet& given, const std::vector<Hidden>& hidden,
               unsigned seed) {
