@@ -13,15 +13,6 @@ namespace diaphragm::calib {
 
 namespace {
 
-const char* load_name(GridLoad l) {
-  switch (l) {
-    case GridLoad::force: return "force";
-    case GridLoad::stroke: return "stroke";
-    case GridLoad::pressure: return "pressure";
-    default: return "sweep";
-  }
-}
-
 // Which quantities a load case produces.
 bool produces(GridLoad load, GridQuantity q) {
   switch (q) {

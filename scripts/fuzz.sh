@@ -30,7 +30,7 @@ status=0
 for h in $HARNESSES; do
   dir="$corpus/$h"
   mkdir -p "$dir" "build-fuzz/findings/$h"
-  cp -r tests/fuzz/corpus/$h/. "$dir/"
+  if [ -d "tests/fuzz/corpus/$h" ]; then cp -r "tests/fuzz/corpus/$h/." "$dir/"; fi
   case $h in
     config) cp examples/*.toml tests/data/*.toml "$corpus"/catalogue/toml/* "$dir/" ;;
     json) cp examples/*.json "$corpus"/catalogue/json/* "$dir/" ;;
