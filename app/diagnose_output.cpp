@@ -217,6 +217,12 @@ plot::Panel gap_panel(const Diagnosis& d) {
     if (const auto* sg = d.before.experiments[order[k]].signal("x2_mm"))
       floor.x.push_back(x_of(order[k], k)), floor.y.push_back(sg->noise_floor);
   p.series.push_back(floor);
+  // Headroom above the data (log axis) so that the legend at the top left hides none of it.
+  double lo = HUGE_VAL, hi = 0;
+  for (const auto& s : p.series)
+    for (double y : s.y)
+      if (y > 0) lo = std::min(lo, y), hi = std::max(hi, y);
+  if (hi > 0) p.y.range = std::pair{lo / 1.5, hi * std::pow(hi / lo, 0.8) * 1.5};
   return p;
 }
 

@@ -307,7 +307,7 @@ void write(const Figure& f, const std::filesystem::path& path, const char* devic
   const auto tmp = temporary_path(path);
   const int columns = std::max(1, f.columns);
   const int rows = static_cast<int>((f.panels.size() + columns - 1) / columns);
-  const int W = f.width_px, H = f.height_px > 0 ? f.height_px : 340 * rows + (f.title.empty() ? 0 : 30);
+  const int W = f.width_px, H = f.height_px > 0 ? f.height_px : 340 * rows + (f.title.empty() ? 0 : 44);
 
   PLINT stream = 0;
   plmkstrm(&stream);
@@ -325,13 +325,13 @@ void write(const Figure& f, const std::filesystem::path& path, const char* devic
   plinit();
   pladv(0);
   // Layout in normalised device coordinates; margins in pixels.
-  const double title_h = f.title.empty() ? 0.0 : 30.0 / H;
+  const double title_h = f.title.empty() ? 0.0 : 44.0 / H;  // clear of the first row's panel titles
   if (!f.title.empty()) {
     plvpor(0, 1, 1 - title_h, 1);
     plwind(0, 1, 0, 1);
     plcol0(kBlack);
     plschr(0, 0.9);
-    plptex(0.5, 0.35, 1, 0, 0.5, escape(f.title).c_str());
+    plptex(0.5, 0.55, 1, 0, 0.5, escape(f.title).c_str());
   }
   const double cell_w = 1.0 / columns, cell_h = (1.0 - title_h) / rows;
   const double left = 80.0 / W, right = 20.0 / W, top = 28.0 / H, bottom = 55.0 / H;
