@@ -28,5 +28,8 @@ struct AmplifierOptions {
 // Validates the parameters (InputError naming the key, effects.hpp validate()) and builds the model. Term
 // names: R, L, Kf, m1, m2, k1, k2, cv1, cv2, Ff1, Ff2 (with friction), and the added effects' (Ke, mf, Fc, Cf).
 DynamicModel make_amplifier_model(const ParameterSet& p, const AmplifierOptions& o = {});
+// The same without the range checks (names are still required): for the perturbed copies a sensitivity
+// analysis evaluates a hair outside a range (observation.hpp). Not for user input.
+DynamicModel build_amplifier_model(const ParameterSet& p, const AmplifierOptions& o = {});
 
 }  // namespace diaphragm::dynamics

@@ -82,8 +82,8 @@ const std::vector<ParameterSpec>& specs() {
       spec("Cf", "mm/N", 0, from(0, 10), "liquid compliance, x1 - kp1 x2 - x0 = Cf F2V (trapped air, compressibility)",
            {}, "fluid_compliance"),
       spec("mf", "kg", 0, from(0, 100), "the liquid's moving mass, referred to shaft 1", {}, "fluid_inertia"),
-      spec("Fc", "N", 0, from(0, 1e3), "Coulomb friction on shaft 1 beyond Ff1 (smoothed with ks, Eq. 11)", {},
-           "coulomb_friction"),
+      spec("Fc", "N", 0, from(0, 1e3), "Coulomb friction on shaft 1 beyond Ff1: its level becomes Ff1 + Fc (Eq. 11)",
+           {}, "coulomb_friction"),
       spec("x0", "mm", 0, from(-20, 20), "chamber pre-fill as RD stroke: x1 = kp1 x2 + x0 at zero pressure", {},
            "initial_volume"),
       spec("Td", "s", 0, from(0, 1), "delay of the displacement sensors: x1, x2 observed at t - Td", {},
@@ -186,14 +186,17 @@ const std::vector<Effect>& effects() {
       {"coulomb_friction",
        "extra Coulomb friction Fc on shaft 1 (friction missing or misjudged)",
        "Friction larger than the identified Ff1' (a tighter seal, a diaphragm rubbing, friction measured without "
-       "diaphragms): a force Fc against the motion whenever the shaft slides (smoothed as Eq. 11 with ks). It "
+       "diaphragms): shaft 1's friction level Ff1 + Fc instead of Ff1 (Eq. 11, the same smoothing ks). It "
        "shows at velocity reversals, where the shaft sticks, and matters most at low frequency and small "
        "amplitude: a flattened displacement near the turning points and a lag that shrinks with frequency.",
        false,
        {"Fc"},
        [](const ParameterSet& p, ModelBuilder& b) {
-         if (!b.friction) return;
-         b.terms.push_back(std::make_unique<StaticFriction>("Fc", kRd, v(p, "Fc"), v(p, "ks") * kNsPerM));
+         // The same law at a higher level: shaft 1's friction term becomes Ff1 + Fc (a second term of its own
+         // would double the sticking slope and add a kink the rig does not have).
+         for (auto& t : b.terms)
+           if (t->name() == "Ff1")
+             t = std::make_unique<StaticFriction>("Ff1", kRd, v(p, "Ff1") + v(p, "Fc"), v(p, "ks") * kNsPerM);
        }},
       {"initial_volume",
        "chamber pre-fill offset: x1 = kp1 x2 + x0 at zero pressure (not in the paper)",
@@ -211,7 +214,8 @@ const std::vector<Effect>& effects() {
        "degrees, a lag growing in proportion to frequency, while the gain and the current are unaffected.",
        false,
        {"Td"},
-       [](const ParameterSet& p, ModelBuilder& b) { b.sensor_delay_s = v(p, "Td"); }},
+       [](const ParameterSet& p, ModelBuilder& b) { b.sensor_delay_s = v(p, "Td"); },
+       true},
   };
   return e;
 }
@@ -258,6 +262,11 @@ ParameterSet paper_parameters() {
   for (const auto& s : specs())
     if (find_effect(s.effect)->paper) p.set(s.name, s.default_value);
   return p;
+}
+
+bool is_measurement_parameter(std::string_view name) {
+  const ParameterSpec* s = find_parameter(name);
+  return s && find_effect(s->effect)->measurement;
 }
 
 const std::vector<std::string>& fe_parameter_names() {

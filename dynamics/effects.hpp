@@ -40,6 +40,7 @@ struct Effect {
   std::vector<std::string> parameters;  // declared in parameter_catalogue(), in file order
   // Adds the effect's terms (or chamber/sensor settings) with the values of `p` (file units; converts).
   std::function<void(const ParameterSet& p, ModelBuilder& b)> build;
+  bool measurement = false;  // changes what the sensors see, not the motion (sensor_delay)
 };
 
 // Every declared parameter in file order: Table 6's symbols and ks first (as params.json has always listed
@@ -50,6 +51,9 @@ const ParameterSpec* find_parameter(std::string_view name);  // nullptr when not
 const std::vector<Effect>& effect_catalogue();
 const Effect* find_effect(std::string_view id);  // nullptr when unknown
 std::vector<std::string> added_effect_ids();     // the effects not in the paper
+
+// True for a parameter of a measurement effect (it changes what the sensors see, not the motion).
+bool is_measurement_parameter(std::string_view name);
 
 // Table 6 with ks = 2000 N s/m (examples/table6_params.json; the paper does not give ks).
 ParameterSet paper_parameters();

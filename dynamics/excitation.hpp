@@ -44,6 +44,21 @@ class StepInput final : public Excitation {
   double before_, after_, t_step_;
 };
 
+// A periodic voltage by its harmonics: U = c0 + sum_k (a_k cos(k w t) + b_k sin(k w t)), w = 2 pi f (e.g. fitted
+// to a measured drive, so that its noise does not drive the model).
+class FourierInput final : public Excitation {
+ public:
+  // a, b: harmonics 1..H (same length). Throws InputError for f <= 0 or a non-finite coefficient.
+  FourierInput(double frequency_hz, double c0, std::vector<double> a, std::vector<double> b);
+  double voltage(double t) const override;
+  std::string describe() const override;
+  double frequency() const { return f_; }
+
+ private:
+  double f_, omega_, c0_;
+  std::vector<double> a_, b_;
+};
+
 // Piecewise linear through (t_i, U_i); constant before the first and after the last point.
 class SeriesInput final : public Excitation {
  public:

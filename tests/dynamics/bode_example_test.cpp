@@ -6,8 +6,8 @@
 
 #include "dynamics/amplifier_model.hpp"
 #include "dynamics/effects.hpp"
-#include "dynamics/parameter_file.hpp"
 #include "dynamics/frequency_response.hpp"
+#include "dynamics/parameter_file.hpp"
 
 using namespace diaphragm::dynamics;
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "common/error.hpp"
 #include "dynamics/amplifier_model.hpp"
 #include "dynamics/effects.hpp"
 #include "dynamics/frequency_response.hpp"
@@ -13,7 +14,6 @@
 #include "dynamics/shaft_forces.hpp"
 #include "dynamics/static_friction.hpp"
 #include "dynamics/voice_coil.hpp"
-#include "common/error.hpp"
 
 using namespace diaphragm;
 using namespace diaphragm::dynamics;
