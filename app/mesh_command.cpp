@@ -72,8 +72,8 @@ std::string table(const std::vector<Row>& rows) {
     const auto& q = r.quality;
     std::snprintf(b, sizeof b, "%-*s  %-10s  %-5s  %6.3g  %8.4g  %8d  %8d  %7d  %7.2f  %7.2f  %7.3f  %9d  %8.2f\n",
                   int(w), r.geometry->name.c_str(), r.geometry->kind.c_str(), r.level.name.c_str(), r.level.scale,
-                  r.element_size, q.domain_elements(), q.boundary_edges, q.nodes, q.min_angle, q.max_angle, q.max_aspect_ratio,
-                  q.through_thickness_min, q.layers_min);
+                  r.element_size, q.domain_elements(), q.boundary_edges, q.nodes, q.min_angle, q.max_angle,
+                  q.max_aspect_ratio, q.through_thickness_min, q.layers_min);
     o << b;
   }
   o << "through: fewest triangles a ray through the wall crosses; layers: thinnest wall / element size there "
@@ -94,9 +94,9 @@ std::string csv(const std::vector<Row>& rows) {
         b, sizeof b,
         "%s,%s,%s,%.6g,%.9g,%d,%d,%d,%.6f,%.6f,%.6f,%.6f,%.6f,%d,%.6g,%.6f,%.9g,%.9g,%.9g,%.12g,%.12g,%.12g\n",
         r.geometry->name.c_str(), r.geometry->kind.c_str(), r.level.name.c_str(), r.level.scale, r.element_size,
-        q.domain_elements(), q.boundary_edges, q.nodes, q.min_angle, q.max_angle, q.max_aspect_ratio, q.mean_aspect_ratio,
-        q.min_jacobian_ratio, q.through_thickness_min, q.through_thickness_median, q.layers_min, q.min_thickness,
-        q.min_edge, q.max_edge, q.area, q.volume, r.geometry->nominal_effective_area_mm2);
+        q.domain_elements(), q.boundary_edges, q.nodes, q.min_angle, q.max_angle, q.max_aspect_ratio,
+        q.mean_aspect_ratio, q.min_jacobian_ratio, q.through_thickness_min, q.through_thickness_median, q.layers_min,
+        q.min_thickness, q.min_edge, q.max_edge, q.area, q.volume, r.geometry->nominal_effective_area_mm2);
     o << b;
   }
   return o.str();
@@ -143,8 +143,8 @@ int mesh_command(const MeshArgs& args) {
                     level.name.c_str(), r.element_size, q.domain_elements(), q.nodes);
       picture.title = t;
       mesh::write_mesh_outputs(out.dir(), stem, r.mesh, q, g.rigid, picture);
-      progress.say("mesh " + g.name + " level " + level.name + ": " + std::to_string(q.domain_elements()) + " elements, " +
-                   std::to_string(q.nodes) + " nodes: " + stem + ".vtu, .svg, .png, _quality.txt");
+      progress.say("mesh " + g.name + " level " + level.name + ": " + std::to_string(q.domain_elements()) +
+                   " elements, " + std::to_string(q.nodes) + " nodes: " + stem + ".vtu, .svg, .png, _quality.txt");
       rows.push_back({&g, level, r.element_size, q});
     }
   }
@@ -156,7 +156,8 @@ int mesh_command(const MeshArgs& args) {
   prov.note("mesher", "CGAL constrained Delaunay refinement, 6-node triangles (mesh/mesher.hpp)");
   if (std::any_of(geometries.begin(), geometries.end(),
                   [](const GeometryConfig& g) { return g.mesh.family == mesh::CellShape::quadrilateral; }))
-    prov.note("mesher quadrilateral", "mapped mesh of the section's strip, 9-node quadrilaterals (mesh/mapped_mesher.hpp)");
+    prov.note("mesher quadrilateral",
+              "mapped mesh of the section's strip, 9-node quadrilaterals (mesh/mapped_mesher.hpp)");
   for (const GeometryConfig& g : geometries) prov.note("mesh " + g.name, g.kind + ": " + describe_mesh(g.mesh, g.levels));
   write_text_atomically(out.path("mesh_summary.csv"), csv(rows));
   write_text_atomically(out.path("mesh_summary.txt"), prov.text_header() + summary);

@@ -195,7 +195,8 @@ void AxisymmetricSolid::build_geometry() {
   if (cell_ == mesh::CellShape::quadrilateral) {
     rule = linear ? square_rule_gauss2() : square_rule_gauss3();
   } else {
-    for (const auto& q : linear ? triangle_rule_degree2() : triangle_rule_degree5()) rule.push_back({q.xi, q.eta, q.weight});
+    for (const auto& q : linear ? triangle_rule_degree2() : triangle_rule_degree5())
+      rule.push_back({q.xi, q.eta, q.weight});
   }
   nq_ = static_cast<int>(rule.size());
   qp_.resize(static_cast<std::size_t>(n_el_) * nq_);

@@ -19,8 +19,8 @@ using ElementMatrix = Eigen::Matrix<double, kMaxElementDofs, kMaxElementDofs>;
 // One quadrature point of one element, in the reference configuration.
 struct QuadraturePoint {
   double N[kMaxElementNodes], dNdR[kMaxElementNodes], dNdZ[kMaxElementNodes];  // displacement functions and
-                                                                              // their reference gradients
-  double M[kMaxPressureNodes];  // pressure shape functions (corner nodes)
+                                                                               // their reference gradients
+  double M[kMaxPressureNodes];    // pressure shape functions (corner nodes)
   double R, w;                    // radius (mm), weight 2 pi R det(J) w_q (mm^3)
 };
 

@@ -105,12 +105,18 @@ inline ElementShape element_shape(mesh::CellShape cell, bool linear, double xi, 
   };
   if (cell == mesh::CellShape::quadrilateral) {
     const Q1Shape q1 = q1_shape(xi, eta);
-    if (linear) take(q1); else take(q2_shape(xi, eta));
+    if (linear)
+      take(q1);
+    else
+      take(q2_shape(xi, eta));
     s.np = 4;
     for (int k = 0; k < 4; ++k) s.M[k] = q1.N[k];
   } else {
     const P1Shape p1 = p1_shape(xi, eta);
-    if (linear) take(p1); else take(p2_shape(xi, eta));
+    if (linear)
+      take(p1);
+    else
+      take(p2_shape(xi, eta));
     s.np = 3;
     for (int k = 0; k < 3; ++k) s.M[k] = p1.N[k];
   }

@@ -91,8 +91,8 @@ double thick_cylinder_stretch(double mu, double A, double B, double p) {
   return 0.5 * (lo + hi);
 }
 
-VerificationCase thick_cylinder_case(const materials::RubberSpec& rubber, double la, int nr,
-                                     const SolverSettings& s, mesh::CellShape shape) {
+VerificationCase thick_cylinder_case(const materials::RubberSpec& rubber, double la, int nr, const SolverSettings& s,
+                                     mesh::CellShape shape) {
   VerificationCase c;
   c.name = "thick-walled cylinder (A = 5, B = 10 mm, plane strain) under internal follower pressure";
   const double A = 5, B = 10, H = 1;

@@ -190,7 +190,8 @@ MeshResult mapped_mesh(const Profile& profile_in, const MeshOptions& opt) {
     for (std::size_t a = 0; a + 1 < s.size(); ++a) {
       const int n = std::max(side_elements(L, s[a], s[a + 1], h, curvature_rad, opt.level_scale),
                              side_elements(U, s[a], s[a + 1], h, curvature_rad, opt.level_scale));
-      for (int q = 1; q <= 2 * n; ++q) cols.push_back({k, q == 2 * n ? s[a + 1] : s[a] + (s[a + 1] - s[a]) * q / (2 * n)});
+      for (int q = 1; q <= 2 * n; ++q)
+        cols.push_back({k, q == 2 * n ? s[a + 1] : s[a] + (s[a + 1] - s[a]) * q / (2 * n)});
       for (int q = 0; q < n; ++q) ecols.push_back({k, s[a] + (s[a + 1] - s[a]) * (q + 0.5) / n});
     }
   }

@@ -17,7 +17,9 @@ enum class CellShape {
   triangle,       // 6-node quadratic triangles
   quadrilateral,  // 9-node biquadratic quadrilaterals
 };
-inline std::string_view cell_shape_name(CellShape s) { return s == CellShape::quadrilateral ? "quadrilateral" : "triangle"; }
+inline std::string_view cell_shape_name(CellShape s) {
+  return s == CellShape::quadrilateral ? "quadrilateral" : "triangle";
+}
 // "triangle" or "quadrilateral"; false for another name.
 inline bool cell_shape_from_name(std::string_view name, CellShape& out) {
   if (name == "triangle") return out = CellShape::triangle, true;
@@ -62,7 +64,9 @@ struct Mesh {
   // Domain elements of both kinds.
   std::size_t element_count() const { return triangles.size() + quads.size(); }
   // The family of a mesh of one kind (triangles when it has none).
-  CellShape shape() const { return triangles.empty() && !quads.empty() ? CellShape::quadrilateral : CellShape::triangle; }
+  CellShape shape() const {
+    return triangles.empty() && !quads.empty() ? CellShape::quadrilateral : CellShape::triangle;
+  }
   // True for nodes that are a corner of some element (these carry the linear pressure field).
   std::vector<bool> vertex_flags() const {
     std::vector<bool> v(nodes.size(), false);

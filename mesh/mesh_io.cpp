@@ -130,7 +130,9 @@ std::string VtuWriter::to_string() const {
   std::string o;
   o.reserve(64 * (pts.size() + ncell));
   o += "<?xml version=\"1.0\"?>\n<!-- diaphragm mesh: ";
-  o += m.quads.empty() ? "6-node triangles" : m.triangles.empty() ? "9-node quadrilaterals" : "6-node triangles and 9-node quadrilaterals";
+  o += m.quads.empty()       ? "6-node triangles"
+       : m.triangles.empty() ? "9-node quadrilaterals"
+                             : "6-node triangles and 9-node quadrilaterals";
   o += " (r, z, 0) in mm; tags = bit set over";
   for (std::size_t i = 0; i < m.tag_names.size(); ++i) o += " " + std::to_string(i) + ":" + xml_escape(m.tag_names[i]);
   o += " -->\n";
@@ -174,7 +176,9 @@ std::string VtuWriter::to_string() const {
   }
   o += "<CellData>\n";
   ints(
-      "Int32", "cell_kind", [&](std::size_t i) { return i < n3 ? 0 : i < nt ? 2 : 1; }, ncell);
+      "Int32", "cell_kind", [&](std::size_t i) { return i < n3   ? 0
+                                                        : i < nt ? 2
+                                                                 : 1; }, ncell);
   ints(
       "Int32", "tags", [&](std::size_t i) { return i < nt ? 0LL : static_cast<long long>(m.edges[i - nt].tags); },
       ncell);
@@ -225,7 +229,9 @@ std::string VtuWriter::to_string() const {
       ncell);
   ints(
       "UInt8", "types",
-      [&](std::size_t i) { return i < n3 ? kQuadraticTriangle : i < nt ? kBiquadraticQuad : kQuadraticEdge; }, ncell);
+      [&](std::size_t i) { return i < n3   ? kQuadraticTriangle
+                                  : i < nt ? kBiquadraticQuad
+                                           : kQuadraticEdge; }, ncell);
   o += "</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n";
   return o;
 }

@@ -168,7 +168,7 @@ QualityReport assess_quality(const Mesh& m) {
   for (std::size_t i = 0; i < cells.size(); ++i) {
     const Cell& cell = cells[i];
     const int n = cell.n;
-    Vec2 p[4];
+    Vec2 p[4] = {Vec2::Zero(), Vec2::Zero(), Vec2::Zero(), Vec2::Zero()};
     double len[4];
     for (int k = 0; k < n; ++k) p[k] = m.nodes[cell.c[k]];
     for (int k = 0; k < n; ++k) len[k] = (p[(k + 1) % n] - p[k]).norm();
@@ -314,7 +314,9 @@ std::string format_quality(const QualityReport& q) {
   o << "  angle min / max       " << std::setprecision(2) << q.min_angle << " / " << q.max_angle << " deg\n";
   o << std::setprecision(3);
   o << "  aspect ratio max/mean " << q.max_aspect_ratio << " / " << q.mean_aspect_ratio
-    << (q.quadrilaterals == 0 ? " (1 = equilateral)\n" : q.triangles == 0 ? " (1 = square)\n" : " (1 = equilateral / square)\n");
+    << (q.quadrilaterals == 0 ? " (1 = equilateral)\n"
+        : q.triangles == 0    ? " (1 = square)\n"
+                              : " (1 = equilateral / square)\n");
   o << std::setprecision(6);
   o << "  smallest element      " << q.min_area << " mm^2\n";
   o << "  edge length min / max " << q.min_edge << " / " << q.max_edge << " mm\n";

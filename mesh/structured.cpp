@@ -41,14 +41,17 @@ Mesh rectangle_mesh(double r0, double r1, double z0, double z1, int nr, int nz, 
 }
 
 Mesh annular_sector_mesh(double a, double b, double theta0, double theta1, int nrho, int ntheta, CellShape shape) {
-  Mesh m = structured_mesh(nrho, ntheta, [=](double u, double v) {
-    const double rho = a + (b - a) * u, th = theta0 + (theta1 - theta0) * v;
-    // Snap to exact zeros so nodes on the axis have R = 0 exactly.
-    double R = rho * std::cos(th), Z = rho * std::sin(th);
-    if (std::abs(R) < 1e-14 * b) R = 0.0;
-    if (std::abs(Z) < 1e-14 * b) Z = 0.0;
-    return Eigen::Vector2d(R, Z);
-  }, shape);
+  Mesh m = structured_mesh(
+      nrho, ntheta,
+      [=](double u, double v) {
+        const double rho = a + (b - a) * u, th = theta0 + (theta1 - theta0) * v;
+        // Snap to exact zeros so nodes on the axis have R = 0 exactly.
+        double R = rho * std::cos(th), Z = rho * std::sin(th);
+        if (std::abs(R) < 1e-14 * b) R = 0.0;
+        if (std::abs(Z) < 1e-14 * b) Z = 0.0;
+        return Eigen::Vector2d(R, Z);
+      },
+      shape);
   m.tag_names = {"start", "outer", "end", "inner"};  // bottom, right, top, left in parameter space
   return m;
 }

@@ -129,7 +129,8 @@ TEST(GridStudyCli, StudiesThatCannotBeRunAreNamed) {
   EXPECT_EQ(strip.code, 2);
   EXPECT_TRUE(has(strip.err, "key 'grid_study.families': quadrilateral: profile 'ring': the section is not a strip"))
       << strip.err;
-  for (const auto* r : {&two, &up, &q, &f, &n, &strip}) EXPECT_EQ(std::count(r->err.begin(), r->err.end(), '\n'), 1) << r->err;
+  for (const auto* r : {&two, &up, &q, &f, &n, &strip})
+    EXPECT_EQ(std::count(r->err.begin(), r->err.end(), '\n'), 1) << r->err;
 }
 
 TEST(GridStudyCli, AForceBeyondTheLimitPointSaysTheLargestForceReached) {
@@ -153,8 +154,8 @@ TEST(GridStudyCli, BothElementFamiliesRunAndAreReportedApart) {
   const fs::path d = scratch_dir("grid_families", true);
   std::string s = kStudy;
   s.replace(s.find("quantities = ["), 14, "families = [\"triangle\", \"quadrilateral\"]\nquantities = [");
-  const ProgramRun r = run_program("grid-study " + write(d, "g.toml", s).string() + " --out " + (d / "a").string() +
-                                   " --jobs 2");
+  const ProgramRun r =
+      run_program("grid-study " + write(d, "g.toml", s).string() + " --out " + (d / "a").string() + " --jobs 2");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(has(r.err, "(quadrilateral")) << r.err;
   const std::string csv = slurp(d / "a" / "grid_study.csv");

@@ -96,8 +96,8 @@ TEST(MappedMesher, DiaphragmStripsKeepTheTrianglesTagsAndSizes) {
     expect_on_profile(r, name, 1e-6);
     const MeshResult t = generate_mesh(p, o);
     const QualityReport q = assess_quality(r.mesh), qt = assess_quality(t.mesh);
-    std::cout << name << ": " << q.quadrilaterals << " quadrilaterals, " << qt.triangles << " triangles at h = "
-              << r.element_size << " mm\n"
+    std::cout << name << ": " << q.quadrilaterals << " quadrilaterals, " << qt.triangles
+              << " triangles at h = " << r.element_size << " mm\n"
               << format_quality(q);
     EXPECT_EQ(r.element_size, t.element_size) << name;
     EXPECT_LE(q.max_edge, r.element_size * (1 + 1e-9)) << name;

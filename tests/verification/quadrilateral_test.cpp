@@ -7,8 +7,8 @@
 
 #include <cmath>
 #include <cstdio>
-#include <vector>
 #include <numbers>
+#include <vector>
 
 using namespace diaphragm;
 using namespace diaphragm::fem;
@@ -96,8 +96,8 @@ TEST(QuadVerification, QuadrilateralsAndTrianglesAgree) {
   const VerificationCase q = thick_sphere_case(rubber, 1.5, 8, 8, {}, kQuad);
   const VerificationCase t = thick_sphere_case(rubber, 1.5, 8, 8, {});
   ASSERT_TRUE(q.solved && t.solved);
-  std::printf("  inner stretch: quadrilaterals %.9f (%d elements), triangles %.9f (%d elements)\n",
-              q.rows[0].computed, q.elements, t.rows[0].computed, t.elements);
+  std::printf("  inner stretch: quadrilaterals %.9f (%d elements), triangles %.9f (%d elements)\n", q.rows[0].computed,
+              q.elements, t.rows[0].computed, t.elements);
   EXPECT_NEAR(q.rows[0].computed, t.rows[0].computed, 2e-4);
 }
 
