@@ -152,10 +152,7 @@ MeshResult mapped_mesh(const Profile& profile_in, const MeshOptions& opt) {
                      "two sides of as many lines and arcs (a wall of constant or smoothly varying thickness); use "
                      "family = \"triangle\" for this section");
   res.thickness = opt.thickness > 0 ? opt.thickness : estimate_thickness(prof);
-  double h = opt.size;
-  if (opt.min_elements_through_thickness > 0 && res.thickness > 0)
-    h = std::min(h, res.thickness / opt.min_elements_through_thickness);
-  h *= opt.level_scale;
+  const double h = element_size(opt, res.thickness);
   res.element_size = h;
   const double estimate = area(prof) / (h * h);
   if (estimate > 5e6)

@@ -246,6 +246,13 @@ void MeshOptions::validate() const {
     throw InputError("level_scale", "must be > 0, got " + num(level_scale));
 }
 
+double element_size(const MeshOptions& opt, double thickness) {
+  double h = opt.size;
+  if (opt.min_elements_through_thickness > 0 && thickness > 0)
+    h = std::min(h, thickness / opt.min_elements_through_thickness);
+  return h * opt.level_scale;
+}
+
 MeshResult generate_mesh(const Profile& profile_in, const MeshOptions& opt) {
   opt.validate();
   MeshResult res;
@@ -253,10 +260,7 @@ MeshResult generate_mesh(const Profile& profile_in, const MeshOptions& opt) {
   const Profile& prof = res.profile;
 
   res.thickness = opt.thickness > 0 ? opt.thickness : estimate_thickness(prof);
-  double h = opt.size;
-  if (opt.min_elements_through_thickness > 0 && res.thickness > 0)
-    h = std::min(h, res.thickness / opt.min_elements_through_thickness);
-  h *= opt.level_scale;
+  const double h = element_size(opt, res.thickness);
   res.element_size = h;
   // Guard against a typo in size: about 2.3 / h^2 triangles per mm^2 at the size bound.
   const double estimate = 2.3 * area(prof) / (h * h);

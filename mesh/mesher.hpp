@@ -62,6 +62,10 @@ struct MeshResult {
   double thickness = 0.0;        // thickness used for the cap, mm (0 when unknown)
 };
 
+// The element size bound both families use: size, capped by thickness / min_elements_through_thickness,
+// times level_scale (mm). thickness is the wall thickness in use (options.thickness or the estimate).
+double element_size(const MeshOptions& options, double thickness);
+
 // Mesh a profile. The mesh has the six roles as tags in Role order (kRoleNames), 6-node counter-clockwise
 // triangles with straight interior edges, mid-side nodes of boundary edges on the true arcs, and boundary
 // edges ordered along the profile starting at its first edge, each with the domain on its left and the tags
