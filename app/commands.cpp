@@ -57,6 +57,7 @@ int run(int argc, char** argv) {
       add_characterise_command(app),
       add_diagnose_command(app),
       add_grid_study_command(app),
+      add_calibrate_command(app),
   };
 
   try {

@@ -40,6 +40,10 @@ struct DiaphragmCase {
   double level_scale = 1;
   std::vector<mesh::SizeLevel> levels;
   double section_area_mm2 = 0;
+  // The meshed profile and, per boundary edge of the mesh, the profile edge it lies on: what a mesh morph
+  // (mesh/morph.hpp) needs to move this mesh onto a changed geometry with its topology kept (calibration).
+  mesh::Profile profile;
+  std::vector<int> edge_source;
   const std::string& name() const { return setup.name; }
 };
 

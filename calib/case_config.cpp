@@ -225,7 +225,7 @@ ReferenceValues read_reference(ConfigTable& root, const std::vector<mesh::Geomet
 const std::vector<std::string>& case_tables() {
   static const std::vector<std::string> t{"material", "solver", "contact", "mesh", "rd", "cd", "profile",
                                           "characterise", "amplifier", "coefficients", "dynamic_model",
-                                          "reference", "grid_study"};
+                                          "reference", "grid_study", "calibrate"};
   return t;
 }
 
@@ -273,6 +273,8 @@ Case read_case(ConfigTable& root) {
       g.rethrow(e);
     }
     d.setup.name = g.name;
+    d.profile = mr.profile;
+    d.edge_source = mr.edge_source;
     d.setup.mesh = std::make_shared<mesh::Mesh>(std::move(mr.mesh));
     d.setup.rigid = g.rigid;
     d.setup.material = material;
@@ -300,6 +302,7 @@ Case read_case(ConfigTable& root) {
   if (paired) c.amplifier = pair;
   c.reference = read_reference(root, geos, paired);
   (void)root.subtable("grid_study");  // a study's plan: read by calib/grid_study.hpp, not part of the case
+  (void)root.subtable("calibrate");   // a calibration's problem: read by calib/calibration.hpp
   root.finish();
 
   c.provenance = make_provenance(root);
