@@ -174,6 +174,18 @@ CalibrationPlan read_calibration(ConfigTable& root, const std::string& config_pa
   p.reference_only = t->get_bool("reference_pressure_only", true,
                                   "evaluations sweep the first of each diaphragm's pressures only (the fits, "
                                   "displacements and stresses the targets use); areas then come from dV/dx");
+  for (const auto& e : t->get_strings("evaluate_with", {},
+                                      "KEY=VALUE overrides for the evaluations only (e.g. characterise.rd.x_max=4.5: "
+                                      "a shorter stroke for the search); the calibrated design is characterised "
+                                      "without them")) {
+    try {
+      Override o = parse_override(e);
+      if (o.key.rfind("calibrate", 0) == 0) t->fail("evaluate_with", "'" + e + "' sets the calibration's own table");
+      p.evaluation_overrides.push_back(o);
+    } catch (const ConfigError& err) {
+      t->fail("evaluate_with", err.what());
+    }
+  }
   const std::vector<std::string> constraint_names =
       t->get_strings("constraints", {}, "stress, monotone (every targeted diaphragm) or NAME.stress, NAME.monotone");
 
@@ -443,7 +455,9 @@ std::vector<Override> parameter_overrides(const CalibrationPlan& plan, const std
 
 Case case_at(const CalibrationPlan& plan, const std::vector<Override>& point, const Case* anchor,
              const std::vector<std::string>& keep, std::string* note) {
-  Case c = build_case_from_text(plan.config_text, plan.config_path, point);
+  std::vector<Override> all = point;
+  all.insert(all.end(), plan.evaluation_overrides.begin(), plan.evaluation_overrides.end());
+  Case c = build_case_from_text(plan.config_text, plan.config_path, all);
   std::vector<DiaphragmCase> kept;
   for (auto& d : c.diaphragms)
     if (std::find(keep.begin(), keep.end(), d.name()) != keep.end()) kept.push_back(std::move(d));

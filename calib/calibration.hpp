@@ -2,12 +2,14 @@
 // Geometry calibration and inverse design (issue 12): the dimensions (or any numeric configuration value)
 // that give target coefficients. A least-squares problem over the characterisation call,
 //
-//   minimise  1/2 sum_j (w_j (m_j(theta) - v_j) / tol_j)^2   over  lo <= theta <= hi,  g_lo <= g(theta) <= g_hi
+//   minimise  1/2 sum_j (w_j (m_j(theta) - v_j) / tol_j)^2  +  1/2 sum_k (100 max(0, violation_k))^2
+//   over      lo <= theta <= hi
 //
 // m_j the characterisation's measures (fitted k, b, kv, effective area, kp1, the displacement at a force,
 // the force or the stress at a stroke), v_j the targets with their tolerances tol_j (a target is met when
 // |m - v| <= tol), g the constraints (the stress check's maximum outside the exclusion radius below the
-// allowable, the force rising over the fit window). Solved by Ipopt (calibration_nlp.cpp) with a
+// allowable, the force rising over the fit window) as one-sided penalty residuals (zero while they hold; see
+// calibration_nlp.cpp for why not Ipopt inequalities). Solved by Ipopt (calibration_nlp.cpp) with a
 // Gauss-Newton Hessian J^T J; J by finite differences of the whole characterisation.
 //
 // Every evaluation is an independent, deterministic job: the base configuration text with numeric overrides
@@ -72,6 +74,9 @@ struct Constraint {
 struct CalibrationPlan {
   std::string config_path, config_text;  // the base configuration (the text, so every job reads the same bytes)
   std::vector<Override> overrides;       // --set, applied before every job's own
+  // [calibrate] evaluate_with: applied to the evaluations only, after the parameters' (a shorter stroke, a
+  // coarser mesh for the search); the calibrated design is characterised without them.
+  std::vector<Override> evaluation_overrides;
   std::vector<CalibParameter> parameters;  // continuous ones first, then discrete ones
   std::vector<Target> targets;
   std::vector<Constraint> constraints;

@@ -114,10 +114,24 @@ class Engine {
   std::vector<std::string> notes_;
 };
 
+// The constraints enter the least squares as one-sided penalty residuals, zero while a constraint holds and
+// growing linearly with its violation (an exterior quadratic penalty in the objective, C1, with the same
+// Gauss-Newton structure as the targets). As Ipopt inequality constraints they were worse: the stress maximum
+// and the smallest slope are maxima and minima over stations and quadrature points, whose finite-difference
+// gradients jump where the arg max moves, and Ipopt's filter then traded the targets against a slack mismatch
+// of these inactive constraints. Whether each holds is checked on the answer and reported.
+constexpr double kPenalty = 100;  // residual per unit violation: a 1 % stress excess weighs one tolerance
+
+double penalty(const Constraint& c, double g) {
+  return c.kind == Constraint::Kind::stress ? kPenalty * std::max(0.0, g - 1.0)   // ratio to the allowable
+                                            : kPenalty * std::max(0.0, -g);       // N/mm below 0
+}
+
 std::vector<double> residuals(const CalibrationPlan& p, const Measures& m) {
   std::vector<double> r;
   for (std::size_t j = 0; j < p.targets.size(); ++j)
     r.push_back(p.targets[j].weight * (m.targets[j] - p.targets[j].value) / p.targets[j].tolerance);
+  for (std::size_t k = 0; k < p.constraints.size(); ++k) r.push_back(penalty(p.constraints[k], m.constraints[k]));
   return r;
 }
 
@@ -230,10 +244,12 @@ std::optional<Linear> linearise_with(Engine& e, const std::vector<double>& theta
       points.emplace_back(s.h, *m);
     }
     const bool two = points.size() == 2 && points[0].first == -points[1].first;
+    const std::vector<double> rps = residuals(p, points[0].second);
+    const std::vector<double> rms = two ? residuals(p, points[1].second) : rps;
     for (std::size_t j = 0; j < r0.size(); ++j) {
-      const double rp = p.targets[j].weight * (points[0].second.targets[j] - p.targets[j].value) / p.targets[j].tolerance;
+      const double rp = rps[j];
       if (two) {
-        const double rm = p.targets[j].weight * (points[1].second.targets[j] - p.targets[j].value) / p.targets[j].tolerance;
+        const double rm = rms[j];
         L.lin.J(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(ci)) = (rp - rm) / (2 * points[0].first);
       } else {
         L.lin.J(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(ci)) = (rp - r0[j]) / points[0].first;
@@ -277,8 +293,8 @@ class CalibrationNlp : public Ipopt::TNLP {
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac, Ipopt::Index& nnz_h,
                     IndexStyleEnum& style) override {
     n = static_cast<Ipopt::Index>(cont_.size());
-    m = static_cast<Ipopt::Index>(p_.constraints.size());
-    nnz_jac = n * m;
+    m = 0;  // the constraints are penalty residuals (see penalty())
+    nnz_jac = 0;
     nnz_h = n * (n + 1) / 2;
     style = C_STYLE;
     return true;
@@ -286,7 +302,7 @@ class CalibrationNlp : public Ipopt::TNLP {
   bool get_bounds_info(Ipopt::Index n, Ipopt::Number* xl, Ipopt::Number* xu, Ipopt::Index m, Ipopt::Number* gl,
                        Ipopt::Number* gu) override {
     for (Ipopt::Index i = 0; i < n; ++i) xl[i] = cont_[i]->lo / cont_[i]->scale, xu[i] = cont_[i]->hi / cont_[i]->scale;
-    for (Ipopt::Index k = 0; k < m; ++k) constraint_bounds(p_.constraints[k], gl[k], gu[k]);
+    (void)m, (void)gl, (void)gu;
     return true;
   }
   bool get_starting_point(Ipopt::Index n, bool, Ipopt::Number* x, bool, Ipopt::Number*, Ipopt::Number*, Ipopt::Index,
@@ -647,7 +663,7 @@ CalibrationResult calibrate_at(const CalibrationPlan& plan, const std::vector<st
     r.all_met = r.all_met && o.satisfied;
     r.constraints.push_back(o);
   }
-  r.identifiability = identify(plan, L->lin.J);
+  r.identifiability = identify(plan, L->lin.J.topRows(static_cast<Eigen::Index>(plan.targets.size())));
   const Eigen::MatrixXd C = (L->lin.J.transpose() * L->lin.J).completeOrthogonalDecomposition().pseudoInverse();
   const Eigen::VectorXd g = L->lin.J.transpose() *
                             Eigen::Map<const Eigen::VectorXd>(L->lin.residuals.data(),
