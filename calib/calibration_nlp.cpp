@@ -422,6 +422,14 @@ class CalibrationNlp : public Ipopt::TNLP {
     }
     if (met && feasible) return settled_ = true, false;
     if (iter > 0 && feasible && (alpha_pr < 1e-3 || gain_ < 1e-4)) return settled_ = true, false;
+    // The objective settled: a relative change below 1e-2 twice in a row (each iteration is a gradient of
+    // characterisations; what is left is a compromise between the targets, not a tolerance's worth).
+    objectives_.push_back(obj);
+    const std::size_t k = objectives_.size();
+    auto small = [&](std::size_t a) {
+      return std::abs(objectives_[a] - objectives_[a - 1]) <= 1e-2 * std::max(objectives_[a], 1e-12);
+    };
+    if (k >= 3 && small(k - 1) && small(k - 2)) return settled_ = true, false;
     return true;
   }
 
@@ -509,6 +517,7 @@ class CalibrationNlp : public Ipopt::TNLP {
   bool settled_ = false;
   int iterations_ = 0;
   std::vector<IterationRecord> history_;
+  std::vector<double> objectives_;
 };
 
 std::string status_text(Ipopt::ApplicationReturnStatus s, bool settled) {
