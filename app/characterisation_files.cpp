@@ -24,14 +24,14 @@ std::string curve_csv(const calib::SweepResult& s, bool with_p, bool header = tr
     o << "x_mm,F_N,V_mm3,max_von_mises_MPa,max_principal_MPa,max_von_mises_excl_MPa,max_r_mm,max_z_mm,"
          "max_at_singular_corner";
     for (const auto& n : s.part_names) o << ",contact_length_" << n << "_mm";
-    o << ",max_penetration_mm,min_J,newton_iterations\n";
+    o << ",max_penetration_mm,min_J,newton_iterations,snaps_passed\n";
   }
   for (const auto& r : s.rows) {
     if (with_p) o << num(r.p_MPa) << ",";
     o << format("%.6f,%.9g,%.9g,%.6g,%.6g,%.6g,%.4f,%.4f,%d", r.x_mm, r.F_N, r.V_mm3, r.max_von_mises_MPa,
                 r.max_principal_MPa, r.max_von_mises_excl_MPa, r.max_r_mm, r.max_z_mm, r.max_at_singular_corner ? 1 : 0);
     for (double l : r.contact_length_mm) o << "," << format("%.4f", l);
-    o << format(",%.3e,%.4f,%d\n", r.max_penetration_mm, r.min_J, r.newton_iterations);
+    o << format(",%.3e,%.4f,%d,%d\n", r.max_penetration_mm, r.min_J, r.newton_iterations, r.snaps_passed);
   }
   return o.str();
 }
@@ -77,7 +77,28 @@ nlohmann::ordered_json coefficients_json(const calib::DiaphragmCase& d, const ca
   st["margin"] = c.stress.max_excl_MPa > 0 ? c.stress.margin() : 0.0;
   if (c.stress.limit_stroke_mm) st["limit_reached_at_x_mm"] = *c.stress.limit_stroke_mm;
   st["pass"] = c.stress.pass;
+  if (c.stress.window_max_excl_MPa) {
+    st["max_von_mises_outside_exclusion_in_fit_window_MPa"] = *c.stress.window_max_excl_MPa;
+    st["pass_in_fit_window"] = c.stress.window_pass;
+  }
   j["stress_check"] = st;
+  // Snap-throughs passed on the stable path (fem/load_stepping.hpp): where the stable branch ended in a fold
+  // and the diaphragm jumped to the next stable state.
+  nlohmann::ordered_json snaps = nlohmann::ordered_json::array();
+  for (const auto& sw : c.sweeps)
+    for (const auto& sn : sw.snaps)
+      snaps.push_back({{"p_MPa", sn.p_MPa},
+                       {"x_before_mm", sn.x_before_mm},
+                       {"x_mm", sn.x_mm},
+                       {"F_before_N", sn.F_before_N},
+                       {"F_after_N", sn.F_after_N},
+                       {"V_before_mm3", sn.V_before_mm3},
+                       {"V_after_mm3", sn.V_after_mm3},
+                       {"energy_released_mJ", sn.energy_released_mJ},
+                       {"energy_dissipated_by_damping_mJ", sn.energy_dissipated_mJ},
+                       {"final_damping", sn.final_damping},
+                       {"pseudo_steps", sn.pseudo_steps}});
+  j["snaps"] = snaps;
   j["mesh"] = {{"elements", s.elements},
                {"boundary_elements", static_cast<int>(d.setup.mesh->edges.size())},
                {"nodes", s.nodes},
@@ -183,13 +204,31 @@ std::string report(const calib::Case& c, const calib::Result& r) {
         << (s.max_at_singular_corner ? " **at a singular corner: mesh-dependent**" : "")
         << "; outside the exclusion radius " << format("%.3g", s.max_excl_MPa) << " MPa; limit reached "
         << (s.limit_stroke_mm ? "at " + format("%.3g", *s.limit_stroke_mm) + " mm" : std::string("not within the sweep"))
-        << ": **" << (s.pass ? "PASS" : "FAIL") << "**.";
+        << ": **" << (s.pass ? "PASS" : "FAIL") << "**";
+    if (s.window_max_excl_MPa)
+      rep << " over the whole sweep; within the fit window (the operating stroke the coefficients come from) "
+          << format("%.3g", *s.window_max_excl_MPa) << " MPa: " << (s.window_pass ? "PASS" : "FAIL");
+    rep << ".";
     if (!std::isnan(rv.max_von_mises))
       rep << " " << L << ": " << format("%.3g", rv.max_von_mises) << " MPa"
           << (std::isnan(rv.max_at_x) ? "" : " at " + format("%.3g", rv.max_at_x) + " mm") << ".";
     rep << "\n\n";
     int steps = 0, its = 0;
     for (const auto& sw : co.sweeps) steps += sw.load_steps, its += sw.newton_iterations;
+    int n_snaps = 0;
+    for (const auto& sw : co.sweeps) n_snaps += static_cast<int>(sw.snaps.size());
+    if (n_snaps > 0) {
+      rep << "**Snap-through** (the stable equilibrium branch ends in a fold and the diaphragm jumps to the next "
+             "stable state; found by relaxation at the fold's stroke, fem/relaxation.hpp):\n\n"
+             "| p (MPa) | x before (mm) | x after (mm) | F before (N) | F after (N) | energy released (mJ) | "
+             "dissipated by the damping (mJ) |\n|---|---|---|---|---|---|---|\n";
+      for (const auto& sw : co.sweeps)
+        for (const auto& sn : sw.snaps)
+          rep << "| " << num(sn.p_MPa) << " | " << format("%.4f", sn.x_before_mm) << " | " << format("%.4f", sn.x_mm)
+              << " | " << format("%.4g", sn.F_before_N) << " | " << format("%.4g", sn.F_after_N) << " | "
+              << format("%.4g", sn.energy_released_mJ) << " | " << format("%.4g", sn.energy_dissipated_mJ) << " |\n";
+      rep << "\nStations past a snap lie on the post-snap branch (`snaps_passed` in the curve CSV).\n\n";
+    }
     rep << "Run: " << co.sweeps.front().equations << " equations, " << steps << " load steps, " << its
         << " Newton iterations.\n\n";
     rep << "![" << d.name << " curves](" << d.name << "_curves.png)\n\n![" << d.name << " shapes](" << d.name
@@ -305,7 +344,16 @@ std::string characterisation_summary(const calib::Case& c, const calib::Result& 
     const auto& s = co.stress;
     o << "  " << d.name << " stress: max " << format("%.3g", s.max_MPa) << " MPa"
       << (s.max_at_singular_corner ? " (singular corner)" : "") << ", outside exclusion " << format("%.3g", s.max_excl_MPa)
-      << " MPa, allowable " << format("%.3g", s.allowable_MPa) << " MPa: " << (s.pass ? "PASS" : "FAIL") << "\n";
+      << " MPa, allowable " << format("%.3g", s.allowable_MPa) << " MPa: " << (s.pass ? "PASS" : "FAIL");
+    if (s.window_max_excl_MPa)
+      o << " (in the fit window " << format("%.3g", *s.window_max_excl_MPa) << " MPa: " << (s.window_pass ? "PASS" : "FAIL")
+        << ")";
+    o << "\n";
+    for (const auto& sw : co.sweeps)
+      for (const auto& sn : sw.snaps)
+        o << "  " << d.name << " snaps at p = " << num(sn.p_MPa) << " MPa: x " << format("%.3f", sn.x_before_mm) << " -> "
+          << format("%.3f", sn.x_mm) << " mm, F " << format("%.3g", sn.F_before_N) << " -> " << format("%.3g", sn.F_after_N)
+          << " N, " << format("%.3g", sn.energy_released_mJ) << " mJ released\n";
   }
   if (r.amplifier) {
     const auto& a = *r.amplifier;

@@ -7,7 +7,8 @@
 #   levels   the same characterisation at mesh levels 1-4 (mesh.level_scale 1, 0.7, 0.5, 0.3), per sweep
 #            time against equations and the fitted exponent of time ~ equations^a (least squares, log-log)
 #   matrix   convergence over the whole stroke for every sweep at LEVELS x pressures {0, 0.05} MPa x RD walls
-#            {0.4, 0.6, 1.0} mm x CD thicknesses {0.3, 0.63, 1.0} mm (one characterisation per combination)
+#            {0.4, 0.6, 1.0} mm x CD thicknesses {0.3, 0.63, 1.0} mm (one characterisation per combination),
+#            with the snaps each sweep passed (stable-path following, README "How the solver works")
 #   bash bench/solver_bench.sh [main|levels|matrix ...]      env: RUNS=5 LEVELS="1 2 3 4" THREADS=0
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -26,18 +27,19 @@ echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -
 # Per-sweep lines from the characterisation's "timing" notes, with the per-iteration split.
 sweeps() {
   # fields after removing punctuation: 2 name, 3 p=, 5 wall, 8 CPU, 12 assembly, 15 factorisation, 17 count,
-  # 18 LU fallbacks, 22 solves, 25 rest, 27 equations, 29 load steps, 32 failed, 35 iterations, 38 attempted
+  # 18 LU fallbacks, 22 solves, 25 rest, 27 equations, 29 load steps, 32 failed, 35 iterations, 38 attempted,
+  # 42 unstable modes, 44 snaps, 45 relaxations
   grep -a '^timing ' "$1" | sed -E 's/[(),;:]/ /g' |
     awk '{ it = $38 > 0 ? $38 : 1; nf = $17 > 0 ? $17 : 1
-      printf "  %-3s %-7s %6.2f s wall %6.2f s CPU %7d eq %3d steps (%2d failed) %4d its (%4d attempted); per iteration: assembly %5.1f ms, factorisation %5.1f ms (one %5.1f ms), solves %4.1f ms, rest %4.1f ms; LU fallbacks %d\n",
-        $2, $3, $5, $8, $27, $29, $32, $35, $38, 1000 * $12 / it, 1000 * $15 / it, 1000 * $15 / nf, 1000 * $22 / it, 1000 * $25 / it, $18 }'
+      printf "  %-3s %-7s %6.2f s wall %6.2f s CPU %7d eq %3d steps (%2d failed) %4d its (%4d attempted), snaps %d (%d relaxations), unstable modes %d; per iteration: assembly %5.1f ms, factorisation %5.1f ms (one %5.1f ms), solves %4.1f ms, rest %4.1f ms; LU fallbacks %d\n",
+        $2, $3, $5, $8, $27, $29, $32, $35, $38, $44, $45, $42, 1000 * $12 / it, 1000 * $15 / it, 1000 * $15 / nf, 1000 * $22 / it, 1000 * $25 / it, $18 }'
 }
 
 run_once() {  # run_once OUT_DIR STDERR_FILE [extra args]: prints "wall cpu peak_kB exit_status"
   local out=$1 err=$2 status=0
   shift 2
   /usr/bin/time -f '%e %U %S %M' -o "$tmp/time" "$bin" characterise "$config" --out "$out" --threads "$threads" "$@" \
-    >/dev/null 2>"$err" || status=$?
+    >"$err.out" 2>"$err" || status=$?
   tail -1 "$tmp/time" | awk -v s="$status" '{ printf "%s %.2f %s %s\n", $1, $2 + $3, $4, s }'
 }
 
@@ -88,6 +90,7 @@ for part in "${parts[@]}"; do
         else bad=$((bad + 1)); verdict="FAILED ($n_bad sweeps stalled; $(grep -a -m1 -o 'towards [^:]*' "$tmp/merr" || grep -a -m1 'diaphragm:' "$tmp/merr"))"; fi
         echo "  level $lv, RD wall $w, CD $cdt: $verdict (wall $wall s)"
         sweeps "$tmp/merr" | sed 's/; per iteration.*//'
+        grep -a ' snaps at ' "$tmp/merr.out" | sed 's/^ */    /' || true
       done
     done
     echo "  $ok combinations converged, $bad failed"

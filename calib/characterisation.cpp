@@ -163,6 +163,12 @@ DiaphragmCoefficients characterise_diaphragm(const DiaphragmSetup& setup, const 
     }
   }
   c.stress = check_stress(ref, strength);
+  // The same over the fit window (the operating stroke), beside the verdict (StressCheck::window_pass).
+  double window_max = 0;
+  for (const auto& r : ref.rows)
+    if (r.x_mm >= o.fit_lo - 1e-9 && r.x_mm <= o.fit_hi + 1e-9) window_max = std::max(window_max, r.max_von_mises_excl_MPa);
+  c.stress.window_max_excl_MPa = window_max;
+  c.stress.window_pass = c.stress.allowable_MPa > 0 && window_max <= c.stress.allowable_MPa;
   return c;
 }
 

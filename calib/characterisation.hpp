@@ -22,6 +22,11 @@ struct StressCheck {
   double max_excl_x_mm = 0, max_excl_r_mm = 0, max_excl_z_mm = 0;
   std::optional<double> limit_stroke_mm;  // first stroke (from 0) where max_excl reaches the allowable
   bool pass = false;                      // max_excl <= allowable over the whole sweep
+  // Stroke load case: the same over the stations inside the fit window (the operating stroke the coefficients
+  // describe). Reported beside the verdict, never instead of it: a stress above the allowable anywhere in the
+  // sweep (e.g. at a crease on the branch after a bifurcation or snap) still fails `pass`.
+  std::optional<double> window_max_excl_MPa;
+  bool window_pass = false;
   double margin() const { return allowable_MPa / max_excl_MPa - 1.0; }
 };
 

@@ -101,11 +101,13 @@ Result characterise(const Case& c, const Observer& obs) {
         obs.note(format(
             "timing %s %s=%g MPa: %.2f s wall, %.2f s CPU; assembly %.2f s, factorisation %.2f s (%d, "
             "%d LU fallbacks), solves %.2f s, rest %.2f s; %d equations, %d load steps (%d failed "
-            "attempts), %d Newton iterations (%d attempted); unstable modes %d%s",
+            "attempts), %d Newton iterations (%d attempted); unstable modes %d; snaps %d (%d relaxations, %d "
+            "unstable and %d off-path attempts rejected)%s",
             d.name().c_str(), d.options.load_case == LoadCase::pressure ? "p_max" : "p", s.pressure, s.seconds,
             s.cpu_seconds, s.assembly_seconds, s.factorization_seconds, s.factorizations, s.lu_fallbacks,
             s.solve_seconds, s.seconds - s.assembly_seconds - s.factorization_seconds - s.solve_seconds, s.equations,
             s.load_steps, s.failed_attempts, s.newton_iterations, s.attempted_iterations, s.max_unstable_modes,
+            static_cast<int>(s.snaps.size()), s.relaxations, s.unstable_rejected, s.jumps_rejected,
             s.completed ? "" : "; DID NOT COMPLETE"));
     const bool failed = r.failure.has_value();
     res.diaphragms.push_back(std::move(r));

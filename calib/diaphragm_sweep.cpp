@@ -106,6 +106,9 @@ SweepRow measure(fem::AxisymmetricSolid& solid, const fem::Vector& x, const std:
 namespace {
 // Counts and times of a load-stepping run and of the linear solver it used, added to the sweep's.
 void account(SweepResult& res, const fem::LoadSteppingSummary& sum) {
+  res.unstable_rejected += sum.unstable_rejected;
+  res.jumps_rejected += sum.jumps_rejected;
+  res.relaxations += sum.relaxations;
   res.load_steps += static_cast<int>(sum.steps.size());
   res.newton_iterations += sum.total_iterations();
   res.attempted_iterations += sum.attempted_iterations;
@@ -125,6 +128,30 @@ void note_stability(SweepResult& res, const fem::AxisymmetricSolid& solid, const
   int n_pressure = 0;
   for (bool p : solid.pressure_equations()) n_pressure += p;
   res.max_unstable_modes = std::max(res.max_unstable_modes, in.negative - n_pressure);
+}
+// The snap that led to step `r` (solid at the step's load, x after the snap); p_at(t): the liquid pressure
+// at load parameter t of this run.
+template <class PressureAt>
+SweepSnap record_snap(fem::AxisymmetricSolid& solid, const fem::StepRecord& r, const fem::Vector& x,
+                      const PressureAt& p_at) {
+  SweepSnap s;
+  const auto& rs = r.snap.relaxation;
+  solid.set_parameter(r.snap.t_before);
+  s.x_before_mm = solid.shaft_displacement(r.snap.x_before);
+  s.F_before_N = solid.shaft_force(r.snap.x_before);
+  s.V_before_mm3 = -solid.liquid_volume_change(r.snap.x_before);
+  s.p_before_MPa = p_at(r.snap.t_before);
+  solid.set_parameter(r.t);
+  s.x_mm = solid.shaft_displacement(x);
+  s.F_after_N = solid.shaft_force(x);
+  s.V_after_mm3 = -solid.liquid_volume_change(x);
+  s.p_MPa = p_at(r.t);
+  s.energy_released_mJ = rs.energy_released;
+  s.energy_dissipated_mJ = rs.energy_dissipated;
+  s.final_damping = rs.final_damping;
+  s.pseudo_steps = rs.pseudo_steps;
+  s.newton_iterations = rs.iterations;
+  return s;
 }
 double cpu_now() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
 }  // namespace
@@ -202,16 +229,21 @@ SweepResult sweep_stroke(const DiaphragmSetup& setup, const StrokeSweepOptions& 
     st.initial_step = std::min(st.initial_step, st.max_step);
     st.min_step = std::min(st.min_step, st.initial_step);
     fem::Vector x = x0;
-    int its = 0;
+    int its = 0, snaps_here = 0;
     std::size_t next = 0;
     auto sum = fem::step_load(
         solid, *ls, x, setup.solver.newton, st,
         [&](const fem::StepRecord& r, const fem::Vector& xs) {
           its += r.iterations;
           note_stability(res, solid, *ls);
+          if (r.snapped) {
+            res.snaps.push_back(record_snap(solid, r, xs, [&](double) { return o.pressure; }));
+            ++snaps_here;
+          }
           while (next < st.stations.size() && st.stations[next] < r.t - 1e-12) ++next;
           if (next < st.stations.size() && std::abs(st.stations[next] - r.t) <= 1e-12) {
             SweepRow row = measure(solid, xs, corners, setup.exclusion_radius, its, o.pressure);
+            row.snaps_passed = snaps_here;
             res.rows.push_back(row);
             if (on_station) on_station(solid, xs, &res.rows.back());
             its = 0;
@@ -305,15 +337,21 @@ SweepResult ramp_pressure(const DiaphragmSetup& setup, const PressureRampOptions
   st.max_step = std::min(st.max_step, o.p_step / span);
   st.initial_step = std::min(st.initial_step, st.max_step);
   st.min_step = std::min(st.min_step, st.initial_step);
-  int its = 0;
+  int its = 0, snaps_here = 0;
   std::size_t next = 0;
   auto sum = fem::step_load(
       solid, *ls, x, setup.solver.newton, st,
       [&](const fem::StepRecord& r, const fem::Vector& xs) {
         its += r.iterations;
+        note_stability(res, solid, *ls);
+        if (r.snapped) {
+          res.snaps.push_back(record_snap(solid, r, xs, [&](double t) { return t * o.p_max; }));
+          ++snaps_here;
+        }
         while (next < st.stations.size() && st.stations[next] < r.t - 1e-12) ++next;
         if (next < st.stations.size() && std::abs(st.stations[next] - r.t) <= 1e-12) {
           res.rows.push_back(measure(solid, xs, corners, setup.exclusion_radius, its, r.t * o.p_max));
+          res.rows.back().snaps_passed = snaps_here;
           if (on_station) on_station(solid, xs, &res.rows.back());
           its = 0;
           ++next;

@@ -59,6 +59,20 @@ struct SweepRow {
   double max_penetration_mm = 0;
   int newton_iterations = 0;  // to reach this station from the previous one
   double min_J = 1;
+  int snaps_passed = 0;  // snaps between x = 0 (or p = 0 on a ramp) and this station (SweepResult::snaps)
+};
+
+// A snap-through passed on the way (fem/load_stepping.hpp, stable_path): the stable branch ended in a fold
+// between x_before and x (or p_before and p on a ramp) and the diaphragm jumped to the next stable state.
+struct SweepSnap {
+  double p_before_MPa = 0, p_MPa = 0;
+  double x_before_mm = 0, x_mm = 0;   // shaft stroke on the ended branch and after the snap
+  double F_before_N = 0, F_after_N = 0;
+  double V_before_mm3 = 0, V_after_mm3 = 0;
+  double energy_released_mJ = 0;    // Pi(before) - Pi(after) at the snap's load (N mm = mJ)
+  double energy_dissipated_mJ = 0;  // by the relaxation's damping; |released - dissipated| its error
+  double final_damping = 0;         // in the solve of the state after the snap: 0
+  int pseudo_steps = 0, newton_iterations = 0;
 };
 
 struct SweepResult {
@@ -83,6 +97,10 @@ struct SweepResult {
   // LU): the most negative eigenvalues beyond the one per pressure equation that the mixed system always has.
   // 0 everywhere: every recorded state is a stable equilibrium; > 0: past a limit point or bifurcation.
   int max_unstable_modes = -1;
+  // Snaps passed (stable-path following), in the order met; the attempts rejected for landing on an
+  // unstable state or off the path.
+  std::vector<SweepSnap> snaps;
+  int unstable_rejected = 0, jumps_rejected = 0, relaxations = 0;
   std::vector<std::string> part_names;
   double gap_tolerance_mm = 0;  // the contact's penetration tolerance (0 without contact)
 };

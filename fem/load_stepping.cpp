@@ -23,6 +23,9 @@ void LoadSteppingOptions::validate() const {
   if (!(grow_factor >= 1)) bad("grow_factor", "must be >= 1");
   for (double s : stations)
     if (!(s > 0 && s <= 1)) bad("stations", "every station must be in (0, 1]");
+  if (!(snap_step > 0 && snap_step <= 1)) bad("snap_step", "must be in (0, 1]");
+  if (!(jump_factor > 1)) bad("jump_factor", "must be > 1");
+  relaxation.validate();
 }
 
 int LoadSteppingSummary::total_iterations() const {
@@ -31,11 +34,13 @@ int LoadSteppingSummary::total_iterations() const {
   return n;
 }
 
-LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Vector& x, const NewtonOptions& newton,
+LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Vector& x, const NewtonOptions& newton_in,
                               const LoadSteppingOptions& o, const StepCallback& on_step,
                               const AttemptCallback& on_attempt) {
   o.validate();
-  newton.validate();
+  newton_in.validate();
+  NewtonOptions newton = newton_in;
+  if (o.stable_path) newton.stabilize = true;
   std::vector<double> stations = o.stations;
   stations.push_back(1.0);
   std::sort(stations.begin(), stations.end());
@@ -49,6 +54,31 @@ LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Ve
   Vector r;
   std::size_t next_station = 0;
   bool have_factorization = false;
+  // Distance moved per unit t by the last converged step (stable_path: the scale of a snap).
+  double path_speed = 0;
+  auto timed = [&](auto&& evaluate) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const bool ok = evaluate();
+    sum.assembly_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return ok;
+  };
+  // Contact multipliers and the like: outer iterations after a converged Newton solve.
+  auto augment = [&](NewtonSummary& ns, Vector& xs) {
+    for (int aug = 0; ns.converged && op.augment(xs); ++aug) {
+      if (aug >= o.max_augmentations) {
+        ns.converged = false;
+        ns.reason = "multiplier (augmentation) iterations did not settle in " + std::to_string(aug);
+        break;
+      }
+      NewtonSummary more = newton_solve(op, solver, xs, newton);
+      ns.iterations += more.iterations;
+      ns.assembly_seconds += more.assembly_seconds;
+      ns.history.insert(ns.history.end(), more.history.begin(), more.history.end());
+      ns.converged = more.converged;
+      ns.reason = more.reason;
+      ns.unstable_modes = more.unstable_modes;
+    }
+  };
   while (t < 1.0) {
     if (static_cast<int>(sum.steps.size()) >= o.max_steps) {
       sum.failure = "step limit (" + std::to_string(o.max_steps) + ") reached at t = " + fmt_g(t);
@@ -63,12 +93,6 @@ LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Ve
 
     x_trial = x;
     op.set_parameter(t);
-    auto timed = [&](auto&& evaluate) {
-      const auto t0 = std::chrono::steady_clock::now();
-      const bool ok = evaluate();
-      sum.assembly_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      return ok;
-    };
     bool predicted = false;
     if (o.predictor && timed([&] { return op.parameter_derivative(x, drdt); })) {
       // Euler predictor along the solution path: J x' + dR/dt = 0, with dR/dt at (x, t). After a converged
@@ -85,23 +109,30 @@ LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Ve
     if (predicted && !ns.converged && ns.iterations == 0) {
       // The predicted state inverts elements: start from x instead.
       x_trial = x;
+      predicted = false;
       const double spent = ns.assembly_seconds;
       ns = newton_solve(op, solver, x_trial, newton);
       ns.assembly_seconds += spent;
     }
     have_factorization = have_factorization || ns.iterations > 0;
-    for (int aug = 0; ns.converged && op.augment(x_trial); ++aug) {
-      if (aug >= o.max_augmentations) {
+    augment(ns, x_trial);
+    if (ns.converged && o.stable_path) {
+      // Only stable states on the path.
+      if (ns.unstable_modes > 0) {
         ns.converged = false;
-        ns.reason = "multiplier (augmentation) iterations did not settle in " + std::to_string(aug);
-        break;
+        ns.reason = "converged to an unstable equilibrium (" + std::to_string(ns.unstable_modes) +
+                    " negative modes of the tangent)";
+        ++sum.unstable_rejected;
+      } else if (predicted) {
+        const double pred = op.increment_norm(h * v), corr = op.increment_norm(x_trial - x - h * v);
+        const double floor = 1e3 * newton.increment_rtol * std::max(op.increment_norm(x), newton.increment_floor);
+        if (corr > o.jump_factor * pred && corr > floor) {
+          ns.converged = false;
+          ns.reason = "jumped off the path (Newton correction " + fmt_g(corr) + " against a predicted increment " +
+                      fmt_g(pred) + ")";
+          ++sum.jumps_rejected;
+        }
       }
-      NewtonSummary more = newton_solve(op, solver, x_trial, newton);
-      ns.iterations += more.iterations;
-      ns.assembly_seconds += more.assembly_seconds;
-      ns.history.insert(ns.history.end(), more.history.begin(), more.history.end());
-      ns.converged = more.converged;
-      ns.reason = more.reason;
     }
     sum.attempted_iterations += ns.iterations;
     sum.assembly_seconds += ns.assembly_seconds;
@@ -111,15 +142,21 @@ LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Ve
       op.accept_step();
     else
       op.reject_step();
-    if (ns.converged) {
+    auto accept = [&](StepRecord rec) {
+      if (!rec.relaxed) path_speed = op.increment_norm(x_trial - x) / rec.dt;
       x = x_trial;
-      t = t_new;
-      StepRecord rec{t, h, ns.iterations, cuts, ns};
+      t = rec.t;
       sum.steps.push_back(rec);
       sum.t_reached = t;
       cuts = 0;
+      return !on_step || on_step(sum.steps.back(), x);
+    };
+    if (ns.converged) {
+      StepRecord rec;
+      rec.t = t_new, rec.dt = h, rec.iterations = ns.iterations, rec.cuts = cuts, rec.newton = ns;
+      rec.unstable_modes = ns.unstable_modes;
       if (ns.iterations <= o.easy_iterations) dt = std::min(o.max_step, dt * o.grow_factor);
-      if (on_step && !on_step(rec, x)) {
+      if (!accept(rec)) {
         sum.completed = true;
         return sum;
       }
@@ -127,13 +164,56 @@ LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Ve
     }
     // Failed: restore the last converged state and cut the step.
     ++cuts;
+    if (o.stable_path) have_factorization = false;  // the predictor's tangent at x, not at a failed iterate
     const double cut = h * o.cut_factor;
-    if (cut < o.min_step) {
+    if (o.stable_path && (h <= o.snap_step * (1 + 1e-12) || cut < o.min_step)) {
+      // The stable branch ends within (t, t_new]: relax at t_new from the last stable state.
+      x_trial = x;
+      op.set_parameter(t_new);
+      ++sum.relaxations;
+      RelaxationSummary rs = relax_to_equilibrium(op, solver, x_trial, newton, o.relaxation);
+      sum.assembly_seconds += rs.assembly_seconds;
+      NewtonSummary after;
+      after.converged = rs.converged;
+      after.reason = rs.converged ? "relaxed" : rs.reason;
+      after.iterations = rs.iterations;
+      after.unstable_modes = rs.unstable_modes;
+      augment(after, x_trial);
+      if (after.converged && after.unstable_modes > 0) {
+        after.converged = false;
+        after.reason = "relaxation ended at an unstable equilibrium";
+      }
+      sum.attempted_iterations += after.iterations;
+      if (on_attempt) on_attempt(static_cast<int>(sum.steps.size()) + 1, t_new, h, after);
+      if (after.converged) {
+        op.accept_step();
+        StepRecord rec;
+        rec.t = t_new, rec.dt = h, rec.iterations = after.iterations, rec.cuts = cuts, rec.newton = after;
+        rec.unstable_modes = after.unstable_modes;
+        rec.relaxed = true;
+        rec.snapped = rs.distance > o.jump_factor * path_speed * h;
+        if (rec.snapped) {
+          rec.snap = SnapRecord{t, t_new, x, rs};
+          sum.snaps.push_back(rec.snap);
+        }
+        have_factorization = false;
+        if (!accept(rec)) {
+          sum.completed = true;
+          return sum;
+        }
+        continue;
+      }
+      ++sum.failed_attempts;
+      op.reject_step();
+      ns.reason += "; relaxation at the end of the stable branch: " + rs.brief();
+    }
+    if (cut < o.min_step || (o.stable_path && h <= o.snap_step * (1 + 1e-12))) {
       char b[256];
       std::snprintf(b, sizeof b,
                     "load step %zu failed at t = %.6g (from t = %.6g, increment %.3g, below the minimum %.3g after "
                     "%d cuts): %s\n",
-                    sum.steps.size() + 1, t_new, t, h, o.min_step, cuts, ns.reason.c_str());
+                    sum.steps.size() + 1, t_new, t, h, o.stable_path ? o.snap_step : o.min_step, cuts,
+                    ns.reason.c_str());
       sum.failure = std::string(b) + ns.full_report() +
                     "  try: a smaller min_step or initial_step, a finer mesh near the failure, more Newton "
                     "iterations, or a lower target load; the converged steps up to t = " +

@@ -1,8 +1,10 @@
 #pragma once
 // Adaptive load stepping for R(x; t) = 0, t from 0 to 1: Newton at each step, a tangent (Euler) predictor,
-// step cutting on failure (divergence, iteration limit, inverted elements) and growth after easy steps.
+// step cutting on failure (divergence, iteration limit, inverted elements) and growth after easy steps;
+// optionally on the stable path only, with the snaps at its folds (LoadSteppingOptions::stable_path).
 // Knows nothing of finite elements.
 #include "fem/newton.hpp"
+#include "fem/relaxation.hpp"
 
 #include <functional>
 
@@ -41,7 +43,28 @@ struct LoadSteppingOptions {
   int max_augmentations = 30;  // outer (multiplier) iterations per step before the step counts as failed
   // Parameter values the stepper must land on exactly (output stations), in (0, 1]; 1 is always one.
   std::vector<double> stations;
+  // Stable-path following (snap-through). Newton runs with the inertia correction (NewtonOptions::stabilize),
+  // and a step counts as failed when it converges to an unstable equilibrium (negative eigenvalues of the
+  // tangent beyond the multiplier block's) or lands far off the path (its Newton correction more than
+  // jump_factor times the tangent predictor's increment: Newton has jumped to another branch within the
+  // step). When a step no longer than snap_step still fails from a stable state, the stable branch ends
+  // there (a fold, or a bifurcation whose stable branches leave it): the state is relaxed at the step's end
+  // load to the next stable equilibrium (fem/relaxation.hpp), the stepping continues from there, and the
+  // jump is recorded as a snap when the state moved more than jump_factor times a step along the path.
+  // Without inertia from the linear solver (an LU) only the jump test and the relaxation at a stall apply.
+  bool stable_path = false;
+  double snap_step = 2e-3;
+  double jump_factor = 20;
+  RelaxationOptions relaxation;
   void validate() const;  // throws std::invalid_argument naming the field
+};
+
+// A snap: the stable branch ended between t_before and t (the fold lies in between) and relaxation at t
+// found the next stable state.
+struct SnapRecord {
+  double t_before = 0, t = 0;
+  Vector x_before;  // the last state on the ended branch (at t_before)
+  RelaxationSummary relaxation;
 };
 
 struct StepRecord {
@@ -49,6 +72,10 @@ struct StepRecord {
   int iterations = 0;
   int cuts = 0;  // failed attempts before this step converged
   NewtonSummary newton;
+  int unstable_modes = -1;  // stable_path: of the converged state's tangent (0 stable; -1 unknown)
+  bool relaxed = false;     // reached by relaxation (stable_path), not by Newton from the predictor
+  bool snapped = false;     // ... and far from the last state: a snap, `snap` describes it
+  SnapRecord snap;
 };
 
 struct LoadSteppingSummary {
@@ -62,6 +89,10 @@ struct LoadSteppingSummary {
   // (Newton's and the predictor's), for the cost split of a solve.
   int attempted_iterations = 0, failed_attempts = 0;
   double assembly_seconds = 0;
+  // stable_path: the snaps passed, and the attempts rejected because they converged to an unstable state or
+  // jumped off the path.
+  std::vector<SnapRecord> snaps;
+  int unstable_rejected = 0, jumps_rejected = 0, relaxations = 0;
 };
 
 // Called after every converged step with the step record and the converged x. Returning false stops the

@@ -62,6 +62,18 @@ NewtonSummary newton_solve(NonlinearOperator& op, LinearSolver& solver, Vector& 
     const Inertia in = ls.inertia();
     return in.known() && in.negative > n_multipliers;
   };
+  auto is_multiplier = [&](Eigen::Index k) { return multipliers && (*multipliers)[k]; };
+  // With the inertia correction: the inertia of the tangent at the converged state (one more factorisation,
+  // which the load stepper's predictor then reuses).
+  auto converged_at = [&](const char* why) {
+    sum.converged = true;
+    sum.reason = why;
+    if (o.stabilize && solver.factorize(J)) {
+      const Inertia in = solver.inertia();
+      if (in.known()) sum.unstable_modes = std::max(0, in.negative - n_multipliers);
+    }
+    return sum;
+  };
   double scale = 0;
   if (!timed([&] { return op.linearize_scaled(x, r, J, scale); })) {
     sum.reason = "initial state inadmissible";
@@ -76,17 +88,13 @@ NewtonSummary newton_solve(NonlinearOperator& op, LinearSolver& solver, Vector& 
     sum.reason = "residual is not finite";
     return sum;
   }
-  if (rn <= o.residual_atol) {
-    sum.converged = true;
-    sum.reason = "initial residual below absolute tolerance";
-    return sum;
-  }
+  if (rn <= o.residual_atol) return converged_at("initial residual below absolute tolerance");
   for (int it = 1; it <= o.max_iterations; ++it) {
     if (!solver.factorize(J)) {
       sum.reason = "singular Jacobian";
       return sum;
     }
-    if (o.stabilize && multipliers && unstable(solver)) {
+    if (o.stabilize && unstable(solver)) {
       // Inertia correction (NewtonOptions::stabilize).
       Js = J;
       double dmax = 0;
@@ -95,7 +103,7 @@ NewtonSummary newton_solve(NonlinearOperator& op, LinearSolver& solver, Vector& 
       for (double mu = 1e-6; mu <= 1.0 && !stable; mu *= 10) {
         Js = J;
         for (Eigen::Index k = 0; k < Js.outerSize(); ++k)
-          if (!(*multipliers)[k]) Js.coeffRef(k, k) += mu * std::max(std::abs(J.coeff(k, k)), 1e-12 * dmax);
+          if (!is_multiplier(k)) Js.coeffRef(k, k) += mu * std::max(std::abs(J.coeff(k, k)), 1e-12 * dmax);
         if (!solver.factorize(Js)) break;
         stable = !unstable(solver);
       }
@@ -157,11 +165,8 @@ NewtonSummary newton_solve(NonlinearOperator& op, LinearSolver& solver, Vector& 
       return sum;
     }
     const double xn = op.increment_norm(x);
-    if (residual_ok(rn) && inc <= o.increment_rtol * std::max(xn, o.increment_floor)) {
-      sum.converged = true;
-      sum.reason = "residual and increment below tolerance";
-      return sum;
-    }
+    if (residual_ok(rn) && inc <= o.increment_rtol * std::max(xn, o.increment_floor))
+      return converged_at("residual and increment below tolerance");
     // Fail fast: Newton that has not halved the residual over a window of iterations is not in its basin of
     // quadratic convergence; a shorter load step is cheaper than running out the iteration limit.
     const int w = o.contraction_window;

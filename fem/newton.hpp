@@ -58,10 +58,11 @@ struct NewtonOptions {
   // the step is taken with J + mu D instead (D: |diagonal| of the non-multiplier equations, mu raised x10
   // from 1e-6 until the inertia is that of a stable state). The step then descends towards a stable
   // equilibrium instead of the saddle; the equations themselves are unchanged, so a converged state is an
-  // exact equilibrium (the correction adds no energy to it). Off by default: on the example's RD it keeps
-  // every state stable up to x = 5.74 mm, where the stable branch ends (a fold: the diaphragm must snap) and
-  // the descent does not find the far branch within the step limits; plain Newton instead follows the
-  // unstable branch there, as the results so far have.
+  // exact equilibrium (the correction adds no energy to it). With it on, a converged solve also factorises
+  // the tangent at the converged state and reports its inertia (NewtonSummary::unstable_modes). Load
+  // stepping turns it on for LoadSteppingOptions::stable_path; at a fold, where the stable branch ends, the
+  // descent cannot find the far branch within a step, and the stepper relaxes there instead
+  // (fem/relaxation.hpp).
   bool stabilize = false;
   // Throws std::invalid_argument naming the offending field.
   void validate() const;
@@ -78,6 +79,9 @@ struct NewtonSummary {
   std::string reason;  // why it stopped, one line
   int iterations = 0;
   int stabilized_iterations = 0;  // iterations whose step used the inertia correction
+  // With stabilize, on convergence: negative eigenvalues of the tangent at the converged state beyond the
+  // multiplier block's (0: a stable equilibrium); -1 when unknown (the solver gives no inertia, an LU).
+  int unstable_modes = -1;
   std::vector<NewtonIteration> history;
   double assembly_seconds = 0;      // wall time in the operator's residual and Jacobian evaluations
   std::string brief() const;        // "converged in 4 iterations, |r| 3.1e-02 -> 2.2e-12"

@@ -8,6 +8,13 @@
 
 namespace diaphragm::fem {
 
+// Load stepping on the stable path with snap-through (LoadSteppingOptions::stable_path): the solver's default.
+inline LoadSteppingOptions stable_path_stepping() {
+  LoadSteppingOptions o;
+  o.stable_path = true;
+  return o;
+}
+
 struct SolverSettings {
   ElementType element = ElementType::TaylorHoodP2P1;
   // "auto": CHOLMOD when the tangent is symmetric positive definite in the small-strain limit (displacement
@@ -19,7 +26,8 @@ struct SolverSettings {
   // Threads for assembly; 0 = one per core. Results do not depend on it (axisymmetric_solid.hpp).
   int threads = 0;
   NewtonOptions newton;
-  LoadSteppingOptions stepping;
+  // Stable-path following with snap-through on by default (LoadSteppingOptions::stable_path).
+  LoadSteppingOptions stepping = stable_path_stepping();
   AttemptCallback progress;  // optional: called at every load-step attempt (progress reports)
 };
 

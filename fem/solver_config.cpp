@@ -43,6 +43,11 @@ SolverSettings read_solver(ConfigTable& root) {
     o.easy_iterations = static_cast<int>(l->get_int("easy_iterations", o.easy_iterations,
                                                     "a step this easy lets the increment grow", Range::closed(1, 100)));
     o.predictor = l->get_bool("predictor", o.predictor, "tangent (Euler) predictor");
+    o.stable_path = l->get_bool("stable_path", o.stable_path,
+                                "follow the stable branch only (tangent inertia), relax and record a snap at its folds");
+    o.snap_step = l->get_number("snap_step", o.snap_step,
+                                "stable_path: a failing step this short (fraction of the load) ends the branch",
+                                Range{0, 1, true, false});
     if (o.min_step > o.initial_step) l->fail("min_step", "must not exceed initial_step");
     if (o.max_step < o.initial_step) l->fail("max_step", "must not be below initial_step");
     l->finish();
@@ -70,11 +75,11 @@ ContactSettings read_contact(ConfigTable& root) {
 std::string describe(const SolverSettings& s) {
   return format(
                 "element=%s linear_solver=%s newton(max_it=%d rtol=%g atol=%g inc_rtol=%g line_search=%d) "
-                "stepping(initial=%g min=%g max=%g grow=%g cut=%g predictor=%d)",
+                "stepping(initial=%g min=%g max=%g grow=%g cut=%g predictor=%d stable_path=%d snap_step=%g)",
                 to_string(s.element).c_str(), s.linear_solver.c_str(), s.newton.max_iterations,
                 s.newton.residual_rtol, s.newton.residual_atol, s.newton.increment_rtol, s.newton.line_search,
                 s.stepping.initial_step, s.stepping.min_step, s.stepping.max_step, s.stepping.grow_factor,
-                s.stepping.cut_factor, s.stepping.predictor);
+                s.stepping.cut_factor, s.stepping.predictor, s.stepping.stable_path, s.stepping.snap_step);
 }
 
 }  // namespace diaphragm::app

@@ -1,7 +1,7 @@
 // Every sweep of the example converges over its whole stroke across the design range (issue 9): RD walls
 // 0.4-1.0 mm, CD thicknesses 0.3-1.0 mm, liquid pressures 0-0.05 MPa. A coarse version of the benchmark's
 // matrix (bench/solver_bench.sh matrix runs mesh levels 1-4 and the middle values): the extremes at mesh
-// level 1.
+// levels 1 and 2.
 #include "calib/case_config.hpp"
 #include "calib/diaphragm_sweep.hpp"
 #include "common/format.hpp"
@@ -23,12 +23,15 @@ std::string example() {
 }
 
 // Sweeps `name` over its configured stroke at pressure p; expects every station.
-void expect_whole_stroke(const std::vector<Override>& overrides, const std::string& name, double p) {
+// step: the station spacing (mm; 0: the configured one).
+void expect_whole_stroke(const std::vector<Override>& overrides, const std::string& name, double p,
+                         double step = 0) {
   const calib::Case c = calib::build_case_from_text(example(), "hfam.toml", overrides);
   const calib::DiaphragmCase* d = c.find(name);
   ASSERT_NE(d, nullptr);
   calib::StrokeSweepOptions o = d->options.sweep;
   o.pressure = p;
+  if (step > 0) o.step = step;
   const calib::SweepResult r = calib::sweep_stroke(d->setup, o);
   std::string what = name + " at p = " + format("%g", p) + " MPa with";
   for (const auto& ov : overrides) what += " " + ov.text();
@@ -37,34 +40,49 @@ void expect_whole_stroke(const std::vector<Override>& overrides, const std::stri
   EXPECT_EQ(static_cast<int>(r.rows.size()), stations) << what;
   EXPECT_NEAR(r.rows.front().x_mm, o.x_min, 1e-9) << what;
   EXPECT_NEAR(r.rows.back().x_mm, o.x_max, 1e-9) << what;
+  // Only stable states recorded (the LDL^T inertia is known for the mixed system).
+  EXPECT_EQ(r.max_unstable_modes, 0) << what;
+  for (const auto& s : r.snaps) {
+    // A snap moves the stroke by at most one snap step (stable_path: snap_step = 2e-3 of the branch's 6 mm)
+    // and releases energy (the damping's work is positive; the end state has no damping in it).
+    EXPECT_LT(std::abs(s.x_mm - s.x_before_mm), 0.05) << what;
+    EXPECT_GT(s.energy_released_mJ, 0) << what;
+    EXPECT_GT(s.energy_dissipated_mJ, 0) << what;
+    EXPECT_EQ(s.final_damping, 0.0) << what;
+  }
+  std::string snaps;
+  for (const auto& s : r.snaps)
+    snaps += format(" [snap at x %.3f -> %.3f mm, F %.3f -> %.3f N, %.3g mJ]", s.x_before_mm, s.x_mm, s.F_before_N,
+                    s.F_after_N, s.energy_released_mJ);
   std::printf(
-      "  %s: %d stations, %d load steps (%d failed attempts), %d Newton iterations, unstable modes %d, %.1f s\n",
-      what.c_str(), static_cast<int>(r.rows.size()), r.load_steps, r.failed_attempts, r.newton_iterations,
-      r.max_unstable_modes, r.seconds);
+      "  %s: %d stations, %d equations, %d load steps (%d failed attempts, %d relaxations), %d Newton iterations, "
+      "unstable modes %d, %.1f s;%s\n",
+      what.c_str(), static_cast<int>(r.rows.size()), r.equations, r.load_steps, r.failed_attempts, r.relaxations,
+      r.newton_iterations, r.max_unstable_modes, r.seconds, snaps.empty() ? " no snap" : snaps.c_str());
 }
 
 }  // namespace
 
-// The RD at the ends of the wall range. Past x ~ 4.6 mm the path continues on an unstable branch (the LDL^T
-// tangent has negative modes, max_unstable_modes > 0) and the stable branch ends in a fold near 5.7 mm, so
-// whether Newton reaches x = 6 mm depends on the steps: these two do; see the disabled test below.
-TEST(SweepMatrix, RollingDiaphragmWallsAndPressures) {
-  expect_whole_stroke({{"rd.wall_thickness", "0.4"}}, "rd", 0.05);
-  expect_whole_stroke({{"rd.wall_thickness", "1.0"}}, "rd", 0.0);
+// The RD at the ends of the wall range, at mesh levels 1 and 2 (mesh.level_scale 1 and 0.7) and both ends of
+// the pressure range. Past x ~ 4.3-4.6 mm the path the stroke started on turns unstable (a bifurcation); on
+// the stable path (LoadSteppingOptions::stable_path, the default) the sweep follows the stable branch, and
+// where that ends in a fold the diaphragm snaps (recorded in SweepResult::snaps) and the sweep continues.
+// Every recorded state is stable (max_unstable_modes 0). Level 2 with 0.5 mm stations to keep it short.
+TEST(SweepMatrix, RollingDiaphragmWallsPressuresAndLevels) {
+  for (const char* level : {"1", "0.7"})
+    for (const char* wall : {"0.4", "1.0"})
+      for (double p : {0.0, 0.05})
+        expect_whole_stroke({{"mesh.level_scale", level}, {"rd.wall_thickness", wall}}, "rd", p,
+                            std::string(level) == "1" ? 0.25 : 0.5);
 }
 
-// Open (issue 9): these stall near the fold (0.4 mm at 5.63 mm and p = 0; 1.0 mm at 4.8 mm and 0.05 MPa).
-// Run with --gtest_also_run_disabled_tests.
-TEST(SweepMatrix, DISABLED_RollingDiaphragmStallsNearTheFold) {
-  expect_whole_stroke({{"rd.wall_thickness", "0.4"}}, "rd", 0.0);
-  expect_whole_stroke({{"rd.wall_thickness", "1.0"}}, "rd", 0.05);
-}
-
-// The CD from 0.3 to 1.0 mm; at 1.0 mm two corrugations 0.5 mm deep do not fit in the 4.15 mm annulus (the
-// builder says so), so the thick one has 0.35 mm deep corrugations.
-TEST(SweepMatrix, CorrugatedDiaphragmThicknessesAndPressures) {
-  for (double p : {0.0, 0.05}) {
-    expect_whole_stroke({{"cd.thickness", "0.3"}}, "cd", p);
-    expect_whole_stroke({{"cd.thickness", "1.0"}, {"cd.corrugation_depth", "0.35"}}, "cd", p);
-  }
+// The CD from 0.3 to 1.0 mm at levels 1 and 2; at 1.0 mm two corrugations 0.5 mm deep do not fit in the
+// 4.15 mm annulus (the builder says so), so the thick one has 0.35 mm deep corrugations.
+TEST(SweepMatrix, CorrugatedDiaphragmThicknessesPressuresAndLevels) {
+  for (const char* level : {"1", "0.7"})
+    for (double p : {0.0, 0.05}) {
+      expect_whole_stroke({{"mesh.level_scale", level}, {"cd.thickness", "0.3"}}, "cd", p);
+      expect_whole_stroke(
+          {{"mesh.level_scale", level}, {"cd.thickness", "1.0"}, {"cd.corrugation_depth", "0.35"}}, "cd", p);
+    }
 }

@@ -1,0 +1,239 @@
+#include "fem/relaxation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+namespace diaphragm::fem {
+
+void RelaxationOptions::validate() const {
+  auto bad = [](const char* key, const char* what) { throw std::invalid_argument(std::string(key) + ": " + what); };
+  if (!(initial_damping > 0)) bad("initial_damping", "must be > 0");
+  if (!(damping_decrease > 0 && damping_decrease < 1)) bad("damping_decrease", "must be in (0, 1)");
+  if (!(damping_increase > 1)) bad("damping_increase", "must be > 1");
+  if (!(max_damping >= initial_damping)) bad("max_damping", "must be >= initial_damping");
+  if (!(switch_rtol > 0 && switch_rtol < 1)) bad("switch_rtol", "must be in (0, 1)");
+  if (!(min_damping > 0 && min_damping < initial_damping)) bad("min_damping", "must be in (0, initial_damping)");
+  if (max_steps < 1) bad("max_steps", "must be >= 1");
+  if (pseudo_step_iterations < 1) bad("pseudo_step_iterations", "must be >= 1");
+  if (simpson_segments < 2 || simpson_segments % 2) bad("simpson_segments", "must be even and >= 2");
+}
+
+std::string RelaxationSummary::brief() const {
+  char b[320];
+  std::snprintf(b, sizeof b,
+                "%s after %d pseudo-steps (%d failed), %d Newton iterations; energy released %.4g, dissipated by "
+                "the damping %.4g (difference %.2g); final damping %.3g, |R| %.2e, unstable modes %d",
+                converged ? "relaxed" : ("not relaxed (" + reason + ")").c_str(), pseudo_steps, failed_pseudo_steps,
+                iterations, energy_released, energy_dissipated, energy_error, final_damping, final_residual,
+                unstable_modes);
+  return b;
+}
+
+int unstable_modes(const NonlinearOperator& op, const LinearSolver& solver) {
+  const Inertia in = solver.inertia();
+  if (!in.known()) return -1;
+  int n_multipliers = 0;
+  if (const auto* m = op.multiplier_equations())
+    for (bool b : *m) n_multipliers += b;
+  return std::max(0, in.negative - n_multipliers);
+}
+
+namespace {
+
+// R(u) + eta M (u - anchor): one backward Euler step of the damped flow as a nonlinear operator.
+class DampedOperator final : public NonlinearOperator {
+ public:
+  DampedOperator(NonlinearOperator& op, const Vector& m) : op_(op), m_(m) {}
+  void set(double eta, const Vector& anchor) {
+    eta_ = eta;
+    anchor_ = anchor;
+  }
+  Eigen::Index size() const override { return op_.size(); }
+  bool residual(const Vector& x, Vector& r) const override {
+    if (!op_.residual(x, r)) return false;
+    r += eta_ * m_.cwiseProduct(x - anchor_);
+    return true;
+  }
+  bool linearize(const Vector& x, Vector& r, SparseMatrix& J) const override {
+    if (!op_.linearize(x, r, J)) return false;
+    add(x, r, J);
+    return true;
+  }
+  bool linearize_scaled(const Vector& x, Vector& r, SparseMatrix& J, double& scale) const override {
+    if (!op_.linearize_scaled(x, r, J, scale)) return false;
+    add(x, r, J);
+    return true;
+  }
+  double residual_norm(const Vector& r) const override { return op_.residual_norm(r); }
+  double increment_norm(const Vector& dx) const override { return op_.increment_norm(dx); }
+  double residual_scale(const Vector& x) const override { return op_.residual_scale(x); }
+  const std::vector<bool>* multiplier_equations() const override { return op_.multiplier_equations(); }
+
+ private:
+  void add(const Vector& x, Vector& r, SparseMatrix& J) const {
+    r += eta_ * m_.cwiseProduct(x - anchor_);
+    for (Eigen::Index k = 0; k < m_.size(); ++k)
+      if (m_[k] > 0) J.coeffRef(k, k) += eta_ * m_[k];
+  }
+  NonlinearOperator& op_;
+  const Vector& m_;
+  double eta_ = 0;
+  Vector anchor_;
+};
+
+}  // namespace
+
+RelaxationSummary relax_to_equilibrium(NonlinearOperator& op, LinearSolver& solver, Vector& x,
+                                       const NewtonOptions& newton, const RelaxationOptions& o) {
+  o.validate();
+  NewtonOptions no = newton;
+  no.stabilize = true;
+  no.validate();
+  RelaxationSummary sum;
+  const Vector x_start = x;
+  Vector r, r_mid, r_end;
+  SparseMatrix J;
+  double scale = 0;
+  if (!op.linearize_scaled(x, r, J, scale)) {
+    sum.reason = "start state inadmissible";
+    return sum;
+  }
+  const double r0 = op.residual_norm(r);
+  const double switch_force = o.switch_rtol * std::max(r0, scale);
+  // M = |diag K| on the non-multiplier equations (floored at 1e-12 of the largest), 0 on multipliers.
+  const std::vector<bool>* multipliers = op.multiplier_equations();
+  Vector m(op.size());
+  double dmax = 0;
+  for (Eigen::Index k = 0; k < m.size(); ++k) dmax = std::max(dmax, std::abs(J.coeff(k, k)));
+  for (Eigen::Index k = 0; k < m.size(); ++k)
+    m[k] = multipliers && (*multipliers)[k] ? 0.0 : std::max(std::abs(J.coeff(k, k)), 1e-12 * dmax);
+
+  // -int_a^b R . du on the straight segment, composite Simpson (R at a given as r_a; R at b returned).
+  auto release = [&](const Vector& a, const Vector& r_a, const Vector& b, Vector& r_b) {
+    const int n = o.simpson_segments;
+    const Vector d = b - a;
+    double s = r_a.dot(d);
+    Vector p;
+    bool ok = true;
+    for (int i = 1; i <= n && ok; ++i) {
+      p = a + (static_cast<double>(i) / n) * d;
+      Vector& rr = i == n ? r_b : r_mid;
+      ok = op.residual(p, rr);
+      if (ok) s += (i == n ? 1.0 : (i % 2 ? 4.0 : 2.0)) * rr.dot(d);
+    }
+    if (!ok) {  // an intermediate state inverts an element: trapezoid on the ends
+      op.residual(b, r_b);
+      return -0.5 * (r_a.dot(d) + r_b.dot(d));
+    }
+    return -s / (3.0 * n);
+  };
+
+  DampedOperator damped(op, m);
+  // Backward Euler on the flow is well posed along an unstable mode (curvature -lambda < 0 in the metric M)
+  // only for eta > lambda: with less damping the step's equation has its root on the far side of the saddle
+  // (u - u* = eta (u0 - u*) / (eta - lambda)), which Newton either misses or finds with an unstable damped
+  // tangent. So, when the solver reports inertia, each pseudo-step's damping is raised (x4) from the
+  // schedule's value until K(u_prev) + eta M is positive definite, then taken 1.5 times that (the flow then
+  // leaves the saddle by a factor eta / (eta - lambda) <= 3 per step); a pseudo-step whose damped tangent is
+  // unstable at its solution counts as failed.
+  NewtonOptions damped_newton = no;
+  damped_newton.max_iterations = std::min(no.max_iterations, o.pseudo_step_iterations);
+  double eta = o.initial_damping, next_switch = switch_force;
+  bool failed_before = false;
+  int n_multipliers = 0;
+  if (multipliers)
+    for (bool b : *multipliers) n_multipliers += b;
+  SparseMatrix Jd;
+  auto damped_unstable = [&](double e) {
+    Jd = J;
+    for (Eigen::Index k = 0; k < m.size(); ++k)
+      if (m[k] > 0) Jd.coeffRef(k, k) += e * m[k];
+    if (!solver.factorize(Jd)) return true;
+    const Inertia in = solver.inertia();
+    return in.known() && in.negative > n_multipliers;
+  };
+  Vector u_prev = x, u;
+  for (int step = 0; step < o.max_steps; ++step) {
+    if (step > 0 && !op.linearize(u_prev, r_end, J)) {
+      sum.reason = "state inadmissible";
+      break;
+    }
+    double eta_step = eta;
+    if (damped_unstable(eta_step)) {
+      do eta_step *= o.damping_increase;
+      while (eta_step <= o.max_damping && damped_unstable(eta_step));
+      eta_step *= 1.5;
+    }
+    damped.set(eta_step, u_prev);
+    u = u_prev;
+    NewtonSummary ns = newton_solve(damped, solver, u, damped_newton);
+    sum.iterations += ns.iterations;
+    sum.assembly_seconds += ns.assembly_seconds;
+    if (ns.converged && ns.unstable_modes > 0) {
+      ns.converged = false;
+      ns.reason = "damped tangent unstable: too little damping";
+    }
+    if (!ns.converged) {
+      ++sum.failed_pseudo_steps;
+      failed_before = true;
+      eta = eta_step * o.damping_increase;
+      if (eta > o.max_damping) {
+        sum.reason = "a pseudo-step failed at the largest damping (" + ns.reason + ")";
+        x = u_prev;
+        return sum;
+      }
+      continue;
+    }
+    ++sum.pseudo_steps;
+    const Vector du = u - u_prev;
+    sum.energy_dissipated += eta_step * du.dot(m.cwiseProduct(du));
+    sum.energy_released += release(u_prev, r, u, r_end);
+    r.swap(r_end);
+    u_prev = u;
+    // The undamped residual at u is the damping force (R(u) = -eta M du to Newton's tolerance).
+    const double damping_force = op.residual_norm(r);
+    if (damping_force <= next_switch || eta_step <= o.min_damping) {
+      // Drop the damping: plain (inertia-corrected) Newton on R(u) = 0 from here.
+      Vector v = u;
+      const NewtonSummary plain = newton_solve(op, solver, v, no);
+      sum.iterations += plain.iterations;
+      sum.assembly_seconds += plain.assembly_seconds;
+      if (plain.converged) {
+        Vector r_v;
+        sum.energy_released += release(u, r, v, r_v);
+        sum.final_damping = 0;
+        sum.final_residual = op.residual_norm(r_v);
+        sum.unstable_modes = plain.unstable_modes;
+        sum.distance = op.increment_norm(v - x_start);
+        sum.energy_error = std::abs(sum.energy_dissipated - sum.energy_released);
+        sum.converged = sum.unstable_modes <= 0;
+        sum.reason = sum.converged ? "undamped Newton converged"
+                                   : "undamped Newton converged to an unstable equilibrium (" +
+                                         std::to_string(sum.unstable_modes) + " negative modes)";
+        x = v;
+        return sum;
+      }
+      if (eta_step <= o.min_damping) {
+        sum.reason = "undamped Newton failed at the smallest damping (" + plain.reason + ")";
+        break;
+      }
+      next_switch = 0.1 * std::min(next_switch, damping_force);
+    }
+    // Less damping after an easy pseudo-step, but not right after a failure (the flow is then accelerating
+    // into the unstable region, where the damping that just failed would fail again).
+    eta =
+        ns.iterations <= 4 && !failed_before ? std::max(eta_step * o.damping_decrease, 0.5 * o.min_damping) : eta_step;
+    failed_before = false;
+  }
+  if (sum.reason.empty()) sum.reason = "no equilibrium within " + std::to_string(o.max_steps) + " pseudo-steps";
+  sum.final_damping = eta;
+  sum.final_residual = op.residual_norm(r);
+  sum.distance = op.increment_norm(u_prev - x_start);
+  sum.energy_error = std::abs(sum.energy_dissipated - sum.energy_released);
+  x = u_prev;
+  return sum;
+}
+
+}  // namespace diaphragm::fem

@@ -1,0 +1,72 @@
+#pragma once
+// Viscous (pseudo-dynamic) relaxation to a stable equilibrium at a fixed load: the way out of a fold of the
+// equilibrium path, where the stable branch a load-stepped solve follows ends and the structure must snap.
+//
+// Implicit (backward Euler) steps of the gradient flow  c M du/dt = -R(u)  (viscous damping, no mass; for a
+// conservative R = dPi/du it is the steepest descent of the energy Pi in the metric M): each pseudo-step
+// solves
+//     R(u_k) + eta_k M (u_k - u_{k-1}) = 0,        eta_k = c / dt_k,
+// by Newton (with the inertia correction, NewtonOptions::stabilize), and the damping eta is driven to zero
+// as the flow settles (dt grows geometrically after easy steps). Once the damping force eta M du is small
+// the damping is dropped altogether and plain Newton solves R(u) = 0: the end state is an exact equilibrium
+// to the usual tolerance, with no damping left in it (the final damping is 0, reported). M is the
+// diagonal of |K| over the non-multiplier equations at the start (0 on multiplier equations, e.g. a mixed
+// pressure, whose equations stay constraints); any positive definite M gives the same end points of the
+// flow's steps in the limit, it only sets the path.
+//
+// Energy (the minimising-movement property of backward Euler on a gradient flow, e.g. Ambrosio, Gigli &
+// Savare 2008, Ch. 2): the damping dissipates
+// D = sum_k eta_k du_k^T M du_k, and the energy released, Pi(u_start) - Pi(u_end) = -int R . du along the
+// relaxation path (composite Simpson on each pseudo-step; path-independent for a conservative R), is
+// reported beside it. When each pseudo-step's solution minimises Pi(u) + eta/2 |u - u_{k-1}|_M^2,
+// Pi(u_{k-1}) - Pi(u_k) >= (1/2) eta_k du_k^T M du_k, so D/2 is a lower bound of the release,
+// and |D - released| measures how far the pseudo-steps are from the continuous flow (they agree as dt -> 0); it is
+// reported as `energy_error`. Knows nothing of finite elements.
+#include "fem/newton.hpp"
+
+#include <string>
+
+namespace diaphragm::fem {
+
+struct RelaxationOptions {
+  double initial_damping = 1.0;    // eta_0, relative to M = |diag K|
+  double damping_decrease = 0.25;  // eta *= this after a pseudo-step converging in <= 4 iterations
+  double damping_increase = 4.0;   // eta *= this after a failed pseudo-step
+  double max_damping = 1e8;        // a pseudo-step failing at this damping ends the relaxation
+  // The damping is dropped (plain Newton on R = 0 from the current state) once the damping force
+  // |eta M du| falls below switch_rtol * max(|R(u_start)|, residual scale), or eta below min_damping.
+  double switch_rtol = 1e-3;
+  double min_damping = 1e-9;
+  int max_steps = 200;              // pseudo-steps
+  int pseudo_step_iterations = 12;  // Newton iterations per pseudo-step before it counts as failed
+  int simpson_segments = 2;         // per pseudo-step for the energy integral (even; 2: one Simpson panel)
+  void validate() const;            // throws std::invalid_argument naming the field
+};
+
+struct RelaxationSummary {
+  bool converged = false;  // R(u) = 0 to the Newton tolerances with no damping
+  std::string reason;
+  int pseudo_steps = 0;          // converged damped steps
+  int failed_pseudo_steps = 0;   // damped steps that failed (damping raised)
+  int iterations = 0;            // Newton iterations, all damped and undamped solves
+  double energy_dissipated = 0;  // D = sum eta du^T M du, operator units (N mm = mJ for N, mm)
+  double energy_released = 0;    // Pi(start) - Pi(end) = -int R . du along the path
+  double energy_error = 0;       // |D - released|
+  double final_damping = -1;     // the damping in the solve that produced the end state: 0 when converged
+  double final_residual = 0;     // |R(u_end)| (operator's norm), undamped
+  int unstable_modes = -1;       // of the end state's tangent beyond the multiplier block (-1: unknown)
+  double distance = 0;           // increment_norm(u_end - u_start)
+  double assembly_seconds = 0;   // wall time in the inner Newton solves' operator evaluations
+  std::string brief() const;
+};
+
+// Relax x (updated in place: on success the stable equilibrium reached; on failure the last pseudo-step's
+// state) at the operator's current load. newton: the options of every inner solve (stabilize is forced on).
+RelaxationSummary relax_to_equilibrium(NonlinearOperator& op, LinearSolver& solver, Vector& x,
+                                       const NewtonOptions& newton, const RelaxationOptions& options = {});
+
+// Negative eigenvalues of the tangent beyond the multiplier block's, from the solver's last factorisation
+// (-1 if the solver does not report inertia).
+int unstable_modes(const NonlinearOperator& op, const LinearSolver& solver);
+
+}  // namespace diaphragm::fem
