@@ -37,8 +37,10 @@ std::string fmt_value(double v) { return format("%.6g", v); }
 
 nlohmann::ordered_json nan_or(double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(); }
 
+// r: the outcomes as the calibrated design's own characterisation gives them (whole stroke, every pressure);
+// search: as the search saw them (its last fresh-mesh evaluation, evaluate_with applied).
 nlohmann::ordered_json calibration_json(const calib::CalibrationPlan& plan, const calib::CalibrationResult& r,
-                                        const std::vector<double>& achieved_final, const Provenance& prov) {
+                                        const calib::CalibrationResult& search, const Provenance& prov) {
   nlohmann::ordered_json j;
   j["case_hash"] = prov.case_hash;
   j["status"] = r.status;
@@ -86,7 +88,7 @@ nlohmann::ordered_json calibration_json(const calib::CalibrationPlan& plan, cons
     t["tolerance"] = g.tolerance;
     t["weight"] = g.weight;
     t["achieved"] = o.achieved;
-    if (k < achieved_final.size()) t["achieved_characterisation"] = achieved_final[k];
+    t["achieved_search"] = search.targets.at(k).achieved;
     t["relative_deviation"] = g.value != 0 ? nlohmann::ordered_json((o.achieved - g.value) / g.value) : nlohmann::ordered_json();
     t["residual"] = o.residual;
     t["met"] = o.met;
@@ -105,6 +107,7 @@ nlohmann::ordered_json calibration_json(const calib::CalibrationPlan& plan, cons
                                                                               "exclusion radius / allowable)"
                                                                             : ">= 0 N/mm (smallest dF/dx in the fit window)";
     c["satisfied"] = r.constraints.at(k).satisfied;
+    c["value_search"] = search.constraints.at(k).value;
     cs.push_back(c);
   }
   j["constraints"] = cs;
@@ -184,7 +187,7 @@ void plot_history(const OutputFolder& out, const calib::CalibrationPlan& plan, c
 }
 
 std::string report(const calib::CalibrationPlan& plan, const calib::CalibrationResult& r, const Provenance& prov,
-                   const std::vector<double>& final_values) {
+                   const calib::CalibrationResult& search) {
   std::ostringstream o;
   o << "# Calibration\n\n" << prov.tool << ", case " << prov.case_hash << " (provenance.json). Status: " << r.status
     << ". " << (r.all_met ? "Every target is met and every constraint satisfied." : "**Not every target is met.**")
@@ -203,24 +206,27 @@ std::string report(const calib::CalibrationPlan& plan, const calib::CalibrationR
         << (q.active_bound.empty() ? "-" : q.active_bound) << " |\n";
     }
   }
-  o << "\n## Targets\n\n| target | value | tolerance | achieved | deviation | met |\n|---|---|---|---|---|---|\n";
+  o << "\n## Targets\n\nAchieved: by the calibrated design's characterisation (`characterisation/`: the whole "
+       "stroke, every pressure); search: by the search's last evaluation there.\n\n"
+       "| target | value | tolerance | achieved | deviation | met | search |\n|---|---|---|---|---|---|---|\n";
   for (std::size_t k = 0; k < plan.targets.size(); ++k) {
     const auto& g = plan.targets[k];
     const auto& t = r.targets[k];
-    const double a = k < final_values.size() ? final_values[k] : t.achieved;
+    const double a = t.achieved;
     o << "| " << g.label << " (" << g.unit() << ") | " << fmt_value(g.value) << " | " << fmt_value(g.tolerance) << " | "
       << fmt_value(a) << (t.extrapolated ? " (beyond the sweep: extrapolated with the fitted k)" : "") << " | "
       << (g.value != 0 ? format("%+.2f%%", 100 * (a - g.value) / g.value) : "-") << " | " << (t.met ? "yes" : "**no**")
-      << " |\n";
+      << " | " << fmt_value(search.targets[k].achieved) << " |\n";
   }
   if (!plan.constraints.empty()) {
-    o << "\n## Constraints\n\n| constraint | value | satisfied |\n|---|---|---|\n";
+    o << "\n## Constraints\n\n| constraint | calibrated design | satisfied | search |\n|---|---|---|---|\n";
     for (std::size_t k = 0; k < plan.constraints.size(); ++k)
       o << "| " << plan.constraints[k].label() << " | "
         << (plan.constraints[k].kind == calib::Constraint::Kind::stress
                 ? format("%.3f of the allowable", r.constraints[k].value)
                 : format("smallest dF/dx %.4g N/mm", r.constraints[k].value))
-        << " | " << (r.constraints[k].satisfied ? "yes" : "**no**") << " |\n";
+        << " | " << (r.constraints[k].satisfied ? "yes" : "**no**") << " | " << format("%.4g", search.constraints[k].value)
+        << " |\n";
   }
   if (!r.all_met) {
     o << "\n## What is not met, and why\n\n";
@@ -238,6 +244,12 @@ std::string report(const calib::CalibrationPlan& plan, const calib::CalibrationR
       if (!r.constraints[k].satisfied) o << "- constraint " << plan.constraints[k].label() << " violated.\n";
     o << "- Active bounds: " << (active.empty() ? "none (a compromise between targets, or a local minimum)" : active)
       << ".\n";
+    if (!plan.evaluation_overrides.empty()) {
+      std::string ev;
+      for (const auto& e : plan.evaluation_overrides) ev += (ev.empty() ? "" : ", ") + e.text();
+      o << "- The search ran with evaluate_with = " << ev << ": what it met but the calibrated design's whole "
+        << "characterisation does not lies in what those overrides left out.\n";
+    }
   }
   const auto& id = r.identifiability;
   o << "\n## Identifiability\n\nSingular values of the target Jacobian (scaled parameters): ";
@@ -330,7 +342,8 @@ int calibrate(const Args& a) {
   cobs.on_state = [&](const calib::DiaphragmCase& d, const fem::AxisymmetricSolid& solid, const fem::Vector& x,
                       const calib::SweepRow* row) { capture(d, solid, x, row); };
   const calib::Result cr = calib::characterise(c, cobs);
-  std::vector<double> final_values;
+  // The outcomes as the calibrated design's own characterisation gives them: what the user gets.
+  calib::CalibrationResult rf = r;
   if (cr.ok()) {
     OutputFolder sub(out.dir() / "characterisation");
     for (const auto& d : cr.diaphragms) {
@@ -342,16 +355,38 @@ int calibrate(const Args& a) {
     std::vector<const calib::DiaphragmResult*> runs;
     for (const auto& d : cr.diaphragms) runs.push_back(&d);
     const calib::Measures m = calib::measure(plan, runs);
-    if (m.ok) final_values = m.targets;
+    if (m.ok) {
+      rf.all_met = true;
+      for (std::size_t k = 0; k < plan.targets.size(); ++k) {
+        const auto& g = plan.targets[k];
+        auto& t = rf.targets[k];
+        t.achieved = m.targets[k];
+        t.extrapolated = m.extrapolated[k];
+        t.residual = g.weight * (t.achieved - g.value) / g.tolerance;
+        t.met = std::abs(t.achieved - g.value) <= g.tolerance && !t.extrapolated;
+        rf.all_met = rf.all_met && t.met;
+      }
+      for (std::size_t k = 0; k < plan.constraints.size(); ++k) {
+        auto& c = rf.constraints[k];
+        c.value = m.constraints[k];
+        c.satisfied = plan.constraints[k].kind == calib::Constraint::Kind::stress ? c.value <= 1.0 : c.value >= 0.0;
+        rf.all_met = rf.all_met && c.satisfied;
+      }
+    } else {
+      rf.all_met = false;
+      rf.notes.push_back("the calibrated design's characterisation cannot be measured: " + m.failure);
+    }
+  } else {
+    rf.all_met = false;
   }
   ConfigTable root = ConfigTable::parse_file(a.config, overrides);
   (void)calib::read_calibration(root, a.config, plan.config_text, overrides);
   (void)calib::read_case(root);
   Provenance prov = make_provenance(root);
   prov.note("calibration", r.status + "; " + std::to_string(r.evaluations) + " evaluations");
-  write_text_atomically(out.path("calibration.json"), calibration_json(plan, r, final_values, prov).dump(2) + "\n");
+  write_text_atomically(out.path("calibration.json"), calibration_json(plan, rf, r, prov).dump(2) + "\n");
   plot_history(out, plan, r);
-  const std::string rep = report(plan, r, prov, final_values);
+  const std::string rep = report(plan, rf, prov, r);
   write_text_atomically(out.path("report.md"), rep);
   write_text_atomically(out.path("provenance.json"), prov.to_json().dump(2) + "\n");
   out.commit();
@@ -361,7 +396,7 @@ int calibrate(const Args& a) {
       std::fprintf(stderr, "diaphragm: the calibrated design's characterisation failed: %s\n", f->message.c_str());
     return 1;
   }
-  return r.all_met ? 0 : 1;
+  return rf.all_met ? 0 : 1;
 }
 
 }  // namespace
