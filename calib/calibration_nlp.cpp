@@ -399,18 +399,6 @@ class CalibrationNlp : public Ipopt::TNLP {
                              Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number,
                              Ipopt::Number alpha_pr, Ipopt::Index, const Ipopt::IpoptData*,
                              Ipopt::IpoptCalculatedQuantities*) override {
-    iterations_ = iter;
-    IterationRecord rec;
-    rec.iteration = first_iteration_ + iter;
-    rec.objective = obj;
-    rec.constraint_violation = inf_pr;
-    rec.evaluations = e_.evaluations();
-    rec.seconds = seconds_since(t0_);
-    rec.theta = x_theta_;
-    history_.push_back(rec);
-    if (obs_.iteration) obs_.iteration(rec);
-    if (obs_.note)
-      for (const auto& n : e_.take_notes()) obs_.note(n);
     // inf_pr measures g - s of Ipopt's slacks; whether the constraints hold is the measured g's business.
     bool met = !last_r_.empty() || p_.targets.empty();
     for (double r : last_r_) met = met && std::abs(r) < 0.01;
@@ -420,6 +408,23 @@ class CalibrationNlp : public Ipopt::TNLP {
       constraint_bounds(p_.constraints[k], lo, hi);
       feasible = feasible && last_g_[k] >= lo && last_g_[k] <= hi;
     }
+    // The largest violation of a constraint at the iterate (stress: ratio above 1; monotone: N/mm below 0).
+    double violation = 0;
+    for (std::size_t k = 0; k < last_g_.size(); ++k)
+      violation = std::max(violation, penalty(p_.constraints[k], last_g_[k]) / kPenalty);
+    (void)inf_pr;
+    iterations_ = iter;
+    IterationRecord rec;
+    rec.iteration = first_iteration_ + iter;
+    rec.objective = obj;
+    rec.constraint_violation = violation;
+    rec.evaluations = e_.evaluations();
+    rec.seconds = seconds_since(t0_);
+    rec.theta = x_theta_;
+    history_.push_back(rec);
+    if (obs_.iteration) obs_.iteration(rec);
+    if (obs_.note)
+      for (const auto& n : e_.take_notes()) obs_.note(n);
     if (met && feasible) return settled_ = true, false;
     if (iter > 0 && feasible && (alpha_pr < 1e-3 || gain_ < 1e-4)) return settled_ = true, false;
     // The objective settled: a relative change below 1e-2 twice in a row (each iteration is a gradient of
