@@ -134,7 +134,7 @@ RelaxationSummary relax_to_equilibrium(NonlinearOperator& op, LinearSolver& solv
   // Backward Euler on the flow is well posed along an unstable mode (curvature -lambda < 0 in the metric M)
   // only for eta > lambda: with less damping the step's equation has its root on the far side of the saddle
   // (u - u* = eta (u0 - u*) / (eta - lambda)), which Newton either misses or finds with an unstable damped
-  // tangent. So, when the solver reports inertia, each pseudo-step's damping is raised (x4) from the
+  // tangent. So, when the solver reports inertia, each pseudo-step's damping is raised (x3) from the
   // schedule's value until K(u_prev) + eta M is positive definite, then taken 1.5 times that (the flow then
   // leaves the saddle by a factor eta / (eta - lambda) <= 3 per step); a pseudo-step whose damped tangent is
   // unstable at its solution counts as failed.
@@ -142,6 +142,8 @@ RelaxationSummary relax_to_equilibrium(NonlinearOperator& op, LinearSolver& solv
   damped_newton.max_iterations = std::min(no.max_iterations, o.pseudo_step_iterations);
   double eta = o.initial_damping, next_switch = switch_force;
   bool failed_before = false;
+  int decelerating = 0, last_probe = -10;
+  double last_force = INFINITY;
   int n_multipliers = 0;
   if (multipliers)
     for (bool b : *multipliers) n_multipliers += b;
@@ -194,10 +196,19 @@ RelaxationSummary relax_to_equilibrium(NonlinearOperator& op, LinearSolver& solv
     u_prev = u;
     // The undamped residual at u is the damping force (R(u) = -eta M du to Newton's tolerance).
     const double damping_force = op.residual_norm(r);
-    if (damping_force <= next_switch || eta_step <= o.min_damping) {
+    // The flow decelerating (the damping force fell over the last two pseudo-steps): probe whether plain
+    // Newton converges from here, with a short iteration limit, at most every third pseudo-step.
+    decelerating = damping_force < last_force ? decelerating + 1 : 0;
+    last_force = damping_force;
+    const bool probe = decelerating >= 2 && step - last_probe >= 3;
+    if (damping_force <= next_switch || eta_step <= o.min_damping || probe) {
       // Drop the damping: plain (inertia-corrected) Newton on R(u) = 0 from here.
       Vector v = u;
-      const NewtonSummary plain = newton_solve(op, solver, v, no);
+      NewtonOptions plain_options = no;
+      const bool full = damping_force <= next_switch || eta_step <= o.min_damping;
+      if (!full) plain_options.max_iterations = std::min(no.max_iterations, o.probe_iterations);
+      last_probe = step;
+      const NewtonSummary plain = newton_solve(op, solver, v, plain_options);
       sum.iterations += plain.iterations;
       sum.assembly_seconds += plain.assembly_seconds;
       if (plain.converged) {
@@ -219,7 +230,7 @@ RelaxationSummary relax_to_equilibrium(NonlinearOperator& op, LinearSolver& solv
         sum.reason = "undamped Newton failed at the smallest damping (" + plain.reason + ")";
         break;
       }
-      next_switch = 0.1 * std::min(next_switch, damping_force);
+      if (full) next_switch = 0.1 * std::min(next_switch, damping_force);
     }
     // Less damping after an easy pseudo-step, but not right after a failure (the flow is then accelerating
     // into the unstable region, where the damping that just failed would fail again).

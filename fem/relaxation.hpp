@@ -8,6 +8,7 @@
 //     R(u_k) + eta_k M (u_k - u_{k-1}) = 0,        eta_k = c / dt_k,
 // by Newton (with the inertia correction, NewtonOptions::stabilize), and the damping eta is driven to zero
 // as the flow settles (dt grows geometrically after easy steps). Once the damping force eta M du is small
+// (or, earlier, whenever the flow decelerates and a short plain Newton converges from the current state)
 // the damping is dropped altogether and plain Newton solves R(u) = 0: the end state is an exact equilibrium
 // to the usual tolerance, with no damping left in it (the final damping is 0, reported). M is the
 // diagonal of |K| over the non-multiplier equations at the start (0 on multiplier equations, e.g. a mixed
@@ -30,15 +31,18 @@ namespace diaphragm::fem {
 
 struct RelaxationOptions {
   double initial_damping = 1.0;    // eta_0, relative to M = |diag K|
-  double damping_decrease = 0.25;  // eta *= this after a pseudo-step converging in <= 4 iterations
-  double damping_increase = 4.0;   // eta *= this after a failed pseudo-step
+  double damping_decrease = 0.5;   // eta *= this after a pseudo-step converging in <= 4 iterations
+  double damping_increase = 3.0;   // eta *= this after a failed pseudo-step
   double max_damping = 1e8;        // a pseudo-step failing at this damping ends the relaxation
   // The damping is dropped (plain Newton on R = 0 from the current state) once the damping force
   // |eta M du| falls below switch_rtol * max(|R(u_start)|, residual scale), or eta below min_damping.
   double switch_rtol = 1e-3;
   double min_damping = 1e-9;
   int max_steps = 200;              // pseudo-steps
-  int pseudo_step_iterations = 12;  // Newton iterations per pseudo-step before it counts as failed
+  int pseudo_step_iterations = 8;   // Newton iterations per pseudo-step before it counts as failed
+  // While the flow decelerates (the damping force falling over two pseudo-steps), plain Newton is tried from
+  // the current state with this iteration limit, at most every third pseudo-step.
+  int probe_iterations = 8;
   int simpson_segments = 2;         // per pseudo-step for the energy integral (even; 2: one Simpson panel)
   void validate() const;            // throws std::invalid_argument naming the field
 };

@@ -1,7 +1,7 @@
 // Every sweep of the example converges over its whole stroke across the design range (issue 9): RD walls
 // 0.4-1.0 mm, CD thicknesses 0.3-1.0 mm, liquid pressures 0-0.05 MPa. A coarse version of the benchmark's
 // matrix (bench/solver_bench.sh matrix runs mesh levels 1-4 and the middle values): the extremes at mesh
-// levels 1 and 2.
+// level 1 (RD) and levels 1 and 2 (CD).
 #include "calib/case_config.hpp"
 #include "calib/diaphragm_sweep.hpp"
 #include "common/format.hpp"
@@ -63,17 +63,18 @@ void expect_whole_stroke(const std::vector<Override>& overrides, const std::stri
 
 }  // namespace
 
-// The RD at the ends of the wall range, at mesh levels 1 and 2 (mesh.level_scale 1 and 0.7) and both ends of
-// the pressure range. Past x ~ 4.3-4.6 mm the path the stroke started on turns unstable (a bifurcation); on
-// the stable path (LoadSteppingOptions::stable_path, the default) the sweep follows the stable branch, and
-// where that ends in a fold the diaphragm snaps (recorded in SweepResult::snaps) and the sweep continues.
-// Every recorded state is stable (max_unstable_modes 0). Level 2 with 0.5 mm stations to keep it short.
-TEST(SweepMatrix, RollingDiaphragmWallsPressuresAndLevels) {
-  for (const char* level : {"1", "0.7"})
-    for (const char* wall : {"0.4", "1.0"})
-      for (double p : {0.0, 0.05})
-        expect_whole_stroke({{"mesh.level_scale", level}, {"rd.wall_thickness", wall}}, "rd", p,
-                            std::string(level) == "1" ? 0.25 : 0.5);
+// The RD at mesh level 1: the two ends of the wall range where the stroke used to stall at the fold (0.4 mm
+// at p = 0, 1.0 mm at 0.05 MPa) and the example's 0.6 mm wall at 0.05 MPa (at p = 0 it is the main job's).
+// Past x ~ 4.3-4.6 mm the path the stroke started on turns unstable (a bifurcation); on the stable path
+// (LoadSteppingOptions::stable_path, the default) the sweep follows the stable branch, and where that ends in
+// a fold the diaphragm snaps (SweepResult::snaps) and the sweep continues; every recorded state is stable
+// (max_unstable_modes 0). Stations every 0.5 mm to keep it short; a sweep with a snap costs about a
+// CPU-minute (the relaxation, fem/relaxation.hpp), so the other corners of the matrix and levels 2-4 run in
+// the benchmark only (bench/solver_bench.sh matrix).
+TEST(SweepMatrix, RollingDiaphragmWallsAndPressures) {
+  expect_whole_stroke({{"rd.wall_thickness", "0.4"}}, "rd", 0.0, 0.5);
+  expect_whole_stroke({{"rd.wall_thickness", "1.0"}}, "rd", 0.05, 0.5);
+  expect_whole_stroke({{"rd.wall_thickness", "0.6"}}, "rd", 0.05, 0.5);
 }
 
 // The CD from 0.3 to 1.0 mm at levels 1 and 2; at 1.0 mm two corrugations 0.5 mm deep do not fit in the
