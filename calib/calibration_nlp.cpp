@@ -678,7 +678,10 @@ CalibrationResult calibrate_at(const CalibrationPlan& plan, const std::vector<st
     r.constraints.push_back(o);
   }
   r.identifiability = identify(plan, L->lin.J.topRows(static_cast<Eigen::Index>(plan.targets.size())));
-  const Eigen::MatrixXd C = (L->lin.J.transpose() * L->lin.J).completeOrthogonalDecomposition().pseudoInverse();
+  // (J^T J)^+ (Eigen's decompositions do not take an empty matrix: no continuous parameter, nothing to invert)
+  const Eigen::MatrixXd C = L->lin.J.cols() > 0
+                                ? Eigen::MatrixXd((L->lin.J.transpose() * L->lin.J).completeOrthogonalDecomposition().pseudoInverse())
+                                : Eigen::MatrixXd();
   const Eigen::VectorXd g = L->lin.J.transpose() *
                             Eigen::Map<const Eigen::VectorXd>(L->lin.residuals.data(),
                                                               static_cast<Eigen::Index>(L->lin.residuals.size()));

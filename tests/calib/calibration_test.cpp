@@ -166,3 +166,21 @@ TEST(Calibration, CalibratedTextKeepsCommentsAndParsesToTheFittedValues) {
   const calib::Case c = calib::build_case_from_text(o2, "ring2.toml");
   EXPECT_NEAR(c.diaphragms.at(0).profile.edges.at(1).end.y(), 1.25, 1e-12);
 }
+
+TEST(Calibration, DiscreteValuesAreEnumeratedAndTheBestKept) {
+  // The thickness as a discrete parameter (as cd.corrugations would be): each value is evaluated (no
+  // continuous parameter left) and the one that reproduces the 1 mm force is kept, exactly.
+  const double F = truth_force();
+  const std::string text = kAnnulus +
+                           "[[calibrate.parameter]]\nname = \"thickness\"\nkeys = [\"profile[0].segments[1].end[1]\", "
+                           "\"profile[0].segments[2].end[1]\"]\nvalues = [0.9, 1.0, 1.1]\n"
+                           "[[calibrate.target]]\nquantity = \"force\"\ndiaphragm = \"ring\"\nat = 0.2\nvalue = " +
+                           std::to_string(F) + "\nrelative_tolerance = 1e-3\n";
+  const calib::CalibrationPlan plan = calib::load_calibration_text(text, "ring.toml");
+  ASSERT_EQ(plan.continuous(), 0u);
+  const calib::CalibrationResult r = calib::calibrate(plan);
+  ASSERT_TRUE(r.ok) << r.status;
+  EXPECT_EQ(r.parameters.at(0).choice, "1");
+  EXPECT_TRUE(r.all_met);
+  EXPECT_EQ(r.notes.size(), 3u);  // "tried ..." per value
+}
