@@ -35,7 +35,9 @@ struct Args {
 
 std::string fmt_value(double v) { return format("%.6g", v); }
 
-nlohmann::ordered_json nan_or(double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(); }
+nlohmann::ordered_json nan_or(double v) {
+  return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json();
+}
 
 // r: the outcomes as the calibrated design's own characterisation gives them (whole stroke, every pressure);
 // search: as the search saw them (its last fresh-mesh evaluation, evaluate_with applied).
@@ -89,7 +91,8 @@ nlohmann::ordered_json calibration_json(const calib::CalibrationPlan& plan, cons
     t["weight"] = g.weight;
     t["achieved"] = o.achieved;
     t["achieved_search"] = search.targets.at(k).achieved;
-    t["relative_deviation"] = g.value != 0 ? nlohmann::ordered_json((o.achieved - g.value) / g.value) : nlohmann::ordered_json();
+    t["relative_deviation"] =
+        g.value != 0 ? nlohmann::ordered_json((o.achieved - g.value) / g.value) : nlohmann::ordered_json();
     t["residual"] = o.residual;
     t["met"] = o.met;
     t["extrapolated_beyond_sweep"] = o.extrapolated;
@@ -103,9 +106,10 @@ nlohmann::ordered_json calibration_json(const calib::CalibrationPlan& plan, cons
     c["diaphragm"] = plan.constraints[k].diaphragm;
     c["kind"] = plan.constraints[k].kind == calib::Constraint::Kind::stress ? "stress" : "monotone";
     c["value"] = r.constraints.at(k).value;
-    c["bound"] = plan.constraints[k].kind == calib::Constraint::Kind::stress ? "<= 1 (max von Mises outside the "
-                                                                              "exclusion radius / allowable)"
-                                                                            : ">= 0 N/mm (smallest dF/dx in the fit window)";
+    c["bound"] = plan.constraints[k].kind == calib::Constraint::Kind::stress
+                     ? "<= 1 (max von Mises outside the "
+                       "exclusion radius / allowable)"
+                     : ">= 0 N/mm (smallest dF/dx in the fit window)";
     c["satisfied"] = r.constraints.at(k).satisfied;
     c["value_search"] = search.constraints.at(k).value;
     cs.push_back(c);
@@ -113,7 +117,8 @@ nlohmann::ordered_json calibration_json(const calib::CalibrationPlan& plan, cons
   j["constraints"] = cs;
   const auto& id = r.identifiability;
   nlohmann::ordered_json idj;
-  idj["singular_values_scaled"] = std::vector<double>(id.singular_values.data(), id.singular_values.data() + id.singular_values.size());
+  idj["singular_values_scaled"] =
+      std::vector<double>(id.singular_values.data(), id.singular_values.data() + id.singular_values.size());
   idj["condition_number"] = nan_or(id.condition);
   nlohmann::ordered_json corr = nlohmann::ordered_json::array();
   for (Eigen::Index a = 0; a < id.correlation.rows(); ++a) {
@@ -129,9 +134,10 @@ nlohmann::ordered_json calibration_json(const calib::CalibrationPlan& plan, cons
     jac.push_back(row);
   }
   idj["jacobian_residual_per_unit"] = jac;
-  idj["note"] = "residual = weight (achieved - target) / tolerance; sigma = sqrt(diag((J^T J)^+)) in the parameter's "
-                "unit: the change that moves the targets by one tolerance (a one-standard-deviation interval when the "
-                "tolerances are the targets' standard deviations); parameters at an active bound have none";
+  idj["note"] =
+      "residual = weight (achieved - target) / tolerance; sigma = sqrt(diag((J^T J)^+)) in the parameter's "
+      "unit: the change that moves the targets by one tolerance (a one-standard-deviation interval when the "
+      "tolerances are the targets' standard deviations); parameters at an active bound have none";
   j["identifiability"] = idj;
   nlohmann::ordered_json h = nlohmann::ordered_json::array();
   for (const auto& it : r.history) {
@@ -149,9 +155,10 @@ nlohmann::ordered_json calibration_json(const calib::CalibrationPlan& plan, cons
   j["failed_evaluations"] = r.failed_evaluations;
   j["notes"] = r.notes;
   j["gradients"] = std::string(plan.central ? "central" : "forward") + " differences, step " + num(plan.fd_step) +
-                   " of each bound range; mesh " + (plan.morph ? "of each run's start moved onto every point (fixed topology), "
-                                                               "answers re-characterised on fresh meshes"
-                                                             : "fresh at every evaluation");
+                   " of each bound range; mesh " +
+                   (plan.morph ? "of each run's start moved onto every point (fixed topology), "
+                                 "answers re-characterised on fresh meshes"
+                               : "fresh at every evaluation");
   return j;
 }
 
@@ -189,8 +196,9 @@ void plot_history(const OutputFolder& out, const calib::CalibrationPlan& plan, c
 std::string report(const calib::CalibrationPlan& plan, const calib::CalibrationResult& r, const Provenance& prov,
                    const calib::CalibrationResult& search) {
   std::ostringstream o;
-  o << "# Calibration\n\n" << prov.tool << ", case " << prov.case_hash << " (provenance.json). Status: " << r.status
-    << ". " << (r.all_met ? "Every target is met and every constraint satisfied." : "**Not every target is met.**")
+  o << "# Calibration\n\n"
+    << prov.tool << ", case " << prov.case_hash << " (provenance.json). Status: " << r.status << ". "
+    << (r.all_met ? "Every target is met and every constraint satisfied." : "**Not every target is met.**")
     << "\n\n## Parameters\n\n| parameter | start | bounds | calibrated | sigma (one tolerance) | active bound |\n"
     << "|---|---|---|---|---|---|\n";
   for (std::size_t i = 0; i < plan.parameters.size(); ++i) {
@@ -225,8 +233,8 @@ std::string report(const calib::CalibrationPlan& plan, const calib::CalibrationR
         << (plan.constraints[k].kind == calib::Constraint::Kind::stress
                 ? format("%.3f of the allowable", r.constraints[k].value)
                 : format("smallest dF/dx %.4g N/mm", r.constraints[k].value))
-        << " | " << (r.constraints[k].satisfied ? "yes" : "**no**") << " | " << format("%.4g", search.constraints[k].value)
-        << " |\n";
+        << " | " << (r.constraints[k].satisfied ? "yes" : "**no**") << " | "
+        << format("%.4g", search.constraints[k].value) << " |\n";
   }
   if (!r.all_met) {
     o << "\n## What is not met, and why\n\n";
@@ -253,7 +261,8 @@ std::string report(const calib::CalibrationPlan& plan, const calib::CalibrationR
   }
   const auto& id = r.identifiability;
   o << "\n## Identifiability\n\nSingular values of the target Jacobian (scaled parameters): ";
-  for (Eigen::Index k = 0; k < id.singular_values.size(); ++k) o << (k ? ", " : "") << format("%.4g", id.singular_values(k));
+  for (Eigen::Index k = 0; k < id.singular_values.size(); ++k)
+    o << (k ? ", " : "") << format("%.4g", id.singular_values(k));
   o << "; condition " << format("%.3g", id.condition) << ". ";
   std::size_t ci = 0;
   std::string undetermined;
@@ -282,15 +291,16 @@ std::string report(const calib::CalibrationPlan& plan, const calib::CalibrationR
       ++ci;
     }
   }
-  o << "\n## Cost\n\n" << r.iterations << " Ipopt iterations, " << r.evaluations
-    << " characterisations of one diaphragm (" << r.failed_evaluations << " failed: Ipopt backed off), "
-    << format("%.1f", r.seconds) << " s wall, " << plan.jobs << " at once. Gradients: "
-    << (plan.central ? "central" : "forward") << " differences of the characterisation, step " << num(plan.fd_step)
-    << " of each bound range; " << (plan.morph ? "each Ipopt run moves one mesh (of its starting point) onto every "
-                                                 "point it evaluates (fixed topology: a smooth objective), its answer "
-                                                 "is re-characterised on a fresh mesh, and another run starts there "
-                                                 "when that moved it"
-                                               : "a fresh mesh at every evaluation")
+  o << "\n## Cost\n\n"
+    << r.iterations << " Ipopt iterations, " << r.evaluations << " characterisations of one diaphragm ("
+    << r.failed_evaluations << " failed: Ipopt backed off), " << format("%.1f", r.seconds) << " s wall, " << plan.jobs
+    << " at once. Gradients: " << (plan.central ? "central" : "forward")
+    << " differences of the characterisation, step " << num(plan.fd_step) << " of each bound range; "
+    << (plan.morph ? "each Ipopt run moves one mesh (of its starting point) onto every "
+                     "point it evaluates (fixed topology: a smooth objective), its answer "
+                     "is re-characterised on a fresh mesh, and another run starts there "
+                     "when that moved it"
+                   : "a fresh mesh at every evaluation")
     << ".\n";
   if (!r.notes.empty()) {
     o << "\nNotes:\n\n";
@@ -404,8 +414,9 @@ int calibrate(const Args& a) {
 Command add_calibrate_command(CLI::App& app) {
   auto a = std::make_shared<Args>();
   Command c;
-  c.sub = app.add_subcommand("calibrate", "Geometry calibration and inverse design: the dimensions that give target "
-                                          "coefficients (Ipopt over the characterisation)");
+  c.sub = app.add_subcommand("calibrate",
+                             "Geometry calibration and inverse design: the dimensions that give target "
+                             "coefficients (Ipopt over the characterisation)");
   c.sub->add_option("config", a->config, "TOML file with the diaphragms and a [calibrate] table")
       ->required()
       ->check(CLI::ExistingFile);

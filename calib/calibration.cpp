@@ -129,10 +129,10 @@ std::optional<double> value_in_text(const toml::table& doc, const std::string& k
 
 const std::vector<QuantityName>& quantity_names() {
   static const std::vector<QuantityName> q{
-      {Quantity::k, "k", "N/mm"},         {Quantity::b, "b", "N"},
-      {Quantity::kv, "kv", "mm3/mm"},     {Quantity::area, "area", "mm2"},
-      {Quantity::kp1, "kp1", "-"},        {Quantity::displacement, "displacement", "mm"},
-      {Quantity::force, "force", "N"},    {Quantity::stress, "stress", "MPa"},
+      {Quantity::k, "k", "N/mm"},      {Quantity::b, "b", "N"},
+      {Quantity::kv, "kv", "mm3/mm"},  {Quantity::area, "area", "mm2"},
+      {Quantity::kp1, "kp1", "-"},     {Quantity::displacement, "displacement", "mm"},
+      {Quantity::force, "force", "N"}, {Quantity::stress, "stress", "MPa"},
   };
   return q;
 }
@@ -162,18 +162,22 @@ CalibrationPlan read_calibration(ConfigTable& root, const std::string& config_pa
   p.overrides = overrides;
   auto t = root.subtable("calibrate");
   if (!t) root.fail("calibrate", "missing: a calibration needs a [calibrate] table with parameters and targets");
-  p.jobs = static_cast<int>(t->get_int("jobs", 1, "evaluations of one gradient run at once (threads)", Range::closed(1, 64)));
-  p.threads_per_job = static_cast<int>(t->get_int("threads_per_job", 1, "assembly threads per evaluation", Range::closed(1, 64)));
-  p.max_iterations = static_cast<int>(t->get_int("max_iterations", p.max_iterations, "Ipopt iterations at most", Range::closed(1, 1000)));
+  p.jobs = static_cast<int>(
+      t->get_int("jobs", 1, "evaluations of one gradient run at once (threads)", Range::closed(1, 64)));
+  p.threads_per_job =
+      static_cast<int>(t->get_int("threads_per_job", 1, "assembly threads per evaluation", Range::closed(1, 64)));
+  p.max_iterations = static_cast<int>(
+      t->get_int("max_iterations", p.max_iterations, "Ipopt iterations at most", Range::closed(1, 1000)));
   p.fd_step = t->get_number("fd_step", p.fd_step, "finite-difference step, a fraction of each parameter's bound range",
                             Range::closed(1e-7, 0.1));
   p.central = t->get_string("differences", "forward", "finite differences: forward (n + 1 runs) or central (2n + 1)",
                             {"forward", "central"}) == "central";
-  p.morph = t->get_bool("morph", true, "keep the mesh topology within a gradient (move the iterate's mesh onto the "
-                                       "perturbed geometry)");
+  p.morph = t->get_bool("morph", true,
+                        "keep the mesh topology within a gradient (move the iterate's mesh onto the "
+                        "perturbed geometry)");
   p.reference_only = t->get_bool("reference_pressure_only", true,
-                                  "evaluations sweep the first of each diaphragm's pressures only (the fits, "
-                                  "displacements and stresses the targets use); areas then come from dV/dx");
+                                 "evaluations sweep the first of each diaphragm's pressures only (the fits, "
+                                 "displacements and stresses the targets use); areas then come from dV/dx");
   for (const auto& e : t->get_strings("evaluate_with", {},
                                       "KEY=VALUE overrides for the evaluations only (e.g. characterise.rd.x_max=4.5: "
                                       "a shorter stroke for the search); the calibrated design is characterised "
@@ -196,8 +200,10 @@ CalibrationPlan read_calibration(ConfigTable& root, const std::string& config_pa
   for (auto& pt : params) {
     CalibParameter c;
     if (pt.has("key") && pt.has("keys")) pt.fail("keys", "give key or keys, not both");
-    if (pt.has("keys")) c.keys = pt.get_strings("keys", {}, "dotted configuration keys, all set to the value");
-    else c.keys = {pt.require_string("key", "the dotted configuration key (rd.wall_thickness, cd.thickness, ...)")};
+    if (pt.has("keys"))
+      c.keys = pt.get_strings("keys", {}, "dotted configuration keys, all set to the value");
+    else
+      c.keys = {pt.require_string("key", "the dotted configuration key (rd.wall_thickness, cd.thickness, ...)")};
     if (c.keys.empty()) pt.fail("keys", "give at least one key");
     for (const auto& k : c.keys) {
       if (k.rfind("calibrate", 0) == 0) pt.fail("key", "'" + k + "' is the calibration's own table");
@@ -209,8 +215,7 @@ CalibrationPlan read_calibration(ConfigTable& root, const std::string& config_pa
       for (const char* k : {"lo", "hi", "start", "scale"})
         if (pt.has(k)) pt.fail(k, "not used with a discrete parameter (values / choices are enumerated)");
       if (pt.has("values")) {
-        for (double v : pt.get_numbers("values", {}, "integer values to enumerate"))
-          c.values.push_back(num(v, 17));
+        for (double v : pt.get_numbers("values", {}, "integer values to enumerate")) c.values.push_back(num(v, 17));
       } else {
         for (const auto& s : pt.get_strings("choices", {}, "choices to enumerate")) c.values.push_back("\"" + s + "\"");
       }
@@ -223,8 +228,8 @@ CalibrationPlan read_calibration(ConfigTable& root, const std::string& config_pa
       if (!(c.hi > c.lo)) pt.fail("hi", "must be above lo = " + num(c.lo));
       c.start = std::numeric_limits<double>::quiet_NaN();
       if (auto s = pt.optional_number("start", "starting value (default: the file's value at the key)")) c.start = *s;
-      c.scale = pt.get_number("scale", c.hi - c.lo, "typical size of a change (Ipopt sees value / scale)",
-                              Range::positive());
+      c.scale =
+          pt.get_number("scale", c.hi - c.lo, "typical size of a change (Ipopt sees value / scale)", Range::positive());
       continuous.push_back(c);
     }
     pt.finish();
@@ -239,12 +244,12 @@ CalibrationPlan read_calibration(ConfigTable& root, const std::string& config_pa
     CalibParameter& c = continuous[i];
     if (std::isnan(c.start)) {
       const auto v = value_in_text(doc, c.keys.front());
-      if (!v)
-        params[i].fail("start", "missing: '" + c.keys.front() + "' has no number in the file; give start");
+      if (!v) params[i].fail("start", "missing: '" + c.keys.front() + "' has no number in the file; give start");
       c.start = *v;
     }
     if (c.start < c.lo || c.start > c.hi)
-      params[i].fail("start", "start " + num(c.start) + " lies outside [lo, hi] = [" + num(c.lo) + ", " + num(c.hi) + "]");
+      params[i].fail("start",
+                     "start " + num(c.start) + " lies outside [lo, hi] = [" + num(c.lo) + ", " + num(c.hi) + "]");
   }
   p.parameters = continuous;
   p.parameters.insert(p.parameters.end(), discrete.begin(), discrete.end());
@@ -258,16 +263,18 @@ CalibrationPlan read_calibration(ConfigTable& root, const std::string& config_pa
     Target g;
     std::vector<std::string> all = qnames;
     all.insert(all.end(), aliases.begin(), aliases.end());
-    const std::string q = tt.require_string("quantity", "k, b, kv, area, kp1, displacement, force, stress; k1, b1, kv1 "
-                                                        "(the pair's driver), k2, b2, kv2 (its driven diaphragm)",
+    const std::string q = tt.require_string("quantity",
+                                            "k, b, kv, area, kp1, displacement, force, stress; k1, b1, kv1 "
+                                            "(the pair's driver), k2, b2, kv2 (its driven diaphragm)",
                                             all);
     std::string base = q;
     std::string pair_role;
     if (std::find(aliases.begin(), aliases.end(), q) != aliases.end()) {
       base = q.substr(0, q.size() - 1);
       pair_role = q.back() == '1' ? "driver" : "driven";
-      if (tt.has("diaphragm")) tt.fail("diaphragm", "'" + q + "' names the pair's " + pair_role + "; use quantity = \"" +
-                                                        base + "\" with a diaphragm instead");
+      if (tt.has("diaphragm"))
+        tt.fail("diaphragm", "'" + q + "' names the pair's " + pair_role + "; use quantity = \"" + base +
+                                 "\" with a diaphragm instead");
       g.diaphragm = pair_role;  // resolved against the case's pair in load_calibration
     } else if (base != "kp1") {
       g.diaphragm = tt.require_string("diaphragm", "the diaphragm (rd, cd or a profile's name)");
@@ -276,19 +283,23 @@ CalibrationPlan read_calibration(ConfigTable& root, const std::string& config_pa
     }
     for (const auto& qn : quantity_names())
       if (base == qn.name) g.quantity = qn.q;
-    const bool needs_at = g.quantity == Quantity::displacement || g.quantity == Quantity::force ||
-                          g.quantity == Quantity::stress;
+    const bool needs_at =
+        g.quantity == Quantity::displacement || g.quantity == Quantity::force || g.quantity == Quantity::stress;
     if (needs_at) {
-      g.at = tt.require_number("at", g.quantity == Quantity::displacement ? "the shaft force (N), != 0"
-                                                                          : "the stroke (mm)", Range{-1e4, 1e4});
-      if (g.quantity == Quantity::displacement && g.at == 0) tt.fail("at", "must not be 0 (the displacement at 0 N is 0)");
+      g.at = tt.require_number("at",
+                               g.quantity == Quantity::displacement ? "the shaft force (N), != 0" : "the stroke (mm)",
+                               Range{-1e4, 1e4});
+      if (g.quantity == Quantity::displacement && g.at == 0)
+        tt.fail("at", "must not be 0 (the displacement at 0 N is 0)");
     } else if (tt.has("at")) {
       tt.fail("at", "only for displacement (at a force), force and stress (at a stroke)");
     }
     g.value = tt.require_number("value", "the target, in the quantity's unit (mm3/mm for kv, mm2 for area)");
-    if (tt.has("tolerance") && tt.has("relative_tolerance")) tt.fail("relative_tolerance", "give tolerance or relative_tolerance, not both");
+    if (tt.has("tolerance") && tt.has("relative_tolerance"))
+      tt.fail("relative_tolerance", "give tolerance or relative_tolerance, not both");
     if (tt.has("tolerance")) {
-      g.tolerance = tt.require_number("tolerance", "met when |achieved - value| <= tolerance (the quantity's unit)", Range::positive());
+      g.tolerance = tt.require_number("tolerance", "met when |achieved - value| <= tolerance (the quantity's unit)",
+                                      Range::positive());
     } else {
       const double rel = tt.get_number("relative_tolerance", 0.01, "met when |achieved - value| <= this * |value|",
                                        Range::open(0, 10));
@@ -346,7 +357,8 @@ void resolve(CalibrationPlan& p, const Case& c, ConfigTable& root) {
     const DiaphragmCase* d = c.find(g.diaphragm);
     if (!d) targets[i].fail("diaphragm", "no diaphragm named '" + g.diaphragm + "'; the file has " + join(names));
     if (d->options.load_case != LoadCase::stroke)
-      targets[i].fail("diaphragm", "'" + g.diaphragm + "' has the pressure load case: calibration needs its stroke sweep");
+      targets[i].fail("diaphragm",
+                      "'" + g.diaphragm + "' has the pressure load case: calibration needs its stroke sweep");
     if (g.quantity == Quantity::force || g.quantity == Quantity::stress) {
       if (d->options.sweep.force_control)
         targets[i].fail("at", "'" + g.diaphragm + "' sweeps under force control: give a displacement target instead");
@@ -388,8 +400,10 @@ void resolve(CalibrationPlan& p, const Case& c, ConfigTable& root) {
   auto params = t->array_of_tables("parameter");
   for (std::size_t i = 0; i < p.parameters.size(); ++i)
     if (p.parameters[i].diaphragms.empty())
-      root.fail("calibrate", "parameter '" + p.parameters[i].name + "' changes no diaphragm a target or constraint "
-                             "names (" + join(p.diaphragms) + ")");
+      root.fail("calibrate", "parameter '" + p.parameters[i].name +
+                                 "' changes no diaphragm a target or constraint "
+                                 "names (" +
+                                 join(p.diaphragms) + ")");
 }
 
 CalibrationPlan load(std::string text, const std::string& source, const std::vector<Override>& overrides) {
@@ -445,8 +459,10 @@ std::vector<Override> parameter_overrides(const CalibrationPlan& plan, const std
   std::size_t ci = 0, di = 0;
   for (const auto& par : plan.parameters) {
     for (const auto& k : par.keys) {
-      if (par.discrete()) o.push_back({k, par.values.at(choice.at(di))});
-      else o.push_back(numeric_override(k, theta.at(ci)));
+      if (par.discrete())
+        o.push_back({k, par.values.at(choice.at(di))});
+      else
+        o.push_back(numeric_override(k, theta.at(ci)));
     }
     par.discrete() ? ++di : ++ci;
   }
@@ -503,24 +519,36 @@ Measures measure(const CalibrationPlan& plan, const std::vector<const DiaphragmR
     } else {
       const DiaphragmCoefficients& c = find_run(runs, g.diaphragm)->coefficients;
       switch (g.quantity) {
-        case Quantity::k: v = c.force_fit.slope; break;
-        case Quantity::b: v = c.force_fit.intercept; break;
-        case Quantity::kv: v = c.volume_fit.slope; break;
-        case Quantity::area: v = c.area_from_pressure_mm2 ? *c.area_from_pressure_mm2 : c.area_from_volume_mm2; break;
-        case Quantity::displacement: v = displacement_at(c, g.at, extrapolated); break;
+        case Quantity::k:
+          v = c.force_fit.slope;
+          break;
+        case Quantity::b:
+          v = c.force_fit.intercept;
+          break;
+        case Quantity::kv:
+          v = c.volume_fit.slope;
+          break;
+        case Quantity::area:
+          v = c.area_from_pressure_mm2 ? *c.area_from_pressure_mm2 : c.area_from_volume_mm2;
+          break;
+        case Quantity::displacement:
+          v = displacement_at(c, g.at, extrapolated);
+          break;
         case Quantity::force:
           v = at_stroke(c.sweeps.at(0).rows, g.at, [](const SweepRow& r) { return r.F_N; });
           break;
         case Quantity::stress:
           v = at_stroke(c.sweeps.at(0).rows, g.at, [](const SweepRow& r) { return r.max_von_mises_excl_MPa; });
           break;
-        case Quantity::kp1: break;
+        case Quantity::kp1:
+          break;
       }
     }
     if (!v || !std::isfinite(*v)) {
       m.failure = g.label + ": cannot be measured (" +
                   (g.quantity == Quantity::displacement ? "the force is never reached and the fitted slope is not > 0"
-                                                        : "outside the sweep") + ")";
+                                                        : "outside the sweep") +
+                  ")";
       return m;
     }
     m.targets.push_back(*v);
@@ -606,14 +634,19 @@ std::string text_with_values(const std::string& text, const std::string& source_
     toml::table v = toml::parse("v = " + o.value);
     toml::node* n = toml::at_path(doc, o.key).node();
     if (!n) throw ConfigError(source_name + ": key '" + o.key + "': not in the file, cannot write the fitted value");
-    if (auto* f = n->as_floating_point(); f && v["v"].is_number()) *f = v["v"].value<double>().value_or(0.0);
-    else if (auto* i = n->as_integer(); i && v["v"].is_integer()) *i = v["v"].value<int64_t>().value_or(0);
-    else if (auto* st = n->as_string(); st && v["v"].is_string()) *st = v["v"].value<std::string>().value_or("");
-    else throw ConfigError(source_name + ": key '" + o.key + "': the file's value is not of the fitted kind (" +
-                           o.value + "); write it as a float (1.0, not 1)");
+    if (auto* f = n->as_floating_point(); f && v["v"].is_number())
+      *f = v["v"].value<double>().value_or(0.0);
+    else if (auto* i = n->as_integer(); i && v["v"].is_integer())
+      *i = v["v"].value<int64_t>().value_or(0);
+    else if (auto* st = n->as_string(); st && v["v"].is_string())
+      *st = v["v"].value<std::string>().value_or("");
+    else
+      throw ConfigError(source_name + ": key '" + o.key + "': the file's value is not of the fitted kind (" + o.value +
+                        "); write it as a float (1.0, not 1)");
   }
   std::ostringstream s;
-  s << "# Written by diaphragm calibrate: the input with the fitted values (its comments are not kept).\n" << doc << "\n";
+  s << "# Written by diaphragm calibrate: the input with the fitted values (its comments are not kept).\n"
+    << doc << "\n";
   return s.str();
 }
 

@@ -55,7 +55,7 @@ struct QuantityName {
 const std::vector<QuantityName>& quantity_names();
 
 struct Target {
-  std::string label;      // "k1", "rd k", "rd displacement at 8.7 N"
+  std::string label;  // "k1", "rd k", "rd displacement at 8.7 N"
   Quantity quantity = Quantity::k;
   std::string diaphragm;  // empty for kp1
   double at = 0;          // displacement: the force (N); force, stress: the stroke (mm)
@@ -82,14 +82,14 @@ struct CalibrationPlan {
   std::vector<Constraint> constraints;
   std::vector<std::string> diaphragms;  // those the targets and constraints need, in the case's order
   std::string driver, driven;           // the amplifier pair's (for kp1, k1, k2, ...), when the targets use it
-  int jobs = 1;                 // evaluations at once (threads)
-  int threads_per_job = 1;      // assembly threads per evaluation
+  int jobs = 1;                         // evaluations at once (threads)
+  int threads_per_job = 1;              // assembly threads per evaluation
   int max_iterations = 25;
-  double fd_step = 1e-3;        // finite-difference step, a fraction of each parameter's bound range
-  bool central = false;         // central instead of forward differences
-  bool morph = true;            // fixed topology within a gradient (mesh/morph.hpp)
-  bool reference_only = true;   // evaluations sweep the reference pressure only (every target and constraint
-                                // but a scanned area needs no more); the calibrated design gets every pressure
+  double fd_step = 1e-3;       // finite-difference step, a fraction of each parameter's bound range
+  bool central = false;        // central instead of forward differences
+  bool morph = true;           // fixed topology within a gradient (mesh/morph.hpp)
+  bool reference_only = true;  // evaluations sweep the reference pressure only (every target and constraint
+                               // but a scanned area needs no more); the calibrated design gets every pressure
   std::size_t continuous() const;
 };
 
@@ -136,9 +136,9 @@ struct ConstraintOutcome {
   bool satisfied = false;
 };
 struct ParameterOutcome {
-  double value = 0;          // continuous
-  std::string choice;        // discrete
-  std::string active_bound;  // "lower", "upper" or ""
+  double value = 0;                                         // continuous
+  std::string choice;                                       // discrete
+  std::string active_bound;                                 // "lower", "upper" or ""
   double sigma = std::numeric_limits<double>::quiet_NaN();  // one standard deviation from the tolerances
 };
 struct IterationRecord {
@@ -149,20 +149,20 @@ struct IterationRecord {
   std::vector<double> theta;
 };
 struct Identifiability {
-  Eigen::MatrixXd jacobian;          // d r / d theta (residuals per file unit), targets x continuous parameters
-  Eigen::VectorXd singular_values;   // of the Jacobian in scaled variables (theta / scale)
-  Eigen::MatrixXd correlation;       // of the parameters from (J^T J)^+ (NaN where not determined)
-  std::vector<bool> determined;      // a parameter the targets fix (not in the Jacobian's null space)
-  double condition = 0;              // largest / smallest singular value
+  Eigen::MatrixXd jacobian;         // d r / d theta (residuals per file unit), targets x continuous parameters
+  Eigen::VectorXd singular_values;  // of the Jacobian in scaled variables (theta / scale)
+  Eigen::MatrixXd correlation;      // of the parameters from (J^T J)^+ (NaN where not determined)
+  std::vector<bool> determined;     // a parameter the targets fix (not in the Jacobian's null space)
+  double condition = 0;             // largest / smallest singular value
 };
 
 struct CalibrationResult {
-  bool ok = false;          // a design was found and characterised
-  bool all_met = false;     // every target met and every constraint satisfied
-  std::string status;       // Ipopt's, in words
+  bool ok = false;       // a design was found and characterised
+  bool all_met = false;  // every target met and every constraint satisfied
+  std::string status;    // Ipopt's, in words
   std::vector<ParameterOutcome> parameters;
-  std::vector<double> theta;          // continuous values
-  std::vector<std::size_t> choice;    // discrete: index per discrete parameter
+  std::vector<double> theta;        // continuous values
+  std::vector<std::size_t> choice;  // discrete: index per discrete parameter
   std::vector<TargetOutcome> targets;
   std::vector<ConstraintOutcome> constraints;
   Identifiability identifiability;
@@ -193,7 +193,8 @@ struct Linearisation {
   long evaluations = 0;
 };
 std::optional<Linearisation> linearise(const CalibrationPlan& plan, const std::vector<double>& theta,
-                                       const std::vector<std::size_t>& choice, bool central, std::string* why = nullptr);
+                                       const std::vector<std::size_t>& choice, bool central,
+                                       std::string* why = nullptr);
 
 // The configuration text with the fitted values: each key's value replaced in place where the key is a plain
 // `key = value` line of its table (comments kept), else the whole document re-serialised. Parses as the same

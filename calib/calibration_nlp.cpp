@@ -66,7 +66,8 @@ class Engine {
   Engine(const CalibrationPlan& plan, std::vector<std::size_t> choice) : plan_(plan), choice_(std::move(choice)) {}
 
   std::shared_ptr<const Case> anchor_at(const std::vector<double>& theta) const {
-    return std::make_shared<const Case>(case_at(plan_, parameter_overrides(plan_, theta, choice_), nullptr, plan_.diaphragms));
+    return std::make_shared<const Case>(
+        case_at(plan_, parameter_overrides(plan_, theta, choice_), nullptr, plan_.diaphragms));
   }
 
   std::vector<Run> run(const std::vector<Job>& jobs, const Case* anchor) {
@@ -123,8 +124,8 @@ class Engine {
 constexpr double kPenalty = 100;  // residual per unit violation: a 1 % stress excess weighs one tolerance
 
 double penalty(const Constraint& c, double g) {
-  return c.kind == Constraint::Kind::stress ? kPenalty * std::max(0.0, g - 1.0)   // ratio to the allowable
-                                            : kPenalty * std::max(0.0, -g);       // N/mm below 0
+  return c.kind == Constraint::Kind::stress ? kPenalty * std::max(0.0, g - 1.0)  // ratio to the allowable
+                                            : kPenalty * std::max(0.0, -g);      // N/mm below 0
 }
 
 std::vector<double> residuals(const CalibrationPlan& p, const Measures& m) {
@@ -176,8 +177,10 @@ std::optional<Linear> linearise_with(Engine& e, const std::vector<double>& theta
     if (par.discrete()) continue;
     const double h = p.fd_step * (par.hi - par.lo);
     std::vector<double> hs;
-    if (central && theta[ci] - h >= par.lo && theta[ci] + h <= par.hi) hs = {h, -h};
-    else hs = {theta[ci] + h <= par.hi ? h : -h};
+    if (central && theta[ci] - h >= par.lo && theta[ci] + h <= par.hi)
+      hs = {h, -h};
+    else
+      hs = {theta[ci] + h <= par.hi ? h : -h};
     for (double s : hs) {
       steps[ci].push_back({s, jobs.size()});
       std::vector<double> t = theta;
@@ -235,8 +238,9 @@ std::optional<Linear> linearise_with(Engine& e, const std::vector<double>& theta
         const std::vector<Run> r2 = e.run(again, L.anchor.get());
         m = assemble(r2, 0);
         if (!m) {
-          if (why) *why = par.name + ": the finite-difference points on both sides fail (" +
-                          (r2.empty() ? std::string() : r2.front().failure) + ")";
+          if (why)
+            *why = par.name + ": the finite-difference points on both sides fail (" +
+                   (r2.empty() ? std::string() : r2.front().failure) + ")";
           return std::nullopt;
         }
         s.h = h2;
@@ -276,15 +280,22 @@ double objective(const std::vector<double>& r) {
 // Constraint bounds: stress ratio <= 1, monotone slope >= 0.
 void constraint_bounds(const Constraint& c, double& lo, double& hi) {
   const double inf = 2e19;
-  if (c.kind == Constraint::Kind::stress) lo = -inf, hi = 1.0;
-  else lo = 0.0, hi = inf;
+  if (c.kind == Constraint::Kind::stress)
+    lo = -inf, hi = 1.0;
+  else
+    lo = 0.0, hi = inf;
 }
 
 class CalibrationNlp : public Ipopt::TNLP {
  public:
   CalibrationNlp(Engine& e, std::vector<double> start, std::shared_ptr<const Case> anchor,
                  const CalibrationObserver& obs, Clock::time_point t0, int first_iteration)
-      : e_(e), p_(e.plan()), start_(std::move(start)), anchor_(std::move(anchor)), obs_(obs), t0_(t0),
+      : e_(e),
+        p_(e.plan()),
+        start_(std::move(start)),
+        anchor_(std::move(anchor)),
+        obs_(obs),
+        t0_(t0),
         first_iteration_(first_iteration) {
     for (const auto& par : p_.parameters)
       if (!par.discrete()) cont_.push_back(&par);
@@ -325,8 +336,8 @@ class CalibrationNlp : public Ipopt::TNLP {
   bool eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number* grad) override {
     const Linear* L = linear(n, x);
     if (!L) return false;
-    const Eigen::VectorXd r = Eigen::Map<const Eigen::VectorXd>(L->lin.residuals.data(),
-                                                                static_cast<Eigen::Index>(L->lin.residuals.size()));
+    const Eigen::VectorXd r =
+        Eigen::Map<const Eigen::VectorXd>(L->lin.residuals.data(), static_cast<Eigen::Index>(L->lin.residuals.size()));
     const Eigen::MatrixXd Jz = jz(*L);
     const Eigen::VectorXd g = Jz.transpose() * r;
     for (Ipopt::Index i = 0; i < n; ++i) grad[i] = g(i);
@@ -528,15 +539,24 @@ class CalibrationNlp : public Ipopt::TNLP {
 std::string status_text(Ipopt::ApplicationReturnStatus s, bool settled) {
   if (s == Ipopt::User_Requested_Stop && settled) return "converged (targets met or nothing left to gain)";
   switch (s) {
-    case Ipopt::Solve_Succeeded: return "optimal";
-    case Ipopt::Solved_To_Acceptable_Level: return "converged to an acceptable level";
-    case Ipopt::Maximum_Iterations_Exceeded: return "iteration limit";
-    case Ipopt::Search_Direction_Becomes_Too_Small: return "step too small";
-    case Ipopt::Restoration_Failed: return "restoration failed";
-    case Ipopt::Infeasible_Problem_Detected: return "the constraints cannot be satisfied within the bounds";
-    case Ipopt::Error_In_Step_Computation: return "error in step computation";
-    case Ipopt::Invalid_Number_Detected: return "an evaluation failed where Ipopt could not back off";
-    default: return "Ipopt status " + std::to_string(static_cast<int>(s));
+    case Ipopt::Solve_Succeeded:
+      return "optimal";
+    case Ipopt::Solved_To_Acceptable_Level:
+      return "converged to an acceptable level";
+    case Ipopt::Maximum_Iterations_Exceeded:
+      return "iteration limit";
+    case Ipopt::Search_Direction_Becomes_Too_Small:
+      return "step too small";
+    case Ipopt::Restoration_Failed:
+      return "restoration failed";
+    case Ipopt::Infeasible_Problem_Detected:
+      return "the constraints cannot be satisfied within the bounds";
+    case Ipopt::Error_In_Step_Computation:
+      return "error in step computation";
+    case Ipopt::Invalid_Number_Detected:
+      return "an evaluation failed where Ipopt could not back off";
+    default:
+      return "Ipopt status " + std::to_string(static_cast<int>(s));
   }
 }
 
@@ -599,7 +619,8 @@ CalibrationResult calibrate_at(const CalibrationPlan& plan, const std::vector<st
   if (!start.empty()) {
     std::optional<Linear> fresh = L;
     for (int run = 0; run < 4; ++run) {
-      Ipopt::SmartPtr<CalibrationNlp> nlp = new CalibrationNlp(e, theta, fresh->anchor, obs, t0, r.iterations + (run > 0));
+      Ipopt::SmartPtr<CalibrationNlp> nlp =
+          new CalibrationNlp(e, theta, fresh->anchor, obs, t0, r.iterations + (run > 0));
       nlp->prime(*fresh);
       Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
       app->Options()->SetIntegerValue("print_level", std::getenv("DIAPHRAGM_IPOPT_PRINT") ? 5 : 0);
@@ -619,7 +640,8 @@ CalibrationResult calibrate_at(const CalibrationPlan& plan, const std::vector<st
       app->Options()->SetStringValue("honor_original_bounds", "yes");
       Ipopt::ApplicationReturnStatus status = app->Initialize();
       if (status == Ipopt::Solve_Succeeded) status = app->OptimizeTNLP(nlp);
-      const bool settled = nlp->settled() || status == Ipopt::Solve_Succeeded || status == Ipopt::Solved_To_Acceptable_Level;
+      const bool settled =
+          nlp->settled() || status == Ipopt::Solve_Succeeded || status == Ipopt::Solved_To_Acceptable_Level;
       if (run == 0 || !settled) r.status = status_text(status, nlp->settled());
       if (!nlp->failure.empty() && !settled) r.notes.push_back("last failed evaluation: " + nlp->failure);
       r.iterations += nlp->iterations() + (run > 0);
@@ -636,14 +658,16 @@ CalibrationResult calibrate_at(const CalibrationPlan& plan, const std::vector<st
       if (moved == 0) break;
       auto again = linearise_with(e, next, plan.central, &why);
       if (!again) {
-        r.notes.push_back("the run's answer cannot be characterised on a fresh mesh (" + why + "): the best point "
+        r.notes.push_back("the run's answer cannot be characterised on a fresh mesh (" + why +
+                          "): the best point "
                           "before it is kept");
         break;
       }
       const double f_new = objective(again->lin.residuals), f_best = objective(L->lin.residuals);
-      r.notes.push_back("run " + std::to_string(run + 1) + " (mesh of " + (run == 0 ? "the start" : "the previous answer") +
-                        ", topology fixed): answer re-characterised on its own fresh mesh, objective " +
-                        num(f_new, 4) + (f_new < f_best ? "" : ", no better than " + num(f_best, 4)));
+      r.notes.push_back("run " + std::to_string(run + 1) + " (mesh of " +
+                        (run == 0 ? "the start" : "the previous answer") +
+                        ", topology fixed): answer re-characterised on its own fresh mesh, objective " + num(f_new, 4) +
+                        (f_new < f_best ? "" : ", no better than " + num(f_best, 4)));
       const bool improved = f_new < f_best;
       if (improved) L = again;
       theta = next;
@@ -679,12 +703,13 @@ CalibrationResult calibrate_at(const CalibrationPlan& plan, const std::vector<st
   }
   r.identifiability = identify(plan, L->lin.J.topRows(static_cast<Eigen::Index>(plan.targets.size())));
   // (J^T J)^+ (Eigen's decompositions do not take an empty matrix: no continuous parameter, nothing to invert)
-  const Eigen::MatrixXd C = L->lin.J.cols() > 0
-                                ? Eigen::MatrixXd((L->lin.J.transpose() * L->lin.J).completeOrthogonalDecomposition().pseudoInverse())
-                                : Eigen::MatrixXd();
-  const Eigen::VectorXd g = L->lin.J.transpose() *
-                            Eigen::Map<const Eigen::VectorXd>(L->lin.residuals.data(),
-                                                              static_cast<Eigen::Index>(L->lin.residuals.size()));
+  const Eigen::MatrixXd C =
+      L->lin.J.cols() > 0
+          ? Eigen::MatrixXd((L->lin.J.transpose() * L->lin.J).completeOrthogonalDecomposition().pseudoInverse())
+          : Eigen::MatrixXd();
+  const Eigen::VectorXd g =
+      L->lin.J.transpose() *
+      Eigen::Map<const Eigen::VectorXd>(L->lin.residuals.data(), static_cast<Eigen::Index>(L->lin.residuals.size()));
   std::size_t ci = 0, di = 0;
   for (const auto& par : plan.parameters) {
     ParameterOutcome o;
@@ -758,8 +783,9 @@ CalibrationResult calibrate(const CalibrationPlan& plan, const CalibrationObserv
       std::size_t di = 0;
       for (const auto& par : plan.parameters)
         if (par.discrete()) what += (what.empty() ? "" : ", ") + par.name + " = " + par.values[combo[di++]];
-      tried.push_back(what + ": " + (r.ok ? "objective " + num(r.objective, 4) + (r.all_met ? ", all met" : "")
-                                            : "failed (" + r.status + ")"));
+      tried.push_back(
+          what + ": " +
+          (r.ok ? "objective " + num(r.objective, 4) + (r.all_met ? ", all met" : "") : "failed (" + r.status + ")"));
     }
     auto feasible = [](const CalibrationResult& x) {
       for (const auto& c : x.constraints)

@@ -64,9 +64,12 @@ MorphResult morph_mesh(const MeshResult& base, const Profile& target, double min
       // Edge ends exactly (a corner node is shared by two profile edges: both give the new vertex).
       const double tol = 1e-9 * std::max(1.0, length(a));
       Vec2 q;
-      if ((p - a.start).norm() < tol) q = b.start;
-      else if ((p - a.end).norm() < tol) q = b.end;
-      else q = point_at(b, project(a, p));
+      if ((p - a.start).norm() < tol)
+        q = b.start;
+      else if ((p - a.end).norm() < tol)
+        q = b.end;
+      else
+        q = point_at(b, project(a, p));
       x[static_cast<std::size_t>(node)] = q;
       on_boundary[static_cast<std::size_t>(node)] = true;
     }

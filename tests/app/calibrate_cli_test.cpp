@@ -66,7 +66,8 @@ TEST(CalibrateCli, WritesTheCalibrationAndTheCalibratedDesignsCharacterisation) 
   const fs::path d = scratch_dir("calibrate_ok", true);
   std::string ring = kRing.substr(0, kRing.find("[calibrate]"));
   std::ofstream(d / "ring.toml") << ring;
-  const auto ch = run_program("characterise " + (d / "ring.toml").string() + " --out " + (d / "ring").string() + " -q --no-fields");
+  const auto ch =
+      run_program("characterise " + (d / "ring.toml").string() + " --out " + (d / "ring").string() + " -q --no-fields");
   ASSERT_EQ(ch.code, 0) << ch.err;
   const std::string json = slurp(d / "ring" / "characterisation.json");
   // "slope" of the ring's force fit, the first number after "force_fit".
@@ -78,9 +79,9 @@ TEST(CalibrateCli, WritesTheCalibrationAndTheCalibratedDesignsCharacterisation) 
                              (d / "out").string() + " --jobs 2");
   ASSERT_EQ(r.code, 0) << r.err << r.out;
   EXPECT_NE(r.err.find("iteration 0: objective"), std::string::npos) << r.err;
-  for (const char* file : {"calibrated.toml", "calibration.json", "report.md", "provenance.json",
-                           "calibration_history.png", "characterisation/characterisation.json",
-                           "characterisation/ring_curves.png", "characterisation/report.md"})
+  for (const char* file :
+       {"calibrated.toml", "calibration.json", "report.md", "provenance.json", "calibration_history.png",
+        "characterisation/characterisation.json", "characterisation/ring_curves.png", "characterisation/report.md"})
     EXPECT_TRUE(fs::exists(d / "out" / file)) << file;
   const std::string cal = slurp(d / "out" / "calibration.json");
   EXPECT_NE(cal.find("\"all_met\": true"), std::string::npos) << cal;

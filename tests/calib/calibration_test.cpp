@@ -61,8 +61,8 @@ double truth_force() {
 
 std::string plan_text(double force, double hi, const std::string& extra = "") {
   return kAnnulus + with(kThickness, "HI", std::to_string(hi)) +
-         "[[calibrate.target]]\nquantity = \"force\"\ndiaphragm = \"ring\"\nat = 0.2\nvalue = " + std::to_string(force) +
-         "\nrelative_tolerance = 1e-4\n" + extra;
+         "[[calibrate.target]]\nquantity = \"force\"\ndiaphragm = \"ring\"\nat = 0.2\nvalue = " +
+         std::to_string(force) + "\nrelative_tolerance = 1e-4\n" + extra;
 }
 
 std::string error_of(const std::string& text) {
@@ -102,8 +102,8 @@ TEST(Calibration, ForwardSensitivitiesAgreeWithCentralOnes) {
   // topology). Forward differences carry the truncation error h f''/2 with h = 1e-3 of the 0.8 mm bound range;
   // relative to f' that is about h / t ~ 1e-3 for a power law in t: 1e-2 allowed. A fresh mesh per point
   // would make the difference of two discretisations, not a derivative.
-  const std::string text = plan_text(1.0, 1.4,
-                                     "[[calibrate.target]]\nquantity = \"kv\"\ndiaphragm = \"ring\"\nvalue = 100\n");
+  const std::string text =
+      plan_text(1.0, 1.4, "[[calibrate.target]]\nquantity = \"kv\"\ndiaphragm = \"ring\"\nvalue = 100\n");
   const calib::CalibrationPlan plan = calib::load_calibration_text(text, "ring.toml");
   std::string why;
   const auto fwd = calib::linearise(plan, {0.9}, {}, false, &why);
@@ -147,11 +147,13 @@ TEST(Calibration, InputErrorsNameTheKey) {
   EXPECT_TRUE(has(e3, "no diaphragm named 'rd'")) << e3;
   const std::string e4 = error_of(with(base, "start = 0.8", "start = 2.0") + target);
   EXPECT_TRUE(has(e4, "start") && has(e4, "outside")) << e4;
-  const std::string e5 = error_of(kAnnulus + "[[calibrate.parameter]]\nkey = \"material.C10\"\nlo = 0.1\nhi = 2\n" + target);
+  const std::string e5 =
+      error_of(kAnnulus + "[[calibrate.parameter]]\nkey = \"material.C10\"\nlo = 0.1\nhi = 2\n" + target);
   EXPECT_TRUE(has(e5, "material.C10") && has(e5, "start")) << e5;
   const std::string e6 = error_of(base + "[[calibrate.target]]\nquantity = \"kp1\"\nvalue = 4\n");
   EXPECT_TRUE(has(e6, "amplifier pair")) << e6;
-  const std::string e7 = error_of(kAnnulus + "[[calibrate.parameter]]\nkey = \"profile[0].mesh.sizes\"\nlo = 0.1\nhi = 2\nstart = 0.5\n" + target);
+  const std::string e7 = error_of(
+      kAnnulus + "[[calibrate.parameter]]\nkey = \"profile[0].mesh.sizes\"\nlo = 0.1\nhi = 2\nstart = 0.5\n" + target);
   EXPECT_TRUE(has(e7, "sizes")) << e7;
 }
 
