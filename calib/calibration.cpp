@@ -481,7 +481,8 @@ Case case_at(const CalibrationPlan& plan, const std::vector<Override>& point, co
   if (c.amplifier && (!c.find(c.amplifier->driver) || !c.find(c.amplifier->driven))) c.amplifier.reset();
   for (auto& d : c.diaphragms) {
     d.setup.solver.threads = plan.threads_per_job;
-    if (plan.reference_only && d.options.pressures.size() > 1) d.options.pressures.resize(1);
+    if (plan.reference_only && d.options.pressures.size() > 1)  // erase, not resize (gcc 12's bogus -Warray-bounds)
+      d.options.pressures.erase(d.options.pressures.begin() + 1, d.options.pressures.end());
     if (!anchor || !plan.morph) continue;
     const DiaphragmCase* a = anchor->find(d.name());
     if (!a) continue;
