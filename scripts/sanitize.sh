@@ -9,11 +9,12 @@ cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 flags="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
 cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS="$flags" \
-  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
+  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DDIAPHRAGM_TEST_TIMEOUT=3600 >/dev/null
 cmake --build build-sanitize -j "$(nproc)" 2>&1 | grep -vE '^\[ *[0-9]+%\]|^(Consolidate|Scanning|Built target)' || true
 test -x build-sanitize/bin/diaphragm
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 export LSAN_OPTIONS="suppressions=$PWD/scripts/lsan.supp:print_suppressions=0"
-# Under the sanitizers the solver runs ~3x slower: a longer per-test timeout.
-ctest --test-dir build-sanitize --output-on-failure -j "$(nproc)" --timeout 1800 "$@"
+# Under the sanitizers the solver runs ~3x slower: a longer per-test timeout (the tests' TIMEOUT property,
+# set above; ctest's --timeout covers only tests without one).
+ctest --test-dir build-sanitize --output-on-failure -j "$(nproc)" "$@"

@@ -1,4 +1,6 @@
 include(GoogleTest)
+# Per-test limit, s. An instrumented build (scripts/sanitize.sh: ASan + UBSan run the solver ~3x slower) raises it.
+set(DIAPHRAGM_TEST_TIMEOUT 600 CACHE STRING "per-test timeout of the CTest suite, s")
 # One test executable per tier/module folder: tests/<folder>/*.cpp -> test_<folder>, linking the given libraries.
 function(diaphragm_add_test_dir dir)
   file(GLOB SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
@@ -9,7 +11,7 @@ function(diaphragm_add_test_dir dir)
   target_link_libraries(test_${dir} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
   target_compile_definitions(test_${dir} PRIVATE DIAPHRAGM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     DIAPHRAGM_BINARY="$<TARGET_FILE:diaphragm>")
-  gtest_discover_tests(test_${dir} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(test_${dir} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${DIAPHRAGM_TEST_TIMEOUT})
 endfunction()
 set(FE_LIBS diaphragm_calib diaphragm_fem diaphragm_mesh diaphragm_materials diaphragm_common)
 foreach(dir materials mesh fem verification calib app)
