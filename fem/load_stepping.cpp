@@ -54,8 +54,11 @@ LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Ve
   Vector r;
   std::size_t next_station = 0;
   bool have_factorization = false;
-  // Distance moved per unit t by the last converged step (stable_path: the scale of a snap).
-  double path_speed = 0;
+  // Mean distance moved per unit t along the path so far, relaxed steps left out (stable_path: the scale a
+  // snap is measured against: "a step along the path" of LoadSteppingOptions::stable_path is a step of the
+  // same length at this speed; the last step's speed is no measure near a fold, where dx/dt grows without
+  // bound).
+  double path_speed = 0, path_length = 0, path_t = 0;
   auto timed = [&](auto&& evaluate) {
     const auto t0 = std::chrono::steady_clock::now();
     const bool ok = evaluate();
@@ -143,7 +146,11 @@ LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Ve
     else
       op.reject_step();
     auto accept = [&](StepRecord rec) {
-      if (!rec.relaxed) path_speed = op.increment_norm(x_trial - x) / rec.dt;
+      if (!rec.relaxed) {
+        path_length += op.increment_norm(x_trial - x);
+        path_t += rec.dt;
+        path_speed = path_length / path_t;
+      }
       x = x_trial;
       t = rec.t;
       sum.steps.push_back(rec);

@@ -63,18 +63,16 @@ void expect_whole_stroke(const std::vector<Override>& overrides, const std::stri
 
 }  // namespace
 
-// The RD at mesh level 1: the two ends of the wall range where the stroke used to stall at the fold (0.4 mm
-// at p = 0, 1.0 mm at 0.05 MPa) and the example's 0.6 mm wall at 0.05 MPa (at p = 0 it is the main job's).
-// Past x ~ 4.3-4.6 mm the path the stroke started on turns unstable (a bifurcation); on the stable path
-// (LoadSteppingOptions::stable_path, the default) the sweep follows the stable branch, and where that ends in
-// a fold the diaphragm snaps (SweepResult::snaps) and the sweep continues; every recorded state is stable
-// (max_unstable_modes 0). Stations every 0.5 mm to keep it short; a sweep with a snap costs about a
-// CPU-minute (the relaxation, fem/relaxation.hpp), so the other corners of the matrix and levels 2-4 run in
-// the benchmark only (bench/solver_bench.sh matrix).
-TEST(SweepMatrix, RollingDiaphragmWallsAndPressures) {
+// The RD at mesh level 1 where the stroke used to stall at the fold: the 0.4 mm wall at p = 0 (14507
+// equations: the thin wall is meshed finer). Past x ~ 4.3-4.6 mm the path the stroke started on turns
+// unstable (a bifurcation); on the stable path (LoadSteppingOptions::stable_path, the default) the sweep
+// follows the stable branch, relaxes where that ends in a fold (near 5.96 mm here) and continues; every
+// recorded state is stable (max_unstable_modes 0). Stations every 0.5 mm. It costs about two CPU-minutes (the
+// relaxation on the crease's soft mode, fem/relaxation.hpp), so the other corners of the matrix (1.0 mm at
+// 0.05 MPa, the example's 0.6 mm at 0.05 MPa) and levels 2-4 run in the benchmark only
+// (bench/solver_bench.sh matrix).
+TEST(SweepMatrix, RollingDiaphragmThinWallPassesItsFold) {
   expect_whole_stroke({{"rd.wall_thickness", "0.4"}}, "rd", 0.0, 0.5);
-  expect_whole_stroke({{"rd.wall_thickness", "1.0"}}, "rd", 0.05, 0.5);
-  expect_whole_stroke({{"rd.wall_thickness", "0.6"}}, "rd", 0.05, 0.5);
 }
 
 // The CD from 0.3 to 1.0 mm at levels 1 and 2; at 1.0 mm two corrugations 0.5 mm deep do not fit in the
