@@ -8,7 +8,7 @@
 
 namespace diaphragm::fem {
 
-// Load stepping on the stable path with snap-through (LoadSteppingOptions::stable_path): the solver's default.
+// Load stepping on the stable path with snap-through (LoadSteppingOptions::stable_path).
 inline LoadSteppingOptions stable_path_stepping() {
   LoadSteppingOptions o;
   o.stable_path = true;
@@ -26,8 +26,9 @@ struct SolverSettings {
   // Threads for assembly; 0 = one per core. Results do not depend on it (axisymmetric_solid.hpp).
   int threads = 0;
   NewtonOptions newton;
-  // Stable-path following with snap-through on by default (LoadSteppingOptions::stable_path).
-  LoadSteppingOptions stepping = stable_path_stepping();
+  // Plain load stepping by default; stable-path following with snap-through ([solver.stepping] stable_path,
+  // stable_path_stepping()) is opt-in while one snap's relaxation costs ~60 s of CPU on the example's RD.
+  LoadSteppingOptions stepping;
   AttemptCallback progress;  // optional: called at every load-step attempt (progress reports)
 };
 

@@ -26,7 +26,9 @@ std::string example() {
 // step: the station spacing (mm; 0: the configured one).
 void expect_whole_stroke(const std::vector<Override>& overrides, const std::string& name, double p,
                          double step = 0) {
-  const calib::Case c = calib::build_case_from_text(example(), "hfam.toml", overrides);
+  std::vector<Override> on_stable_path = overrides;  // stable-path following is opt-in
+  on_stable_path.push_back({"solver.stepping.stable_path", "true"});
+  const calib::Case c = calib::build_case_from_text(example(), "hfam.toml", on_stable_path);
   const calib::DiaphragmCase* d = c.find(name);
   ASSERT_NE(d, nullptr);
   calib::StrokeSweepOptions o = d->options.sweep;
@@ -65,7 +67,7 @@ void expect_whole_stroke(const std::vector<Override>& overrides, const std::stri
 
 // The RD at mesh level 1 where the stroke used to stall at the fold: the 0.4 mm wall at p = 0 (14507
 // equations: the thin wall is meshed finer). Past x ~ 4.3-4.6 mm the path the stroke started on turns
-// unstable (a bifurcation); on the stable path (LoadSteppingOptions::stable_path, the default) the sweep
+// unstable (a bifurcation); on the stable path (LoadSteppingOptions::stable_path, switched on here) the sweep
 // follows the stable branch, relaxes where that ends in a fold (near 5.96 mm here) and continues; every
 // recorded state is stable (max_unstable_modes 0). Stations every 0.5 mm. It costs about two CPU-minutes (the
 // relaxation on the crease's soft mode, fem/relaxation.hpp), so the other corners of the matrix (1.0 mm at
