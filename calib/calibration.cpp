@@ -27,31 +27,6 @@ std::string join(const std::vector<std::string>& v) {
   return s;
 }
 
-// Runs f(i) for i in [0, n) on up to `threads` threads; rethrows the first exception (as
-// dynamics/diagnose/calibration.cpp does for its experiments).
-template <class F>
-void parallel_for(std::size_t n, int threads, F f) {
-  std::atomic<std::size_t> next{0};
-  std::exception_ptr error;
-  std::mutex m;
-  auto work = [&] {
-    for (std::size_t i; (i = next++) < n;) {
-      try {
-        f(i);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(m);
-        if (!error) error = std::current_exception();
-      }
-    }
-  };
-  const int t = std::max(1, std::min<int>(threads, static_cast<int>(n)));
-  std::vector<std::thread> pool;
-  for (int k = 1; k < t; ++k) pool.emplace_back(work);
-  work();
-  for (auto& th : pool) th.join();
-  if (error) std::rethrow_exception(error);
-}
-
 // Linear interpolation of y(x) over rows sorted by x; nullopt outside.
 template <class Y>
 std::optional<double> at_stroke(const std::vector<SweepRow>& rows, double x, Y y) {

@@ -1,0 +1,40 @@
+#pragma once
+// Independent jobs on a few threads: the evaluations of a finite-difference gradient (calib/calibration_nlp.cpp),
+// the experiments of a diagnosis (dynamics/diagnose/calibration.cpp). Each job writes only its own slot, so the
+// result does not depend on the thread count or on the order the jobs ran in.
+#include <algorithm>
+#include <atomic>
+#include <cstddef>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace diaphragm {
+
+// Runs f(i) for i in [0, n) on up to `threads` threads (the caller is one of them); rethrows the first
+// exception a job threw once every job has ended.
+template <class F>
+void parallel_for(std::size_t n, int threads, F f) {
+  std::atomic<std::size_t> next{0};
+  std::exception_ptr error;
+  std::mutex m;
+  auto work = [&] {
+    for (std::size_t i; (i = next++) < n;) {
+      try {
+        f(i);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(m);
+        if (!error) error = std::current_exception();
+      }
+    }
+  };
+  const int t = std::max(1, std::min<int>(threads, static_cast<int>(n)));
+  std::vector<std::thread> pool;
+  for (int k = 1; k < t; ++k) pool.emplace_back(work);
+  work();
+  for (auto& th : pool) th.join();
+  if (error) std::rethrow_exception(error);
+}
+
+}  // namespace diaphragm
