@@ -21,12 +21,6 @@ namespace diaphragm::calib {
 
 namespace {
 
-std::string join(const std::vector<std::string>& v) {
-  std::string s;
-  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
-  return s;
-}
-
 // Linear interpolation of y(x) over rows sorted by x; nullopt outside.
 template <class Y>
 std::optional<double> at_stroke(const std::vector<SweepRow>& rows, double x, Y y) {

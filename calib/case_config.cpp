@@ -16,12 +16,6 @@ namespace diaphragm::calib {
 
 namespace {
 
-std::string join(const std::vector<std::string>& v) {
-  std::string s;
-  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
-  return s;
-}
-
 StrokeLimit stroke_limit(const mesh::GeometryConfig& g) {
   StrokeLimit l;
   if (g.rolling) {

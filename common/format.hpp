@@ -3,6 +3,7 @@
 // Output depends only on the value and the format (C locale), so result files stay byte-identical.
 #include <cstdio>
 #include <string>
+#include <vector>
 
 namespace diaphragm {
 
@@ -21,6 +22,13 @@ std::string format(const char* spec, Args... args) {
 
 // A number with `digits` significant digits in the shortest form (printf %.<digits>g): num(0.1) = "0.1".
 inline std::string num(double x, int digits = 6) { return format("%.*g", digits, x); }
+
+// Items as "a, b, c" (lists of keys or names in messages).
+inline std::string join(const std::vector<std::string>& items) {
+  std::string s;
+  for (const auto& x : items) s += (s.empty() ? "" : ", ") + x;
+  return s;
+}
 
 // A point as "(r, z)" with 6 significant digits.
 inline std::string point(double r, double z) { return "(" + num(r) + ", " + num(z) + ")"; }
