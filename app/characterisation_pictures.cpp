@@ -71,17 +71,27 @@ std::string fit_label(const char* y, const calib::LinearFit& f, const char* x, b
 
 void StateCapture::operator()(const calib::DiaphragmCase& d, const fem::AxisymmetricSolid& solid, const fem::Vector& x,
                               const calib::SweepRow* row) {
+  // Sweeps of different diaphragms call concurrently (calib::characterise): the snapshots and the VTU text
+  // are made outside the lock, only the maps are shared. One diaphragm's calls come from one sweep, in order.
   const bool ramp = d.options.load_case == calib::LoadCase::pressure;
-  if (row) shapes_[d.name()].push_back(snapshot(solid, x, d.setup.rigid, row->x_mm, row->p_MPa));
+  if (row) {
+    ShapeSnapshot shot = snapshot(solid, x, d.setup.rigid, row->x_mm, row->p_MPa);
+    std::lock_guard<std::mutex> lock(m_);
+    shapes_[d.name()].push_back(std::move(shot));
+  }
   if (!fields_) return;
   // Every converged step of a stroke, keyed by its stroke; the stations of a ramp, keyed by pressure.
   if (ramp && !row) return;
   const double key = ramp ? row->p_MPa : solid.shaft_displacement(x);
   const std::string file = d.name() + (ramp ? "_p" + format("%+09.6f", key) : "_x" + format("%+010.6f", key)) + ".vtu";
-  auto& fields = fields_of_[d.name()];
-  for (const auto& f : fields)
-    if (f.file == file) return;
-  fields.push_back({key, file, fem::solution_vtu(solid, x)});
+  {
+    std::lock_guard<std::mutex> lock(m_);
+    for (const auto& f : fields_of_[d.name()])
+      if (f.file == file) return;
+  }
+  std::string vtu = fem::solution_vtu(solid, x);
+  std::lock_guard<std::mutex> lock(m_);
+  fields_of_[d.name()].push_back({key, file, std::move(vtu)});
 }
 
 const std::vector<ShapeSnapshot>& StateCapture::shapes(const std::string& diaphragm) const {

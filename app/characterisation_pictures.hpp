@@ -7,6 +7,7 @@
 
 #include <array>
 #include <map>
+#include <mutex>
 #include <string>
 #include <utility>
 #include <vector>
@@ -40,6 +41,7 @@ class StateCapture {
   bool fields_;
   std::map<std::string, std::vector<ShapeSnapshot>> shapes_;
   std::map<std::string, std::vector<Field>> fields_of_;
+  std::mutex m_;  // the maps, when sweeps call concurrently
 };
 
 // NAME_curves.png/.svg: stroke: F-x and V-x with the fitted lines over their windows, stress-x with the

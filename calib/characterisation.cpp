@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <stdexcept>
+#include <string>
 
 namespace diaphragm::calib {
 
@@ -100,17 +102,45 @@ void CharacterisationOptions::validate() const {
   }
 }
 
+int sweep_count(const CharacterisationOptions& o) {
+  return o.load_case == LoadCase::pressure ? 1 : static_cast<int>(o.pressures.size());
+}
+
+SweepResult run_sweep(const DiaphragmSetup& setup, const CharacterisationOptions& o, int k,
+                      const StationCallback& on_station, const SweepProgress& progress) {
+  o.validate();
+  if (k < 0 || k >= sweep_count(o)) throw std::out_of_range("run_sweep: no sweep " + std::to_string(k));
+  if (o.load_case == LoadCase::pressure) return ramp_pressure(setup, o.ramp, on_station, progress);
+  StrokeSweepOptions so = o.sweep;
+  so.pressure = o.pressures[static_cast<std::size_t>(k)];
+  return sweep_stroke(setup, so, on_station, progress);
+}
+
 DiaphragmCoefficients characterise_diaphragm(const DiaphragmSetup& setup, const CharacterisationOptions& o,
                                              const materials::Strength& strength, const StationCallback& on_station,
                                              const SweepProgress& progress) {
   o.validate();
+  std::vector<SweepResult> sweeps;
+  for (int k = 0; k < sweep_count(o); ++k) {
+    sweeps.push_back(run_sweep(setup, o, k, k == 0 ? on_station : StationCallback{}, progress));
+    if (!sweeps.back().completed) break;
+  }
+  return fit_sweeps(setup, o, strength, std::move(sweeps));
+}
+
+DiaphragmCoefficients fit_sweeps(const DiaphragmSetup& setup, const CharacterisationOptions& o,
+                                 const materials::Strength& strength, std::vector<SweepResult> sweeps) {
   DiaphragmCoefficients c;
   c.name = setup.name;
   c.load_case = o.load_case;
+  for (auto& s : sweeps) {
+    const bool completed = s.completed;
+    c.sweeps.push_back(std::move(s));
+    if (!completed) return c;
+  }
+  if (c.sweeps.empty()) return c;
   if (o.load_case == LoadCase::pressure) {
-    c.sweeps.push_back(ramp_pressure(setup, o.ramp, on_station, progress));
     const SweepResult& ramp = c.sweeps.front();
-    if (!ramp.completed) return c;
     std::vector<double> p, F, V;
     for (const auto& r : ramp.rows) p.push_back(r.p_MPa), F.push_back(r.F_N), V.push_back(r.V_mm3);
     const double lo = std::min(0.0, o.ramp.p_max), hi = std::max(0.0, o.ramp.p_max);
@@ -121,12 +151,6 @@ DiaphragmCoefficients characterise_diaphragm(const DiaphragmSetup& setup, const 
     c.stress = check_stress(ramp, strength);
     c.stress.limit_stroke_mm.reset();  // no stroke in this load case
     return c;
-  }
-  for (std::size_t k = 0; k < o.pressures.size(); ++k) {
-    StrokeSweepOptions so = o.sweep;
-    so.pressure = o.pressures[k];
-    c.sweeps.push_back(sweep_stroke(setup, so, k == 0 ? on_station : StationCallback{}, progress));
-    if (!c.sweeps.back().completed) return c;
   }
   const SweepResult& ref = c.sweeps.front();
   std::vector<double> x, F, V;

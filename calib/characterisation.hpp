@@ -78,10 +78,24 @@ class FitError : public std::runtime_error {
 
 // The sweeps (or the ramp), then the fits and checks. Throws InputError for invalid options. A sweep that
 // fails leaves its result incomplete (SweepResult::failure says where) and the coefficients are not computed:
-// check every sweep's `completed` before using them. Throws FitError as above.
+// check every sweep's `completed` before using them. Throws FitError as above. The sweeps run one after
+// another, stopping at the first that fails; calib::characterise runs them concurrently through the two
+// parts below.
 DiaphragmCoefficients characterise_diaphragm(const DiaphragmSetup& setup, const CharacterisationOptions& options,
                                              const materials::Strength& strength,
                                              const StationCallback& on_station = {},
                                              const SweepProgress& progress = {});
+
+// The same in two parts, for running the sweeps concurrently. The sweeps are independent (each starts from
+// the mounted state with its own solid and solver), so each gives the same result whatever ran beside it.
+// The number of sweeps: one per pressure (stroke load case) or the one ramp.
+int sweep_count(const CharacterisationOptions& options);
+// Sweep k of sweep_count(options). Throws InputError for invalid options.
+SweepResult run_sweep(const DiaphragmSetup& setup, const CharacterisationOptions& options, int k,
+                      const StationCallback& on_station = {}, const SweepProgress& progress = {});
+// The fits and checks over the sweeps in order k = 0, 1, ...; when one is incomplete, the sweeps after it are
+// dropped and nothing is fitted (as characterise_diaphragm would have stopped there). Throws FitError.
+DiaphragmCoefficients fit_sweeps(const DiaphragmSetup& setup, const CharacterisationOptions& options,
+                                 const materials::Strength& strength, std::vector<SweepResult> sweeps);
 
 }  // namespace diaphragm::calib

@@ -2,8 +2,13 @@
 
 #include "common/error.hpp"
 #include "common/format.hpp"
+#include "common/parallel_for.hpp"
 
-#include <chrono>
+#include <algorithm>
+#include <mutex>
+#include <thread>
+#include <utility>
+#include <vector>
 
 namespace diaphragm::calib {
 
@@ -75,27 +80,101 @@ AmplifierResult pair_result(const Case& c, const DiaphragmResult& R, const Diaph
 
 }  // namespace
 
+namespace {
+
+// Threads for the whole characterisation: the largest [solver] threads of its diaphragms (0: one per core).
+int resolved_threads(const Case& c) {
+  int t = 1;
+  for (const DiaphragmCase& d : c.diaphragms)
+    t = std::max(t, d.setup.solver.threads > 0 ? d.setup.solver.threads
+                                               : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  return t;
+}
+
+}  // namespace
+
 Result characterise(const Case& c, const Observer& obs) {
   if (c.amplifier) check_pair(c);
-  Result res;
-  for (const DiaphragmCase& d : c.diaphragms) {
-    const auto t0 = std::chrono::steady_clock::now();
-    DiaphragmResult r;
-    r.name = d.name();
+  for (const DiaphragmCase& d : c.diaphragms) d.options.validate();
+  // Every sweep of every diaphragm is an independent job (its own solid and solver, from the mounted state):
+  // they run concurrently, `workers` at a time, each assembling on threads / workers threads. On two cores
+  // two sweeps at once use them better than one sweep's threaded assembly, whose factorisation is serial.
+  // A sweep's result does not depend on what ran beside it, and what is kept does not depend on the order
+  // the jobs ended in: the sweeps of a diaphragm up to its first failed one, and (stop_on_failure) the
+  // diaphragms up to the first failed one in the case's order. A job whose result would be dropped by that
+  // rule is skipped when a failure is already known.
+  struct Job {
+    std::size_t diaphragm;
+    int sweep;
+    double cost;  // estimate, for the order: the longest first
+  };
+  std::vector<Job> jobs;
+  std::vector<std::vector<SweepResult>> sweeps(c.diaphragms.size());
+  std::vector<std::vector<char>> ran(c.diaphragms.size());
+  for (std::size_t i = 0; i < c.diaphragms.size(); ++i) {
+    const DiaphragmCase& d = c.diaphragms[i];
+    const CharacterisationOptions& o = d.options;
+    const int n = sweep_count(o);
+    sweeps[i].resize(static_cast<std::size_t>(n));
+    ran[i].assign(static_cast<std::size_t>(n), 0);
+    for (int k = 0; k < n; ++k) {
+      const bool pressurised = o.load_case == LoadCase::pressure || o.pressures[static_cast<std::size_t>(k)] != 0;
+      jobs.push_back({i, k, static_cast<double>(d.setup.mesh->element_count()) * (pressurised ? 1.2 : 1.0)});
+    }
+  }
+  std::stable_sort(jobs.begin(), jobs.end(), [](const Job& a, const Job& b) { return a.cost > b.cost; });
+  const int threads = resolved_threads(c);
+  const int workers = std::max(1, std::min(threads, static_cast<int>(jobs.size())));
+  const int assembly_threads = std::max(1, threads / workers);
+  std::mutex m;
+  std::vector<std::pair<std::size_t, int>> failed;  // (diaphragm, sweep) of every failed sweep so far
+  auto dropped = [&](std::size_t i, int k) {         // by a failure already known (under m)
+    for (const auto& [fi, fk] : failed)
+      if ((fi == i && fk < k) || (c.stop_on_failure && fi < i)) return true;
+    return false;
+  };
+  parallel_for(jobs.size(), workers, [&](std::size_t j) {
+    const Job& job = jobs[j];
+    {
+      std::lock_guard<std::mutex> lock(m);
+      if (dropped(job.diaphragm, job.sweep)) return;
+    }
+    const DiaphragmCase& d = c.diaphragms[job.diaphragm];
+    DiaphragmSetup setup = d.setup;
+    setup.solver.threads = assembly_threads;
     StationCallback on_state;
-    if (obs.on_state)
+    if (obs.on_state && job.sweep == 0)
       on_state = [&](const fem::AxisymmetricSolid& solid, const fem::Vector& x, const SweepRow* row) {
         obs.on_state(d, solid, x, row);
       };
+    SweepResult s = run_sweep(setup, d.options, job.sweep, on_state, obs.progress);
+    std::lock_guard<std::mutex> lock(m);
+    if (!s.completed) failed.push_back({job.diaphragm, job.sweep});
+    sweeps[job.diaphragm][static_cast<std::size_t>(job.sweep)] = std::move(s);
+    ran[job.diaphragm][static_cast<std::size_t>(job.sweep)] = 1;
+  });
+
+  Result res;
+  for (std::size_t i = 0; i < c.diaphragms.size(); ++i) {
+    const DiaphragmCase& d = c.diaphragms[i];
+    DiaphragmResult r;
+    r.name = d.name();
+    // The sweeps in order up to the first that failed (every one before it ran: none was dropped).
+    std::vector<SweepResult> kept;
+    for (std::size_t k = 0; k < sweeps[i].size() && ran[i][k]; ++k) {
+      r.seconds += sweeps[i][k].seconds;
+      const bool completed = sweeps[i][k].completed;
+      kept.push_back(std::move(sweeps[i][k]));
+      if (!completed) break;
+    }
     try {
-      r.coefficients = characterise_diaphragm(d.setup, d.options, c.material.strength, on_state, obs.progress);
+      r.coefficients = fit_sweeps(d.setup, d.options, c.material.strength, std::move(kept));
     } catch (const FitError& e) {
       r.failure = Failure{d.name(), "fit", 0, 0, 1, 0, d.name() + ": " + e.what()};
     }
     for (const auto& s : r.coefficients.sweeps)
       if (!r.failure && !s.completed) r.failure = sweep_failure(d.name(), s);
     if (!r.failure) r.failure = beyond_limit(d, r.coefficients);
-    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (obs.note)
       for (const auto& s : r.coefficients.sweeps)
         obs.note(format(
@@ -109,9 +188,9 @@ Result characterise(const Case& c, const Observer& obs) {
             s.load_steps, s.failed_attempts, s.newton_iterations, s.attempted_iterations, s.max_unstable_modes,
             static_cast<int>(s.snaps.size()), s.relaxations, s.unstable_rejected, s.jumps_rejected,
             s.completed ? "" : "; DID NOT COMPLETE"));
-    const bool failed = r.failure.has_value();
+    const bool failed_here = r.failure.has_value();
     res.diaphragms.push_back(std::move(r));
-    if (failed && c.stop_on_failure) break;
+    if (failed_here && c.stop_on_failure) break;
   }
   if (c.amplifier) {
     const DiaphragmResult* R = res.find(c.amplifier->driver);

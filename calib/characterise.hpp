@@ -61,7 +61,10 @@ struct Result {
   }
 };
 
-// Optional hooks; every member may be empty.
+// Optional hooks; every member may be empty. The sweeps run concurrently (up to [solver] threads at once),
+// so on_state and progress may be called from several threads at the same time: for different diaphragms
+// (on_state) or sweeps (progress); one diaphragm's on_state calls come from one thread, in order. note is
+// called from the caller's thread after the solves.
 struct Observer {
   // Every converged state of a diaphragm's reference sweep (the first pressure, or the ramp), with the
   // station's row, or null between stations: for field output and pictures.

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <time.h>
 #include <map>
 #include <set>
 
@@ -153,7 +154,13 @@ SweepSnap record_snap(fem::AxisymmetricSolid& solid, const fem::StepRecord& r, c
   s.newton_iterations = rs.iterations;
   return s;
 }
-double cpu_now() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
+// CPU time of the calling thread (sweeps run concurrently: the process's would count the others'); the
+// assembly workers' time is added per solid (AxisymmetricSolid::worker_cpu_seconds).
+double cpu_now() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 }  // namespace
 
 SweepResult sweep_stroke(const DiaphragmSetup& setup, const StrokeSweepOptions& o, const StationCallback& on_station,
@@ -176,6 +183,7 @@ SweepResult sweep_stroke(const DiaphragmSetup& setup, const StrokeSweepOptions& 
                                   : setup.solver.linear_solver;
   fem::Vector x0;  // pressurised state at x = 0
   bool have_zero = false;
+  double workers_cpu = 0;  // the assembly teams' workers, per branch's solid
   for (double x_end : {o.x_max, o.x_min}) {
     if (x_end == 0 && have_zero) continue;
     fem::AxisymmetricSolid solid(diaphragm_model(setup, x_end == 0 ? 1.0 : x_end, o.pressure, o.force_control));
@@ -216,7 +224,10 @@ SweepResult sweep_stroke(const DiaphragmSetup& setup, const StrokeSweepOptions& 
       if (on_station) on_station(solid, x0, &res.rows.back());
       have_zero = true;
     }
-    if (x_end == 0) continue;
+    if (x_end == 0) {
+      workers_cpu += solid.worker_cpu_seconds();
+      continue;
+    }
     solid.set_shaft_scale(-1);
     solid.set_liquid_scale(1.0);
     solid.set_parameter(0.0);
@@ -256,6 +267,7 @@ SweepResult sweep_stroke(const DiaphragmSetup& setup, const StrokeSweepOptions& 
         attempt(branch));
     account(res, sum);
     account(res, *ls);
+    workers_cpu += solid.worker_cpu_seconds();
     if (!sum.completed) {
       res.failure = branch + " (towards " + (o.force_control ? "F = " : "x = ") + num(x_end) +
                     (o.force_control ? " N): " : " mm): ") + sum.failure;
@@ -267,7 +279,7 @@ SweepResult sweep_stroke(const DiaphragmSetup& setup, const StrokeSweepOptions& 
   std::sort(res.rows.begin(), res.rows.end(), [](const SweepRow& a, const SweepRow& b) { return a.x_mm < b.x_mm; });
   res.completed = res.failure.empty();
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  res.cpu_seconds = cpu_now() - c0;
+  res.cpu_seconds = cpu_now() - c0 + workers_cpu;
   return res;
 }
 
@@ -302,7 +314,7 @@ SweepResult ramp_pressure(const DiaphragmSetup& setup, const PressureRampOptions
   auto finish = [&] {
     res.completed = res.failure.empty();
     res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    res.cpu_seconds = cpu_now() - c0;
+    res.cpu_seconds = cpu_now() - c0 + solid.worker_cpu_seconds();
     account(res, *ls);
     return res;
   };

@@ -88,7 +88,7 @@ struct SweepResult {
   int failed_steps = 0;
   int equations = 0, elements = 0, nodes = 0;
   int load_steps = 0, newton_iterations = 0;
-  // Cost: wall time of the sweep, the process CPU time over it (all threads), and its split into
+  // Cost: wall time of the sweep, its CPU time (its thread and its assembly workers), and its split into
   // assembly (residual and tangent evaluations), factorisation (with the symbolic analyses) and solves;
   // the rest is stress recovery, contact updates, callbacks. attempted_iterations counts failed attempts too.
   double seconds = 0, cpu_seconds = 0, assembly_seconds = 0, factorization_seconds = 0, solve_seconds = 0;

@@ -63,6 +63,8 @@ class AxisymmetricSolid final : public ParametrizedOperator {
   // Throws InputError (key "threads") for n < 0.
   void set_threads(int n);
   int threads() const { return team_->size(); }
+  // CPU time of the assembly team's workers so far (s), beside the calling thread's (ThreadTeam).
+  double worker_cpu_seconds() const { return team_->worker_cpu_seconds(); }
   void set_shaft_scale(double s) { shaft_scale_ = s; }
   const Model& model() const { return model_; }
   const mesh::Mesh& mesh() const { return *model_.mesh; }

@@ -1,5 +1,8 @@
 #include "fem/thread_team.hpp"
 
+#include <pthread.h>
+#include <time.h>
+
 namespace diaphragm::fem {
 
 ThreadTeam::ThreadTeam(int threads) {
@@ -13,6 +16,17 @@ ThreadTeam::~ThreadTeam() {
   }
   start_.notify_all();
   for (auto& w : workers_) w.join();
+}
+
+double ThreadTeam::worker_cpu_seconds() {
+  double s = 0;
+  for (auto& w : workers_) {
+    clockid_t id;
+    timespec ts;
+    if (pthread_getcpuclockid(w.native_handle(), &id) == 0 && clock_gettime(id, &ts) == 0)
+      s += static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+  }
+  return s;
 }
 
 void ThreadTeam::work(int t) {

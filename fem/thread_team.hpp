@@ -22,6 +22,9 @@ class ThreadTeam {
   ThreadTeam& operator=(const ThreadTeam&) = delete;
 
   int size() const { return static_cast<int>(workers_.size()) + 1; }
+  // CPU time the workers (not the caller) have used so far, s: with the caller's own thread CPU time, the cost
+  // of work done on this team, even while other teams run in the same process.
+  double worker_cpu_seconds();
   // Runs job(t) for t = 0 .. size() - 1 (t = 0 on the calling thread) and returns when all have returned;
   // rethrows the first exception a job threw. Calls from several threads are served one after another.
   void run(const std::function<void(int)>& job);
