@@ -214,15 +214,23 @@ class LdltWithFallback final : public LinearSolver {
 
   bool factor_ldlt(const SparseMatrix& A) {
     const double* a = A.valuePtr();
+    // Symmetry, every pair once (entries with no transpose in the pattern count in full), fused with the
+    // scatter of the upper triangle: one pass over the values instead of two.
     double amax = 0, asym = 0;
-    for (Eigen::Index k = 0; k < A.nonZeros(); ++k) {
-      amax = std::max(amax, std::abs(a[k]));
-      asym = std::max(asym, transpose_[k] < 0 ? std::abs(a[k]) : std::abs(a[k] - a[transpose_[k]]));
+    double* c = upper_.valuePtr();
+    const Eigen::Index nnz = A.nonZeros();
+    for (Eigen::Index k = 0; k < nnz; ++k) {
+      const double v = a[k];
+      amax = std::max(amax, std::abs(v));
+      const int u = to_upper_[k], t = transpose_[k];
+      if (u < 0) {  // lower triangle (after permutation): its pair is checked from the upper side
+        if (t < 0) asym = std::max(asym, std::abs(v));
+        continue;
+      }
+      c[u] = v;
+      if (t < 0 || t != k) asym = std::max(asym, t < 0 ? std::abs(v) : std::abs(v - a[t]));
     }
     if (!(asym <= kSymmetryTolerance * amax)) return false;
-    double* c = upper_.valuePtr();
-    for (Eigen::Index k = 0; k < A.nonZeros(); ++k)
-      if (to_upper_[k] >= 0) c[to_upper_[k]] = a[k];
     if (!ldlt_.factor(upper_)) return false;
     double dmax = 0;  // the diagonal is the last entry of each column of the upper triangle
     for (Eigen::Index j = 0; j < upper_.cols(); ++j)

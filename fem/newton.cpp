@@ -165,7 +165,13 @@ NewtonSummary newton_solve(NonlinearOperator& op, LinearSolver& solver, Vector& 
       return sum;
     }
     const double xn = op.increment_norm(x);
-    if (residual_ok(rn) && inc <= o.increment_rtol * std::max(xn, o.increment_floor))
+    // The increment test measures the error left in x. The step just taken, ||alpha dx||, is the error of the
+    // previous iterate; near the root, error and residual are proportional (one Jacobian), so the error of x
+    // is about ||alpha dx|| ||r|| / ||r_prev||. Used once the residual falls fast (10x per iteration, the
+    // quadratic regime), it saves the one extra iteration that only confirmed convergence.
+    const double rn_prev = sum.history[it - 1].residual;
+    const double err = rn <= 0.1 * rn_prev ? inc * (rn / rn_prev) : inc;
+    if (residual_ok(rn) && err <= o.increment_rtol * std::max(xn, o.increment_floor))
       return converged_at("residual and increment below tolerance");
     // Fail fast: Newton that has not halved the residual over a window of iterations is not in its basin of
     // quadratic convergence; a shorter load step is cheaper than running out the iteration limit.

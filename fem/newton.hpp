@@ -42,9 +42,10 @@ class NonlinearOperator {
 
 struct NewtonOptions {
   int max_iterations = 30;
-  double residual_rtol = 1e-9;   // ||r|| <= rtol * max(||r_0||, residual_scale)
+  double residual_rtol = 1e-8;   // ||r|| <= rtol * max(||r_0||, residual_scale)
   double residual_atol = 1e-11;  // or ||r|| <= atol (absolute floor, operator's units)
-  double increment_rtol = 1e-8;  // ||dx|| <= rtol * max(||x||, increment_floor)
+  double increment_rtol = 1e-8;  // error of x <= rtol * max(||x||, increment_floor); the error is ||dx||, or
+                                 // ||dx|| ||r|| / ||r_prev|| once ||r|| falls 10x per iteration
   double increment_floor = 1.0;  // in the increment norm's units (mm for displacement problems)
   bool line_search = true;
   double line_search_min_step = 1.0 / 64.0;

@@ -7,7 +7,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <string>
+#include <vector>
 
 using namespace diaphragm;
 
@@ -120,4 +122,81 @@ TEST(CharacteriseLibrary, AFailedSolveIsAValueSayingWhere) {
   EXPECT_EQ(f.steps, 0);
   EXPECT_NE(f.message.find("annulus"), std::string::npos) << f.message;
   EXPECT_NE(f.message.find("residual"), std::string::npos) << f.message;  // the residual history
+}
+
+namespace {
+
+// Two annuli (different meshes) in one case, each swept at three pressures: six independent sweeps.
+calib::Case two_annuli(const std::string& pressures, int threads, const std::string& more = "") {
+  std::string second = kAnnulus;
+  second.replace(second.find("name = \"annulus\""), 16, "name = \"outer\"");
+  second.replace(second.find("size = 0.5"), 10, "size = 0.4");
+  const std::string sweep = "x_min = -0.2\nx_max = 0.2\nstep = 0.1\npressures = " + pressures + "\n";
+  return calib::build_case_from_text(kAnnulus + second + "[characterise.annulus]\n" + sweep +
+                                         "[characterise.outer]\n" + sweep + more,
+                                     "two.toml", {{"solver.threads", std::to_string(threads)}});
+}
+
+// Every number of the result's sweeps, for a bitwise comparison.
+std::vector<double> numbers(const calib::Result& r) {
+  std::vector<double> v;
+  for (const auto& d : r.diaphragms)
+    for (const auto& s : d.coefficients.sweeps) {
+      v.push_back(s.completed ? 1.0 : 0.0);
+      v.push_back(s.pressure);
+      for (const auto& row : s.rows)
+        for (double x : {row.x_mm, row.F_N, row.V_mm3, row.max_von_mises_MPa, row.min_J})
+          v.push_back(x);
+    }
+  return v;
+}
+
+}  // namespace
+
+TEST(CharacteriseLibrary, ConcurrentSweepsGiveTheBitsOfOneAfterAnother) {
+  // calib::characterise runs every sweep of every diaphragm as an independent job, `threads` at a time (one
+  // thread: one after another, in order). The result must not depend on the thread count, nor on which job
+  // ended first: compared bit for bit.
+  const calib::Result one = calib::characterise(two_annuli("[0.0, 0.01, 0.02]", 1));
+  ASSERT_TRUE(one.ok()) << one.failures().front()->message;
+  ASSERT_EQ(one.diaphragms.size(), 2u);
+  EXPECT_EQ(one.diaphragms[1].name, "outer");
+  EXPECT_EQ(one.diaphragms[1].coefficients.sweeps.size(), 3u);
+  const std::vector<double> ref = numbers(one);
+  for (int threads : {2, 3, 6}) {
+    const calib::Result r = calib::characterise(two_annuli("[0.0, 0.01, 0.02]", threads));
+    ASSERT_TRUE(r.ok()) << threads;
+    const std::vector<double> v = numbers(r);
+    ASSERT_EQ(v.size(), ref.size()) << threads;
+    EXPECT_EQ(std::memcmp(v.data(), ref.data(), sizeof(double) * v.size()), 0) << threads << " threads";
+    EXPECT_EQ(r.diaphragms[0].coefficients.force_fit.slope, one.diaphragms[0].coefficients.force_fit.slope);
+    EXPECT_EQ(r.diaphragms[1].coefficients.area_from_pressure_mm2, one.diaphragms[1].coefficients.area_from_pressure_mm2);
+  }
+}
+
+TEST(CharacteriseLibrary, WhatAFailureDropsDoesNotDependOnTheThreadCount) {
+  // The second pressure (3 MPa on a 1 mm rubber annulus) cannot be reached: each diaphragm keeps its sweeps up
+  // to the failed one, whatever ran beside it; with stop_on_failure the second diaphragm is absent.
+  for (bool stop : {false, true}) {
+    std::vector<double> ref;
+    for (int threads : {1, 2, 6}) {
+      // (Cuts stop at 1/20 of the pressure: the failure comes after a few attempts.)
+      calib::Case c = two_annuli("[0.0, 3.0, 0.01]", threads, "[solver.stepping]\nmin_step = 0.05\n");
+      c.stop_on_failure = stop;
+      const calib::Result r = calib::characterise(c);
+      ASSERT_FALSE(r.ok());
+      ASSERT_EQ(r.diaphragms.size(), stop ? 1u : 2u) << threads;
+      for (const auto& d : r.diaphragms) {
+        ASSERT_EQ(d.coefficients.sweeps.size(), 2u) << d.name << ", " << threads << " threads";
+        EXPECT_TRUE(d.coefficients.sweeps[0].completed);
+        EXPECT_FALSE(d.coefficients.sweeps[1].completed);
+        ASSERT_TRUE(d.failure);
+        EXPECT_EQ(d.failure->pressure_MPa, 3.0);
+      }
+      const std::vector<double> v = numbers(r);
+      if (ref.empty()) ref = v;
+      ASSERT_EQ(v.size(), ref.size()) << threads;
+      EXPECT_EQ(std::memcmp(v.data(), ref.data(), sizeof(double) * v.size()), 0) << threads << " threads";
+    }
+  }
 }

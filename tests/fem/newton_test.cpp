@@ -72,7 +72,8 @@ TEST(Newton, LineSearchRescuesAtan) {
   o.line_search = true;
   NewtonSummary ls = newton_solve(op, *solver, x, o);
   ASSERT_TRUE(ls.converged) << ls.full_report();
-  EXPECT_NEAR(x[0], 1.0, 1e-10);
+  // Near the root |x_i - 1| ~ |atan(x_i - 1)| <= ||r|| <= rtol ||r_0||, ||r_0|| = sqrt(3) atan(3) = 2.16.
+  EXPECT_NEAR(x[0], 1.0, o.residual_rtol * 2.2);
 }
 
 TEST(Newton, ReportsHistoryAndReason) {
