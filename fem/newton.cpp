@@ -75,6 +75,9 @@ NewtonSummary newton_solve(NonlinearOperator& op, LinearSolver& solver, Vector& 
     return sum;
   };
   double scale = 0;
+  // The inertia correction's last sufficient mu: the next iteration starts its search a decade below it, not
+  // at 1e-6 again (each trial is a factorisation: from 1e-6 they were ~3 per iteration on the RD's fold).
+  double mu_last = 0;
   if (!timed([&] { return op.linearize_scaled(x, r, J, scale); })) {
     sum.reason = "initial state inadmissible";
     return sum;
@@ -100,12 +103,13 @@ NewtonSummary newton_solve(NonlinearOperator& op, LinearSolver& solver, Vector& 
       double dmax = 0;
       for (Eigen::Index k = 0; k < Js.outerSize(); ++k) dmax = std::max(dmax, std::abs(Js.coeff(k, k)));
       bool stable = false;
-      for (double mu = 1e-6; mu <= 1.0 && !stable; mu *= 10) {
+      for (double mu = std::max(1e-6, 0.1 * mu_last); mu <= 1.0 && !stable; mu *= 10) {
         Js = J;
         for (Eigen::Index k = 0; k < Js.outerSize(); ++k)
           if (!is_multiplier(k)) Js.coeffRef(k, k) += mu * std::max(std::abs(J.coeff(k, k)), 1e-12 * dmax);
         if (!solver.factorize(Js)) break;
         stable = !unstable(solver);
+        if (stable) mu_last = mu;
       }
       if (!stable && !solver.factorize(J)) {
         sum.reason = "singular Jacobian";
