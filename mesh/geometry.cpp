@@ -8,6 +8,7 @@
 #include <limits>
 #include <numbers>
 #include <sstream>
+#include <vector>
 #include <stdexcept>
 
 #include "common/error.hpp"
@@ -179,7 +180,21 @@ std::vector<Hit> intersections(const Edge& e, const Edge& f, double tol) {
 }
 
 // Smallest ray parameter t > t_min with origin + t dir on edge e, or +inf.
-double ray_hit(const Vec2& origin, const Vec2& dir, const Edge& e, double t_min, double tol) {
+// The bounding box of an edge: a segment's ends; an arc's ends and the points of its circle at 0, 90, 180 and
+// 270 degrees that the arc passes (a broad phase for the O(n^2) pair and ray tests below).
+void edge_box(const Edge& e, const ArcGeometry* arc, Vec2& lo, Vec2& hi) {
+  lo = e.start.cwiseMin(e.end), hi = e.start.cwiseMax(e.end);
+  if (!arc) return;
+  for (int k = 0; k < 4; ++k) {
+    const double phi = k * 0.5 * std::numbers::pi;
+    if (!angle_param(*arc, phi, 0.0)) continue;
+    const Vec2 q = arc->centre + arc->radius * Vec2(std::cos(phi), std::sin(phi));
+    lo = lo.cwiseMin(q), hi = hi.cwiseMax(q);
+  }
+}
+
+double ray_hit(const Vec2& origin, const Vec2& dir, const Edge& e, double t_min, double tol,
+               const ArcGeometry* arc = nullptr) {
   double best = std::numeric_limits<double>::infinity();
   if (!e.is_arc()) {
     const Vec2 s = e.end - e.start;
@@ -190,7 +205,7 @@ double ray_hit(const Vec2& origin, const Vec2& dir, const Edge& e, double t_min,
     if (t > t_min && u >= 0 && u <= 1) best = t;
     return best;
   }
-  const ArcGeometry g = arc_geometry(e);
+  const ArcGeometry g = arc ? *arc : arc_geometry(e);
   const Vec2 f = origin - g.centre;
   const double b = f.dot(dir), c = f.squaredNorm() - g.radius * g.radius;
   const double disc = b * b - c;
@@ -379,8 +394,19 @@ void Profile::validate() const {
   // An overlap is the more telling diagnosis, so it wins over a crossing found earlier.
   const double near = 1e3 * tol;
   std::optional<InputError> crossing;
+  // Broad phase: every pair of edges is a candidate (O(n^2): a CD of 4 waves x 224 pieces spent most of a
+  // second here in arc-arc tests); a pair whose bounding boxes (edge_box), grown by 10 tol, do
+  // not overlap cannot meet within tol and is skipped.
+  std::vector<Vec2> lo(n), hi(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Edge& e = edges[i];
+    const ArcGeometry g = e.is_arc() ? resolve_arc(e) : ArcGeometry{};
+    edge_box(e, e.is_arc() ? &g : nullptr, lo[i], hi[i]);
+    lo[i] -= Vec2::Constant(10 * tol), hi[i] += Vec2::Constant(10 * tol);
+  }
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t j = i + 1; j < n; ++j) {
+      if ((lo[i].array() > hi[j].array()).any() || (lo[j].array() > hi[i].array()).any()) continue;
       std::vector<Vec2> shared;
       if (j == i + 1) shared.push_back(edges[i].end);
       if (i == 0 && j == n - 1) shared.push_back(edges[0].start);
@@ -496,6 +522,17 @@ double estimate_thickness(const Profile& p) {
   const std::size_t n = p.edges.size();
   const double tol = p.tolerance();
   const double spacing = 1e9 * tol / 400.0;  // the bounding-box diagonal / 400
+  // Every sample casts a ray against every edge: O(n^2) ray tests (a CD of 4 waves x 224 pieces took 1.4 s,
+  // 14 s under the fuzzer's instrumentation). The arcs are resolved once, and an edge whose bounding box
+  // (edge_box) lies farther from the sample than the nearest hit so far is skipped: the rays
+  // are unit, so a hit is at least that far. Same result, far fewer tests.
+  std::vector<ArcGeometry> arcs(n);
+  std::vector<Vec2> lo(n), hi(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    const Edge& e = p.edges[j];
+    if (e.is_arc()) arcs[j] = arc_geometry(e);
+    edge_box(e, e.is_arc() ? &arcs[j] : nullptr, lo[j], hi[j]);
+  }
   double best = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < n; ++i) {
     const Edge& e = p.edges[i];
@@ -507,7 +544,9 @@ double estimate_thickness(const Profile& p) {
       for (std::size_t j = 0; j < n; ++j) {
         if (j == (i + 1) % n || (j + 1) % n == i) continue;
         if (j == i && !e.is_arc()) continue;
-        best = std::min(best, ray_hit(x, dir, p.edges[j], 1e3 * tol, tol));
+        const Vec2 out = (lo[j] - x).cwiseMax(x - hi[j]).cwiseMax(0.0);
+        if (out.norm() >= best) continue;
+        best = std::min(best, ray_hit(x, dir, p.edges[j], 1e3 * tol, tol, p.edges[j].is_arc() ? &arcs[j] : nullptr));
       }
     }
   }
