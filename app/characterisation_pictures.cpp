@@ -26,6 +26,7 @@ ShapeSnapshot snapshot(const fem::AxisymmetricSolid& solid, const fem::Vector& x
   static constexpr int sub[4][3] = {{0, 3, 5}, {3, 1, 4}, {5, 4, 2}, {3, 4, 5}};
   auto add = [&](int a, int b, int c) {
     s.triangles.push_back({p[a].x(), p[a].y(), p[b].x(), p[b].y(), p[c].x(), p[c].y()});
+    s.nodes.push_back({a, b, c});
     s.von_mises.push_back((ns[a].von_mises + ns[b].von_mises + ns[c].von_mises) / 3.0);
   };
   for (const auto& t : m.triangles)
@@ -209,7 +210,8 @@ void write_shape_plots(const OutputFolder& out, const std::string& name, std::ve
     p.grid = false;
     p.equal_aspect = true;
     p.legend = plot::LegendPosition::none;
-    p.field = plot::FieldLayer{s->triangles, s->von_mises, std::make_pair(0.0, vmax > 0 ? vmax : 1.0), "von Mises (MPa)"};
+    p.field = plot::FieldLayer{s->triangles, s->von_mises, std::make_pair(0.0, vmax > 0 ? vmax : 1.0), "von Mises (MPa)",
+                               s->nodes};
     for (const auto& line : s->rigid) {
       plot::Series r;
       for (const auto& [a, b] : line) r.x.push_back(a), r.y.push_back(b);

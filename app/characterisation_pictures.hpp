@@ -18,6 +18,7 @@ namespace diaphragm::app {
 struct ShapeSnapshot {
   double x_mm = 0, p_MPa = 0;
   std::vector<std::array<double, 6>> triangles;  // each 6-node triangle as four linear ones, deformed
+  std::vector<std::array<int, 3>> nodes;         // their mesh nodes (shared vertices: plot::FieldLayer)
   std::vector<double> von_mises;
   std::vector<std::vector<std::pair<double, double>>> rigid;  // the rigid parts' polylines, moved
 };

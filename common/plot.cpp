@@ -125,26 +125,38 @@ std::pair<double, double> axis_range(const Panel& p, bool is_x) {
   return {lo - m, hi + m};
 }
 
-// Filled triangles coloured by value (cmap1), and the colour bar in [bx0, bx1] x [y0, y1].
-void draw_field(const FieldLayer& f, double bx0, double bx1, double y0, double y1) {
-  if (f.values.empty()) return;
+// The colour level of a value: [lo, hi] cut into kFieldLevels equal bins.
+int field_level(double v, double lo, double hi) {
+  const double t = std::clamp((v - lo) / (hi - lo), 0.0, 1.0);
+  return std::min(kFieldLevels - 1, static_cast<int>(t * kFieldLevels));
+}
+
+std::pair<double, double> field_range(const FieldLayer& f) {
   double lo = f.range ? f.range->first : *std::min_element(f.values.begin(), f.values.end());
   double hi = f.range ? f.range->second : *std::max_element(f.values.begin(), f.values.end());
   if (!(hi > lo)) hi = lo + 1.0;
+  return {lo, hi};
+}
+
+// Filled triangles coloured by value (cmap1), and the colour bar in [bx0, bx1] x [y0, y1].
+void draw_field(const FieldLayer& f, double bx0, double bx1, double y0, double y1) {
+  if (f.values.empty()) return;
+  const auto [lo, hi] = field_range(f);
   // Blue -> cyan -> green -> yellow -> red in HLS hue, constant lightness and saturation.
   PLFLT pos[2] = {0.0, 1.0}, h[2] = {240.0, 0.0}, l[2] = {0.5, 0.5}, sat[2] = {1.0, 1.0};
-  plscmap1n(256);
+  plscmap1n(kFieldLevels);
   plscmap1l(0, 2, pos, h, l, sat, nullptr);
-  for (std::size_t i = 0; i < f.triangles.size() && i < f.values.size(); ++i) {
-    const auto& t = f.triangles[i];
-    PLFLT X[3] = {t[0], t[2], t[4]}, Y[3] = {t[1], t[3], t[5]};
-    plcol1(std::clamp((f.values[i] - lo) / (hi - lo), 0.0, 1.0));
-    plfill(3, X, Y);
+  std::vector<PLFLT> X, Y;
+  for (const FieldFill& fill : field_fills(f)) {
+    X.clear(), Y.clear();
+    for (std::size_t k = 0; k + 1 < fill.polygon.size(); k += 2) X.push_back(fill.polygon[k]), Y.push_back(fill.polygon[k + 1]);
+    plcol1((fill.level + 0.5) / kFieldLevels);  // the middle of its level, as the colour bar
+    plfill(static_cast<PLINT>(X.size()), X.data(), Y.data());
   }
   // Colour bar.
   plvpor(bx0, bx1, y0, y1);
   plwind(0, 1, lo, hi);
-  const int n = 64;
+  const int n = kFieldLevels;
   for (int k = 0; k < n; ++k) {
     const double a = lo + (hi - lo) * k / n, b = lo + (hi - lo) * (k + 1) / n;
     PLFLT X[4] = {0, 1, 1, 0}, Y[4] = {a, a, b, b};
@@ -353,6 +365,105 @@ void write(const Figure& f, const std::filesystem::path& path, const char* devic
 }
 
 }  // namespace
+
+std::vector<FieldFill> field_fills(const FieldLayer& f) {
+  const std::size_t n = std::min(f.triangles.size(), f.values.size());
+  std::vector<FieldFill> fills;
+  if (n == 0) return fills;
+  const auto [lo, hi] = field_range(f);
+  std::vector<int> level(n);
+  for (std::size_t i = 0; i < n; ++i) level[i] = field_level(f.values[i], lo, hi);
+  auto triangle = [&](std::size_t i) {
+    const auto& t = f.triangles[i];
+    return FieldFill{{t[0], t[1], t[2], t[3], t[4], t[5]}, level[i]};
+  };
+  if (f.vertex_ids.size() != f.triangles.size()) {
+    for (std::size_t i = 0; i < n; ++i) fills.push_back(triangle(i));
+    return fills;
+  }
+  // Regions: triangles joined across an edge whose two sides have one level (union-find).
+  std::vector<std::size_t> parent(n);
+  for (std::size_t i = 0; i < n; ++i) parent[i] = i;
+  auto root = [&](std::size_t i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  struct Side {
+    int a, b;  // directed as the triangle lists it
+    std::size_t tri;
+    int corner;  // the side from corner to corner + 1
+  };
+  std::vector<Side> sides;
+  sides.reserve(3 * n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) sides.push_back({f.vertex_ids[i][k], f.vertex_ids[i][(k + 1) % 3], i, k});
+  auto key = [](const Side& s) { return std::make_pair(std::min(s.a, s.b), std::max(s.a, s.b)); };
+  std::vector<std::size_t> by_edge(sides.size());
+  for (std::size_t k = 0; k < sides.size(); ++k) by_edge[k] = k;
+  std::sort(by_edge.begin(), by_edge.end(), [&](std::size_t x, std::size_t y) {
+    return std::make_pair(key(sides[x]), x) < std::make_pair(key(sides[y]), y);
+  });
+  for (std::size_t k = 0; k + 1 < by_edge.size(); ++k) {
+    const Side &s = sides[by_edge[k]], &t = sides[by_edge[k + 1]];
+    if (key(s) == key(t) && level[s.tri] == level[t.tri]) parent[root(s.tri)] = root(t.tri);
+  }
+  // Each region's boundary: its sides whose reverse is not in the region. A simple polygon when every
+  // boundary vertex has one outgoing side and they form one loop.
+  std::vector<std::vector<std::size_t>> region_sides(n);
+  for (std::size_t k = 0; k < sides.size(); ++k) region_sides[root(sides[k].tri)].push_back(k);  // 3 per triangle
+  std::vector<char> drawn(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t r = root(i);
+    if (drawn[r]) continue;
+    drawn[r] = 1;
+    const auto& rs = region_sides[r];
+    if (rs.size() == 3) {
+      fills.push_back(triangle(i));
+      continue;
+    }
+    std::vector<std::pair<int, int>> directed;
+    directed.reserve(rs.size());
+    for (std::size_t k : rs) directed.push_back({sides[k].a, sides[k].b});
+    std::vector<std::pair<int, int>> sorted = directed;
+    std::sort(sorted.begin(), sorted.end());
+    // next vertex along the boundary, and where each boundary vertex sits in its triangle
+    std::vector<std::pair<int, std::size_t>> next;  // (from, side index)
+    for (std::size_t k : rs)
+      if (!std::binary_search(sorted.begin(), sorted.end(), std::make_pair(sides[k].b, sides[k].a)))
+        next.push_back({sides[k].a, k});
+    std::sort(next.begin(), next.end());
+    bool simple = !next.empty();
+    for (std::size_t k = 0; simple && k + 1 < next.size(); ++k) simple = next[k].first != next[k + 1].first;
+    std::vector<double> polygon;
+    if (simple) {
+      auto find = [&](int v) -> const std::pair<int, std::size_t>* {
+        auto it = std::lower_bound(next.begin(), next.end(), std::make_pair(v, std::size_t{0}));
+        return it != next.end() && it->first == v ? &*it : nullptr;
+      };
+      const int start = next.front().first;
+      int v = start;
+      std::size_t steps = 0;
+      do {
+        const auto* e = find(v);
+        if (!e) {
+          simple = false;
+          break;
+        }
+        const Side& s = sides[e->second];
+        const auto& t = f.triangles[s.tri];
+        polygon.push_back(t[2 * s.corner]), polygon.push_back(t[2 * s.corner + 1]);
+        v = s.b;
+      } while (v != start && ++steps <= next.size());
+      simple = simple && v == start && polygon.size() == 2 * next.size();
+    }
+    if (simple) {
+      fills.push_back({std::move(polygon), level[i]});
+    } else {
+      for (std::size_t k = 0; k < rs.size(); k += 3) fills.push_back(triangle(sides[rs[k]].tri));
+    }
+  }
+  return fills;
+}
 
 void write_png(const Figure& figure, const std::filesystem::path& path) { write(figure, path, "pngcairo"); }
 void write_svg(const Figure& figure, const std::filesystem::path& path) { write(figure, path, "svgcairo"); }

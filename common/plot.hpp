@@ -46,7 +46,25 @@ struct FieldLayer {
   std::vector<double> values;                    // one per triangle
   std::optional<std::pair<double, double>> range;  // colour range; the values' range when empty
   std::string label;                             // colour bar label, with unit
+  // Optional: the triangles' vertex numbers (a vertex shared by triangles has one number; same length as
+  // triangles). With them, neighbouring triangles of one colour level are filled as one polygon.
+  std::vector<std::array<int, 3>> vertex_ids;
 };
+
+constexpr int kFieldLevels = 64;  // colour levels of a field (cmap1), as many as its colour bar shows
+
+// One fill of a field: a simple polygon (x0, y0, x1, y1, ...) and its colour level in [0, kFieldLevels).
+struct FieldFill {
+  std::vector<double> polygon;
+  int level = 0;
+};
+
+// The fills that draw a field: its triangles, each coloured by its value's level, where triangles of one
+// level that share edges (by vertex_ids) are merged into one polygon whenever their union has a single
+// boundary loop (a region with a hole or touching itself at a vertex keeps its triangles). Same picture, a
+// fraction of the fills: a shape figure of 29,860 sub-triangles drew 9.9 MB of SVG. In the triangles' order
+// of first appearance (deterministic).
+std::vector<FieldFill> field_fills(const FieldLayer& f);
 
 struct Panel {
   std::string title;

@@ -80,3 +80,97 @@ TEST(Plot, ErrorsAreExceptions) {
   // The library still works after a failure.
   EXPECT_NO_THROW(plot::write_png(sample(), scratch("c") / "ok.png"));
 }
+
+namespace {
+
+// A structured n x n grid of unit squares, each cut into two triangles (counter-clockwise), numbered
+// vertices; value(i, j) gives each square's value (both its triangles).
+plot::FieldLayer grid_field(int n, double (*value)(int, int), bool with_ids = true) {
+  plot::FieldLayer f;
+  auto id = [n](int i, int j) { return j * (n + 1) + i; };
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const double v = value(i, j);
+      f.triangles.push_back({double(i), double(j), i + 1.0, double(j), i + 1.0, j + 1.0});
+      f.vertex_ids.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+      f.values.push_back(v);
+      f.triangles.push_back({double(i), double(j), i + 1.0, j + 1.0, double(i), j + 1.0});
+      f.vertex_ids.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+      f.values.push_back(v);
+    }
+  if (!with_ids) f.vertex_ids.clear();
+  f.range = std::make_pair(0.0, 1.0);
+  return f;
+}
+
+double area(const std::vector<double>& p) {  // shoelace, counter-clockwise positive
+  double a = 0;
+  const std::size_t n = p.size() / 2;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t l = (k + 1) % n;
+    a += p[2 * k] * p[2 * l + 1] - p[2 * l] * p[2 * k + 1];
+  }
+  return a / 2;
+}
+
+// Whatever the merging, the fills cover exactly the triangles, each area with its own level.
+void expect_same_coverage(const plot::FieldLayer& f, const std::vector<plot::FieldFill>& fills) {
+  std::vector<double> per_level(plot::kFieldLevels, 0.0), want(plot::kFieldLevels, 0.0);
+  for (std::size_t i = 0; i < f.triangles.size(); ++i) {
+    const auto& t = f.triangles[i];
+    const int level = std::min(plot::kFieldLevels - 1, static_cast<int>(f.values[i] * plot::kFieldLevels));
+    want[level] += area({t[0], t[1], t[2], t[3], t[4], t[5]});
+  }
+  for (const auto& fill : fills) {
+    EXPECT_GT(area(fill.polygon), 0) << "a fill is clockwise or degenerate";
+    per_level[fill.level] += area(fill.polygon);
+  }
+  for (int l = 0; l < plot::kFieldLevels; ++l) EXPECT_NEAR(per_level[l], want[l], 1e-12) << "level " << l;
+}
+
+}  // namespace
+
+// plot::field_fills: triangles of one colour level joined across edges are drawn as one polygon.
+TEST(Plot, FieldFillsMergeEqualLevelsIntoSimplePolygons) {
+  // One level everywhere: the 4 x 4 grid's 32 triangles become its outline, 16 boundary vertices.
+  const auto uniform = grid_field(4, [](int, int) { return 0.3; });
+  const auto one = plot::field_fills(uniform);
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_EQ(one[0].polygon.size(), 2u * 16);
+  EXPECT_EQ(one[0].level, static_cast<int>(0.3 * plot::kFieldLevels));
+  expect_same_coverage(uniform, one);
+  // Two halves of different levels: two rectangles.
+  const auto halves = grid_field(4, [](int i, int) { return i < 2 ? 0.1 : 0.9; });
+  const auto two = plot::field_fills(halves);
+  ASSERT_EQ(two.size(), 2u);
+  EXPECT_NEAR(area(two[0].polygon), 8.0, 1e-12);
+  EXPECT_NEAR(area(two[1].polygon), 8.0, 1e-12);
+  expect_same_coverage(halves, two);
+  // A ring around a centre of another level: the ring has a hole (two boundary loops), so it keeps its
+  // 16 triangles; the centre is one polygon.
+  const auto ring = grid_field(3, [](int i, int j) { return i == 1 && j == 1 ? 0.9 : 0.1; });
+  const auto fills = plot::field_fills(ring);
+  EXPECT_EQ(fills.size(), 16u + 1u);
+  expect_same_coverage(ring, fills);
+  // A region touching itself at a vertex only (a checkerboard's diagonal squares): no shared edge, so
+  // separate regions, and never one polygon through the pinch.
+  const auto checker = grid_field(2, [](int i, int j) { return (i + j) % 2 ? 0.9 : 0.1; });
+  const auto four = plot::field_fills(checker);
+  EXPECT_EQ(four.size(), 4u);
+  expect_same_coverage(checker, four);
+  // One region (edge-connected round the right) touching itself at the vertex (2, 2), where its squares
+  // (1, 1) and (2, 2) meet corner to corner: two boundary loops share that vertex, so its 14 triangles stay.
+  const auto pinch = grid_field(4, [](int i, int j) {
+    const bool in = (i == 1 && j == 1) || (j == 0 && i >= 1) || (i == 3 && j <= 2) || (i == 2 && j == 2);
+    return in ? 0.9 : 0.1;
+  });
+  const auto pinched = plot::field_fills(pinch);
+  int high = 0;
+  for (const auto& fill : pinched) high += fill.level == plot::kFieldLevels * 9 / 10 ? 1 : 0;
+  EXPECT_EQ(high, 14);
+  expect_same_coverage(pinch, pinched);
+  // Without vertex numbers nothing is merged.
+  const auto plain = grid_field(4, [](int, int) { return 0.3; }, false);
+  EXPECT_EQ(plot::field_fills(plain).size(), 32u);
+  expect_same_coverage(plain, plot::field_fills(plain));
+}
