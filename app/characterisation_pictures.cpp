@@ -221,7 +221,11 @@ void write_shape_plots(const OutputFolder& out, const std::string& name, std::ve
     }
     fig.panels.push_back(std::move(p));
   }
-  fig.height_px = 420 * static_cast<int>((fig.panels.size() + 1) / 2) + 30;
+  // Rows as tall as the cross-section needs at the panels' width (about 325 px of plot in each of two
+  // columns, 110 px of titles and labels): a flat CD needs about half a tall RD's height.
+  const double r0 = std::max(0.0, x0 - m), aspect = (y1 - y0 + 2 * m) / std::max(1e-9, x1 + m - r0);
+  const int row_px = static_cast<int>(std::clamp(325 * aspect + 110, 220.0, 420.0));
+  fig.height_px = row_px * static_cast<int>((fig.panels.size() + 1) / 2) + 30;
   fig.width_px = 1100;
   plot::write_png(fig, out.path(name + "_shapes.png"));
   plot::write_svg(fig, out.path(name + "_shapes.svg"));

@@ -170,8 +170,11 @@ void draw_field(const FieldLayer& f, double bx0, double bx1, double y0, double y
   plmtex("r", 5.0, 0.5, 0.5, escape(f.label).c_str());
 }
 
-void draw_panel(const Panel& p, double x0, double x1, double y0, double y1) {
-  const double bar = p.field ? 0.1 * (x1 - x0) : 0.0;  // room for the colour bar and its labels
+// x0..y1 in normalised device coordinates; px is one pixel's width in them.
+void draw_panel(const Panel& p, double x0, double x1, double y0, double y1, double px) {
+  // Room for the colour bar, its numbers and its label (about 125 px at the text size used), so that a wide
+  // panel's bar stays clear of the panel to its right.
+  const double bar = p.field ? std::min(0.4 * (x1 - x0), 125 * px) : 0.0;
   const auto [xa, xb] = axis_range(p, true);
   const auto [ya, yb] = axis_range(p, false);
   if (p.equal_aspect && xb > xa)
@@ -350,7 +353,7 @@ void write(const Figure& f, const std::filesystem::path& path, const char* devic
   for (std::size_t i = 0; i < f.panels.size(); ++i) {
     const int r = static_cast<int>(i) / columns, c = static_cast<int>(i) % columns;
     const double x0 = c * cell_w, y1 = 1.0 - title_h - r * cell_h;
-    draw_panel(f.panels[i], x0 + left, x0 + cell_w - right, y1 - cell_h + bottom, y1 - top);
+    draw_panel(f.panels[i], x0 + left, x0 + cell_w - right, y1 - cell_h + bottom, y1 - top, 1.0 / W);
   }
   plend1();
   plsstrm(0);
