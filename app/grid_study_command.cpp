@@ -11,6 +11,7 @@
 #include "common/format.hpp"
 #include "common/json_file.hpp"
 #include "common/output_folder.hpp"
+#include "common/parallel_for.hpp"
 #include "common/plot.hpp"
 #include "common/provenance.hpp"
 
@@ -28,7 +29,6 @@
 #include <map>
 #include <memory>
 #include <sstream>
-#include <thread>
 
 extern char** environ;
 
@@ -146,7 +146,7 @@ std::vector<Timing> run_children(const Args& a, const std::vector<calib::GridJob
 // Jobs at once: the cores, as memory allows (a job's peak grows with its unknowns; ~0.9 kB per element of
 // the finest level is what the RD study measured, with room for the rest).
 int parallel_jobs(const Args& a, long finest_elements) {
-  int n = a.jobs > 0 ? a.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  int n = resolve_threads(a.jobs);
   const long pages = sysconf(_SC_AVPHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
   if (pages > 0 && page > 0) {
     const double avail_mb = static_cast<double>(pages) * page / 1048576.0;

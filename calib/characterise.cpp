@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <mutex>
-#include <thread>
 #include <utility>
 #include <vector>
 
@@ -86,8 +85,7 @@ namespace {
 int resolved_threads(const Case& c) {
   int t = 1;
   for (const DiaphragmCase& d : c.diaphragms)
-    t = std::max(t, d.setup.solver.threads > 0 ? d.setup.solver.threads
-                                               : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+    t = std::max(t, resolve_threads(d.setup.solver.threads));
   return t;
 }
 

@@ -12,6 +12,11 @@
 
 namespace diaphragm {
 
+// A thread count as configured ([solver] threads, --threads, --jobs): n > 0 as it is, 0 one per core.
+inline int resolve_threads(int n) {
+  return n > 0 ? n : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+}
+
 // Runs f(i) for i in [0, n) on up to `threads` threads (the caller is one of them); rethrows the first
 // exception a job threw once every job has ended.
 template <class F>

@@ -6,6 +6,7 @@
 #include "fem/axisymmetric_solid.hpp"
 
 #include "common/error.hpp"
+#include "common/parallel_for.hpp"
 #include "fem/quadrature.hpp"
 #include "fem/shape.hpp"
 
@@ -13,7 +14,6 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
-#include <thread>
 
 namespace diaphragm::fem {
 
@@ -330,7 +330,7 @@ void AxisymmetricSolid::build_gathers() {
 
 void AxisymmetricSolid::set_threads(int n) {
   if (n < 0) throw InputError("threads", "must be >= 0 (0: one per core)");
-  const int threads = n > 0 ? n : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  const int threads = resolve_threads(n);
   if (!team_ || team_->size() != threads) team_ = std::make_shared<ThreadTeam>(threads);
 }
 

@@ -44,7 +44,17 @@ LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Ve
   std::vector<double> stations = o.stations;
   stations.push_back(1.0);
   std::sort(stations.begin(), stations.end());
-  stations.erase(std::unique(stations.begin(), stations.end()), stations.end());
+  // Stations closer than 1e-12 are one, the later: k step / span rounds to a hair below 1 (11 x 0.12 / 1.32),
+  // and a station within the landing tolerance of 1 left no target beyond it once landed on (the loop read
+  // past the end of the list and stepped to whatever it found).
+  std::vector<double> merged;
+  for (double s : stations) {
+    if (!merged.empty() && s - merged.back() <= 1e-12)
+      merged.back() = s;
+    else
+      merged.push_back(s);
+  }
+  stations = std::move(merged);
 
   LoadSteppingSummary sum;
   double t = 0.0, dt = o.initial_step;
@@ -88,7 +98,7 @@ LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Ve
       break;
     }
     while (next_station < stations.size() && stations[next_station] <= t + 1e-14) ++next_station;
-    const double target = stations[next_station];
+    const double target = next_station < stations.size() ? stations[next_station] : 1.0;
     // Land on the next station exactly; avoid leaving a sliver smaller than a fifth of the step.
     double t_new = t + dt;
     if (t_new > target || (t_new > target - 0.2 * dt && target - t <= o.max_step)) t_new = target;

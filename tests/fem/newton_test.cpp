@@ -176,3 +176,32 @@ TEST(Newton, QuadraticConvergenceOnThickSphere) {
   }
   EXPECT_GE(checked, 1) << sp.summary.steps.front().newton.full_report();
 }
+
+// A station a hair below 1 (11 x 0.12 / 1.32 = 0.99999999999999989, a sweep to 1.32 mm in 0.12 mm
+// stations) is one with 1: the stepper lands on t = 1 exactly and ends. Before, once on that station it had
+// no target left, read past its list and stepped to whatever it found there: 10,000 steps at a t going
+// nowhere (a CD sweep of the calibration).
+TEST(LoadStepping, AStationAHairBelowTheEndIsTheEnd) {
+  const double hair = 11 * 0.12 / 1.32;
+  ASSERT_LT(hair, 1.0);
+  ASSERT_GT(hair, 1.0 - 1e-12);
+  Atan op(1);
+  auto solver = make_umfpack();
+  Vector x = Vector::Zero(1);
+  op.t_ = 0;
+  LoadSteppingOptions o;
+  o.initial_step = 0.12 / 1.32;
+  o.max_step = 0.12 / 1.32;
+  for (int k = 1; k <= 11; ++k) o.stations.push_back(k * 0.12 / 1.32);
+  std::vector<double> ts;
+  auto s = step_load(op, *solver, x, NewtonOptions{}, o, [&](const StepRecord& r, const Vector&) {
+    ts.push_back(r.t);
+    return true;
+  });
+  ASSERT_TRUE(s.completed) << s.failure;
+  EXPECT_EQ(ts.size(), 11u);
+  ASSERT_FALSE(ts.empty());
+  EXPECT_EQ(ts.back(), 1.0);
+  for (std::size_t k = 1; k < ts.size(); ++k) EXPECT_GT(ts[k], ts[k - 1]);
+  EXPECT_NEAR(x[0], 1.0, 1e-9);
+}
