@@ -193,8 +193,10 @@ void plot_history(const OutputFolder& out, const calib::CalibrationPlan& plan, c
   plot::write_svg(fig, out.path("calibration_history.svg"));
 }
 
+// final_failure: why the calibrated design's own characterisation failed (empty: it ran, and r holds its
+// outcomes); then r repeats the search's.
 std::string report(const calib::CalibrationPlan& plan, const calib::CalibrationResult& r, const Provenance& prov,
-                   const calib::CalibrationResult& search) {
+                   const calib::CalibrationResult& search, const std::string& final_failure) {
   std::ostringstream o;
   o << "# Calibration\n\n"
     << prov.tool << ", case " << prov.case_hash << " (provenance.json). Status: " << r.status << ". "
@@ -214,9 +216,16 @@ std::string report(const calib::CalibrationPlan& plan, const calib::CalibrationR
         << (q.active_bound.empty() ? "-" : q.active_bound) << " |\n";
     }
   }
-  o << "\n## Targets\n\nAchieved: by the calibrated design's characterisation (`characterisation/`: the whole "
-       "stroke, every pressure); search: by the search's last evaluation there.\n\n"
-       "| target | value | tolerance | achieved | deviation | met | search |\n|---|---|---|---|---|---|---|\n";
+  if (final_failure.empty())
+    o << "\n## Targets\n\nAchieved: by the calibrated design's characterisation (`characterisation/`: the whole "
+         "stroke, every pressure); search: by the search's last evaluation there.\n\n";
+  else
+    o << "\n## Targets\n\n**The calibrated design's own characterisation (the whole stroke, every pressure) "
+         "failed**: "
+      << final_failure
+      << "\n\nSo nothing below is confirmed by it: achieved repeats the search's last evaluation (under its "
+         "overrides), and every target counts as not met.\n\n";
+  o << "| target | value | tolerance | achieved | deviation | met | search |\n|---|---|---|---|---|---|---|\n";
   for (std::size_t k = 0; k < plan.targets.size(); ++k) {
     const auto& g = plan.targets[k];
     const auto& t = r.targets[k];
@@ -306,8 +315,9 @@ std::string report(const calib::CalibrationPlan& plan, const calib::CalibrationR
     o << "\nNotes:\n\n";
     for (const auto& n : r.notes) o << "- " << n << "\n";
   }
-  o << "\n![history](calibration_history.png)\n\nThe calibrated configuration is `calibrated.toml`; its "
-       "characterisation (curves, shapes, parameter file) is in `characterisation/`.\n";
+  o << "\n![history](calibration_history.png)\n\nThe calibrated configuration is `calibrated.toml`; "
+    << (final_failure.empty() ? "its characterisation (curves, shapes, parameter file) is in `characterisation/`.\n"
+                              : "its characterisation failed (above), so there is no `characterisation/`.\n");
   return o.str();
 }
 
@@ -352,6 +362,7 @@ int calibrate(const Args& a) {
   cobs.on_state = [&](const calib::DiaphragmCase& d, const fem::AxisymmetricSolid& solid, const fem::Vector& x,
                       const calib::SweepRow* row) { capture(d, solid, x, row); };
   const calib::Result cr = calib::characterise(c, cobs);
+  std::string final_failure;
   // The outcomes as the calibrated design's own characterisation gives them: what the user gets.
   calib::CalibrationResult rf = r;
   if (cr.ok()) {
@@ -387,7 +398,14 @@ int calibrate(const Args& a) {
       rf.notes.push_back("the calibrated design's characterisation cannot be measured: " + m.failure);
     }
   } else {
+    // Nothing the search found is confirmed: no target met, no constraint satisfied.
     rf.all_met = false;
+    for (auto& t : rf.targets) t.met = false;
+    for (auto& k : rf.constraints) k.satisfied = false;
+    for (const calib::Failure* f : cr.failures()) {
+      final_failure += (final_failure.empty() ? "" : "; ") + f->message;
+      rf.notes.push_back("the calibrated design's characterisation failed: " + f->message);
+    }
   }
   ConfigTable root = ConfigTable::parse_file(a.config, overrides);
   (void)calib::read_calibration(root, a.config, plan.config_text, overrides);
@@ -396,7 +414,7 @@ int calibrate(const Args& a) {
   prov.note("calibration", r.status + "; " + std::to_string(r.evaluations) + " evaluations");
   write_text_atomically(out.path("calibration.json"), calibration_json(plan, rf, r, prov).dump(2) + "\n");
   plot_history(out, plan, r);
-  const std::string rep = report(plan, rf, prov, r);
+  const std::string rep = report(plan, rf, prov, r, final_failure);
   write_text_atomically(out.path("report.md"), rep);
   write_text_atomically(out.path("provenance.json"), prov.to_json().dump(2) + "\n");
   out.commit();

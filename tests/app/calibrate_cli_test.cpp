@@ -91,6 +91,28 @@ TEST(CalibrateCli, WritesTheCalibrationAndTheCalibratedDesignsCharacterisation) 
   EXPECT_EQ(again.code, 0) << again.err;
 }
 
+// The search meets its target under its evaluate_with overrides, but the calibrated design's own
+// characterisation (every pressure of the file: 10 MPa bursts the ring) fails: the report says so, counts no
+// target as met, writes no characterisation/, and the exit code is 1.
+TEST(CalibrateCli, AFailedFinalCharacterisationIsReportedNotPassedOff) {
+  const fs::path d = scratch_dir("calibrate_final_fails", true);
+  std::string text = with_value("4.0");
+  text.replace(text.find("pressures = [0.0]"), 17, "pressures = [0.0, 10.0]");
+  text.replace(text.find("[calibrate]\n"), 12, "[calibrate]\nevaluate_with = [\"characterise.ring.pressures=[0.0]\"]\n");
+  text.replace(text.find("relative_tolerance = 0.01"), 25, "relative_tolerance = 0.5");
+  const auto r = run_program("calibrate " + write(d, text).string() + " --out " + (d / "out").string() + " -q");
+  EXPECT_EQ(r.code, 1) << r.err << r.out;
+  EXPECT_NE(r.err.find("the calibrated design's characterisation failed"), std::string::npos) << r.err;
+  const std::string rep = slurp(d / "out" / "report.md");
+  EXPECT_NE(rep.find("characterisation (the whole stroke, every pressure) failed"), std::string::npos) << rep;
+  EXPECT_NE(rep.find("p = 10 MPa"), std::string::npos) << rep;
+  EXPECT_NE(rep.find("there is no `characterisation/`"), std::string::npos) << rep;
+  EXPECT_EQ(rep.find("| yes |"), std::string::npos) << rep;
+  EXPECT_FALSE(fs::exists(d / "out" / "characterisation"));
+  const std::string cal = slurp(d / "out" / "calibration.json");
+  EXPECT_NE(cal.find("\"all_met\": false"), std::string::npos) << cal;
+}
+
 TEST(CalibrateCli, BadInputIsOneLineAndExitCodeTwo) {
   const fs::path d = scratch_dir("calibrate_bad", true);
   std::string text = with_value("1.0");
