@@ -77,6 +77,8 @@ nlohmann::ordered_json coefficients_json(const calib::DiaphragmCase& d, const ca
   st["margin"] = c.stress.max_excl_MPa > 0 ? c.stress.margin() : 0.0;
   if (c.stress.limit_stroke_mm) st["limit_reached_at_x_mm"] = *c.stress.limit_stroke_mm;
   st["pass"] = c.stress.pass;
+  st["max_outside_exclusion_at_fold"] = c.stress.max_excl_at_fold;
+  if (c.stress.fold_from_x_mm) st["fold_from_x_mm"] = *c.stress.fold_from_x_mm;
   if (c.stress.window_max_excl_MPa) {
     st["max_von_mises_outside_exclusion_in_fit_window_MPa"] = *c.stress.window_max_excl_MPa;
     st["pass_in_fit_window"] = c.stress.window_pass;
@@ -209,6 +211,16 @@ std::string report(const calib::Case& c, const calib::Result& r) {
       rep << " over the whole sweep; within the fit window (the operating stroke the coefficients come from) "
           << format("%.3g", *s.window_max_excl_MPa) << " MPa: " << (s.window_pass ? "PASS" : "FAIL");
     rep << ".";
+    if (s.fold_from_x_mm)
+      rep << " **The mesh folds onto itself from x = " << format("%.3g", *s.fold_from_x_mm)
+          << " mm** (smallest volume ratio J below " << format("%.2g", calib::StressCheck::kFoldJ)
+          << " in a nearly incompressible rubber: elements crushed in a crease, which this model, without "
+             "self-contact, cannot resolve)"
+          << (s.max_excl_at_fold ? format("; the maximum above sits at such a station (J = %.2f): it is "
+                                          "mesh-dependent, not a stress to design to",
+                                          s.max_excl_min_J)
+                                 : std::string(""))
+          << ".";
     if (!std::isnan(rv.max_von_mises))
       rep << " " << L << ": " << format("%.3g", rv.max_von_mises) << " MPa"
           << (std::isnan(rv.max_at_x) ? "" : " at " + format("%.3g", rv.max_at_x) + " mm") << ".";
@@ -348,6 +360,9 @@ std::string characterisation_summary(const calib::Case& c, const calib::Result& 
     if (s.window_max_excl_MPa)
       o << " (in the fit window " << format("%.3g", *s.window_max_excl_MPa) << " MPa: " << (s.window_pass ? "PASS" : "FAIL")
         << ")";
+    if (s.fold_from_x_mm)
+      o << "; the mesh folds onto itself (a crease) from x = " << format("%.3g", *s.fold_from_x_mm) << " mm"
+        << (s.max_excl_at_fold ? ", where the maximum is: mesh-dependent" : "");
     o << "\n";
     for (const auto& sw : co.sweeps)
       for (const auto& sn : sw.snaps)

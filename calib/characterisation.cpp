@@ -25,8 +25,12 @@ StressCheck check_stress(const SweepResult& s, const materials::Strength& streng
     if (r.max_von_mises_excl_MPa > c.max_excl_MPa) {
       c.max_excl_MPa = r.max_von_mises_excl_MPa;
       c.max_excl_x_mm = r.x_mm, c.max_excl_r_mm = r.excl_r_mm, c.max_excl_z_mm = r.excl_z_mm;
+      c.max_excl_min_J = r.min_J_excl;
     }
+    if (r.min_J_excl < StressCheck::kFoldJ && (!c.fold_from_x_mm || std::abs(r.x_mm) < std::abs(*c.fold_from_x_mm)))
+      c.fold_from_x_mm = r.x_mm;
   }
+  c.max_excl_at_fold = c.max_excl_min_J < StressCheck::kFoldJ;
   if (c.allowable_MPa > 0) {
     c.pass = c.max_excl_MPa <= c.allowable_MPa;
     // First crossing going outwards from x = 0 on either side (the smaller |x|), linear between stations.

@@ -27,6 +27,16 @@ struct StressCheck {
   // sweep (e.g. at a crease on the branch after a bifurcation or snap) still fails `pass`.
   std::optional<double> window_max_excl_MPa;
   bool window_pass = false;
+  // Where the mesh folds onto itself: the rubber is nearly incompressible, so a station whose smallest
+  // volume ratio J (at an integration point outside the exclusion radius: a singular corner distorts J
+  // too) is below kFoldJ is not a physical state but elements
+  // crushed in a crease, which this model (no self-contact) cannot resolve; stresses there are
+  // mesh-dependent. The first such station going outwards from x = 0, and whether the maximum outside the
+  // exclusion radius sits at one.
+  static constexpr double kFoldJ = 0.5;
+  std::optional<double> fold_from_x_mm;
+  bool max_excl_at_fold = false;
+  double max_excl_min_J = 1;  // smallest J (outside the exclusion radius) at the station of max_excl
   double margin() const { return allowable_MPa / max_excl_MPa - 1.0; }
 };
 

@@ -91,6 +91,7 @@ SweepRow measure(fem::AxisymmetricSolid& solid, const fem::Vector& x, const std:
     }
     best_p = std::max(best_p, qs[i].max_principal);
     row.min_J = std::min(row.min_J, qs[i].J);
+    if (dmin > r_excl) row.min_J_excl = std::min(row.min_J_excl, qs[i].J);
   }
   row.max_von_mises_MPa = best;
   row.max_von_mises_excl_MPa = std::max(best_excl, 0.0);

@@ -59,6 +59,7 @@ struct SweepRow {
   double max_penetration_mm = 0;
   int newton_iterations = 0;  // to reach this station from the previous one
   double min_J = 1;
+  double min_J_excl = 1;  // the same farther than exclusion_radius from every singular corner
   int snaps_passed = 0;  // snaps between x = 0 (or p = 0 on a ramp) and this station (SweepResult::snaps)
 };
 

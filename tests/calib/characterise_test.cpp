@@ -200,3 +200,39 @@ TEST(CharacteriseLibrary, WhatAFailureDropsDoesNotDependOnTheThreadCount) {
     }
   }
 }
+
+// The stress check flags the stations where the mesh folds onto itself (J far below 1 in a nearly
+// incompressible rubber, outside the singular corners) and whether the maximum sits at one: synthetic rows
+// with the answer known, through fit_sweeps.
+TEST(CharacteriseLibrary, TheStressCheckNamesAFoldedMeshAndIgnoresCornerJ) {
+  const calib::Case c = annulus("[characterise.annulus]\nx_min = -1\nx_max = 6\nstep = 1\npressures = [0.0]\nfit = [-1, 4]\n");
+  const auto& d = c.diaphragms.at(0);
+  auto sweep = [](double corner_J) {
+    calib::SweepResult s;
+    s.name = "annulus";
+    s.completed = true;
+    for (int k = -1; k <= 6; ++k) {
+      calib::SweepRow r;
+      r.x_mm = k, r.F_N = 2.0 * k, r.V_mm3 = 100.0 * k;
+      r.max_von_mises_MPa = r.max_von_mises_excl_MPa = k >= 5 ? 50.0 : 1.0 + 0.1 * std::abs(k);
+      r.min_J = std::min(corner_J, k >= 5 ? 0.1 : 0.97);  // the whole mesh, a singular corner included
+      r.min_J_excl = k >= 5 ? 0.1 : 0.97;                 // away from the corners
+      if (k == 4) r.min_J_excl = 0.55;                     // compressed, but not folded
+      s.rows.push_back(r);
+    }
+    return s;
+  };
+  const auto co = calib::fit_sweeps(d.setup, d.options, c.material.strength, {sweep(1.0)});
+  EXPECT_FALSE(co.stress.pass);
+  ASSERT_TRUE(co.stress.fold_from_x_mm);
+  EXPECT_EQ(*co.stress.fold_from_x_mm, 5.0);
+  EXPECT_TRUE(co.stress.max_excl_at_fold);
+  EXPECT_DOUBLE_EQ(co.stress.max_excl_min_J, 0.1);
+  // A folded mesh only where the rows say; a distorted singular corner (min_J 0.2 everywhere) is no fold.
+  auto unfolded = sweep(0.2);
+  for (auto& r : unfolded.rows) r.min_J_excl = 0.97, r.max_von_mises_excl_MPa = r.max_von_mises_MPa = 1.0;
+  const auto ok = calib::fit_sweeps(d.setup, d.options, c.material.strength, {unfolded});
+  EXPECT_TRUE(ok.stress.pass);
+  EXPECT_FALSE(ok.stress.fold_from_x_mm);
+  EXPECT_FALSE(ok.stress.max_excl_at_fold);
+}
