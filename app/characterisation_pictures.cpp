@@ -95,25 +95,42 @@ void StateCapture::operator()(const calib::DiaphragmCase& d, const fem::Axisymme
   fields_of_[d.name()].push_back({key, file, std::move(vtu)});
 }
 
-const std::vector<ShapeSnapshot>& StateCapture::shapes(const std::string& diaphragm) const {
-  static const std::vector<ShapeSnapshot> none;
+std::vector<ShapeSnapshot> StateCapture::shapes(const std::string& diaphragm) const {
+  std::lock_guard<std::mutex> lock(m_);
   auto it = shapes_.find(diaphragm);
-  return it == shapes_.end() ? none : it->second;
+  return it == shapes_.end() ? std::vector<ShapeSnapshot>{} : it->second;
 }
 
 void StateCapture::write_fields(const OutputFolder& out) const {
-  for (const auto& [name, unsorted] : fields_of_) {
-    auto fields = unsorted;
-    std::sort(fields.begin(), fields.end(), [](const Field& a, const Field& b) { return a.key < b.key; });
-    std::ostringstream pvd;
-    pvd << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n";
-    for (const auto& f : fields) {
-      write_text_atomically(out.path("fields/" + f.file), f.vtu);
-      pvd << "    <DataSet timestep=\"" << num(f.key) << "\" file=\"fields/" << f.file << "\"/>\n";
-    }
-    pvd << "  </Collection>\n</VTKFile>\n";
-    write_text_atomically(out.path(name + ".pvd"), pvd.str());
+  std::vector<std::string> names;
+  {
+    std::lock_guard<std::mutex> lock(m_);
+    for (const auto& kv : fields_of_) names.push_back(kv.first);
   }
+  for (const auto& name : names) write_fields(out, name);
+}
+
+void StateCapture::write_fields(const OutputFolder& out, const std::string& name) const {
+  // The diaphragm's sweep is over, so its list is final; map nodes stay where they are while other
+  // diaphragms add theirs, so it is read outside the lock.
+  const std::vector<Field>* fields = nullptr;
+  {
+    std::lock_guard<std::mutex> lock(m_);
+    auto it = fields_of_.find(name);
+    if (it == fields_of_.end()) return;
+    fields = &it->second;
+  }
+  std::vector<const Field*> order;
+  for (const auto& f : *fields) order.push_back(&f);
+  std::sort(order.begin(), order.end(), [](const Field* a, const Field* b) { return a->key < b->key; });
+  std::ostringstream pvd;
+  pvd << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n";
+  for (const Field* f : order) {
+    write_text_atomically(out.path("fields/" + f->file), f->vtu);
+    pvd << "    <DataSet timestep=\"" << num(f->key) << "\" file=\"fields/" << f->file << "\"/>\n";
+  }
+  pvd << "  </Collection>\n</VTKFile>\n";
+  write_text_atomically(out.path(name + ".pvd"), pvd.str());
 }
 
 void write_curve_plots(const OutputFolder& out, const calib::DiaphragmResult& r) {

@@ -30,9 +30,11 @@ class StateCapture {
   explicit StateCapture(bool fields) : fields_(fields) {}
   void operator()(const calib::DiaphragmCase& d, const fem::AxisymmetricSolid& solid, const fem::Vector& x,
                   const calib::SweepRow* row);
-  // fields/*.vtu and one NAME.pvd per diaphragm, ordered by stroke (or pressure).
+  // fields/*.vtu and one NAME.pvd per diaphragm, ordered by stroke (or pressure); or one diaphragm's.
   void write_fields(const OutputFolder& out) const;
-  const std::vector<ShapeSnapshot>& shapes(const std::string& diaphragm) const;
+  void write_fields(const OutputFolder& out, const std::string& diaphragm) const;
+  // A copy: other diaphragms' sweeps may still be adding theirs.
+  std::vector<ShapeSnapshot> shapes(const std::string& diaphragm) const;
 
  private:
   struct Field {
@@ -42,7 +44,7 @@ class StateCapture {
   bool fields_;
   std::map<std::string, std::vector<ShapeSnapshot>> shapes_;
   std::map<std::string, std::vector<Field>> fields_of_;
-  std::mutex m_;  // the maps, when sweeps call concurrently
+  mutable std::mutex m_;  // the maps, when sweeps call concurrently
 };
 
 // NAME_curves.png/.svg: stroke: F-x and V-x with the fitted lines over their windows, stress-x with the

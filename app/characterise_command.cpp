@@ -13,6 +13,8 @@
 
 #include <cstdio>
 #include <memory>
+#include <mutex>
+#include <set>
 
 namespace diaphragm::app {
 
@@ -55,18 +57,29 @@ int characterise(const Args& args) {
     progress.attempt(what, step, t, 0.0, s);
   };
   obs.note = [&](const std::string& line) { progress.say(line); };
+  // A diaphragm's fields and pictures are staged as soon as its sweeps are done, while the others' still run
+  // (the staging folder is discarded if anything fails). PLplot is not thread-safe: one diaphragm at a time.
+  std::mutex staging;
+  std::set<std::string> staged;
+  auto stage = [&](const calib::DiaphragmResult& d) {
+    capture.write_fields(out, d.name);
+    write_curve_plots(out, d);
+    write_shape_plots(out, d.name, capture.shapes(d.name), d.coefficients.load_case);
+    staged.insert(d.name);
+  };
+  obs.on_diaphragm = [&](const calib::DiaphragmCase&, const calib::DiaphragmResult& d) {
+    std::lock_guard<std::mutex> lock(staging);
+    stage(d);
+  };
   const calib::Result r = calib::characterise(c, obs);
   if (!r.ok()) {
     for (const calib::Failure* f : r.failures()) std::fprintf(stderr, "diaphragm: %s\n", f->message.c_str());
     return 1;
   }
 
-  // Every solve succeeded: write the results, then move them into place together.
-  capture.write_fields(out);
-  for (const auto& d : r.diaphragms) {
-    write_curve_plots(out, d);
-    write_shape_plots(out, d.name, capture.shapes(d.name), d.coefficients.load_case);
-  }
+  // Every solve succeeded: write the rest, then move everything into place together.
+  for (const auto& d : r.diaphragms)
+    if (!staged.count(d.name)) stage(d);
   write_characterisation_files(out, c, r);
   out.commit();
   std::fputs(characterisation_summary(c, r, args.out, !args.no_fields).c_str(), stdout);

@@ -89,6 +89,23 @@ int resolved_threads(const Case& c) {
   return t;
 }
 
+// A diaphragm's result from its sweeps in order (each kept one ran; the last may have failed): the fits,
+// the first failure.
+DiaphragmResult diaphragm_result(const Case& c, const DiaphragmCase& d, std::vector<SweepResult> kept) {
+  DiaphragmResult r;
+  r.name = d.name();
+  for (const auto& s : kept) r.seconds += s.seconds;
+  try {
+    r.coefficients = fit_sweeps(d.setup, d.options, c.material.strength, std::move(kept));
+  } catch (const FitError& e) {
+    r.failure = Failure{d.name(), "fit", 0, 0, 1, 0, d.name() + ": " + e.what()};
+  }
+  for (const auto& s : r.coefficients.sweeps)
+    if (!r.failure && !s.completed) r.failure = sweep_failure(d.name(), s);
+  if (!r.failure) r.failure = beyond_limit(d, r.coefficients);
+  return r;
+}
+
 }  // namespace
 
 Result characterise(const Case& c, const Observer& obs) {
@@ -146,33 +163,34 @@ Result characterise(const Case& c, const Observer& obs) {
         obs.on_state(d, solid, x, row);
       };
     SweepResult s = run_sweep(setup, d.options, job.sweep, on_state, obs.progress);
-    std::lock_guard<std::mutex> lock(m);
-    if (!s.completed) failed.push_back({job.diaphragm, job.sweep});
-    sweeps[job.diaphragm][static_cast<std::size_t>(job.sweep)] = std::move(s);
-    ran[job.diaphragm][static_cast<std::size_t>(job.sweep)] = 1;
+    bool whole = false;  // this was the diaphragm's last sweep to end, and every one completed
+    {
+      std::lock_guard<std::mutex> lock(m);
+      if (!s.completed) failed.push_back({job.diaphragm, job.sweep});
+      sweeps[job.diaphragm][static_cast<std::size_t>(job.sweep)] = std::move(s);
+      ran[job.diaphragm][static_cast<std::size_t>(job.sweep)] = 1;
+      whole = true;
+      for (std::size_t k = 0; k < sweeps[job.diaphragm].size(); ++k)
+        whole = whole && ran[job.diaphragm][k] && sweeps[job.diaphragm][k].completed;
+    }
+    // Its slots are final now (no other job writes them): fit and report it while other sweeps run.
+    if (whole && obs.on_diaphragm) {
+      const DiaphragmResult r = diaphragm_result(c, d, sweeps[job.diaphragm]);
+      if (!r.failure) obs.on_diaphragm(d, r);
+    }
   });
 
   Result res;
   for (std::size_t i = 0; i < c.diaphragms.size(); ++i) {
     const DiaphragmCase& d = c.diaphragms[i];
-    DiaphragmResult r;
-    r.name = d.name();
     // The sweeps in order up to the first that failed (every one before it ran: none was dropped).
     std::vector<SweepResult> kept;
     for (std::size_t k = 0; k < sweeps[i].size() && ran[i][k]; ++k) {
-      r.seconds += sweeps[i][k].seconds;
       const bool completed = sweeps[i][k].completed;
       kept.push_back(std::move(sweeps[i][k]));
       if (!completed) break;
     }
-    try {
-      r.coefficients = fit_sweeps(d.setup, d.options, c.material.strength, std::move(kept));
-    } catch (const FitError& e) {
-      r.failure = Failure{d.name(), "fit", 0, 0, 1, 0, d.name() + ": " + e.what()};
-    }
-    for (const auto& s : r.coefficients.sweeps)
-      if (!r.failure && !s.completed) r.failure = sweep_failure(d.name(), s);
-    if (!r.failure) r.failure = beyond_limit(d, r.coefficients);
+    DiaphragmResult r = diaphragm_result(c, d, std::move(kept));
     if (obs.note)
       for (const auto& s : r.coefficients.sweeps)
         obs.note(format(

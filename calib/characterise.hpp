@@ -72,6 +72,11 @@ struct Observer {
       on_state;
   SweepProgress progress;                         // every load-step attempt
   std::function<void(const std::string&)> note;  // one-line notes: meshes, timing per sweep
+  // A diaphragm whose sweeps have all completed, fitted and checked without failure: once, from the thread
+  // that ran its last sweep, while other diaphragms' sweeps may still run (so that its outputs can be
+  // written meanwhile). The same DiaphragmResult the returned Result holds for it, unless stop_on_failure
+  // drops it after an earlier diaphragm failed.
+  std::function<void(const DiaphragmCase&, const DiaphragmResult&)> on_diaphragm;
 };
 
 // Throws InputError only for a case that is not valid (options out of range, a mesh with no shaft edge, an

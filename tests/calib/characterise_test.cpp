@@ -8,6 +8,8 @@
 
 #include <cmath>
 #include <cstring>
+#include <map>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -172,6 +174,41 @@ TEST(CharacteriseLibrary, ConcurrentSweepsGiveTheBitsOfOneAfterAnother) {
     EXPECT_EQ(r.diaphragms[0].coefficients.force_fit.slope, one.diaphragms[0].coefficients.force_fit.slope);
     EXPECT_EQ(r.diaphragms[1].coefficients.area_from_pressure_mm2, one.diaphragms[1].coefficients.area_from_pressure_mm2);
   }
+}
+
+// Observer::on_diaphragm: each diaphragm once, as soon as its sweeps are done, with the result the call
+// returns for it (bit for bit), whatever the thread count; never for a diaphragm whose sweep failed.
+TEST(CharacteriseLibrary, EachFinishedDiaphragmIsReportedOnceWithItsResult) {
+  for (int threads : {1, 2, 6}) {
+    std::mutex m;
+    std::map<std::string, std::vector<double>> seen;
+    std::map<std::string, int> calls;
+    calib::Observer obs;
+    obs.on_diaphragm = [&](const calib::DiaphragmCase& d, const calib::DiaphragmResult& r) {
+      std::lock_guard<std::mutex> lock(m);
+      ++calls[d.name()];
+      EXPECT_EQ(d.name(), r.name);
+      EXPECT_FALSE(r.failure);
+      seen[r.name] = {r.coefficients.force_fit.slope, r.coefficients.volume_fit.slope, r.seconds,
+                      r.coefficients.sweeps.back().rows.back().F_N};
+    };
+    const calib::Result res = calib::characterise(two_annuli("[0.0, 0.01, 0.02]", threads), obs);
+    ASSERT_TRUE(res.ok());
+    ASSERT_EQ(calls.size(), 2u) << threads;
+    for (const auto& d : res.diaphragms) {
+      EXPECT_EQ(calls[d.name], 1) << d.name;
+      const std::vector<double> want = {d.coefficients.force_fit.slope, d.coefficients.volume_fit.slope, d.seconds,
+                                        d.coefficients.sweeps.back().rows.back().F_N};
+      EXPECT_EQ(seen[d.name], want) << d.name << ", " << threads << " threads";
+    }
+  }
+  // An unreachable second pressure: neither annulus is reported.
+  int calls = 0;
+  calib::Observer obs;
+  obs.on_diaphragm = [&](const calib::DiaphragmCase&, const calib::DiaphragmResult&) { ++calls; };
+  const calib::Result failed = calib::characterise(two_annuli("[0.0, 3.0]", 2, "[solver.stepping]\nmin_step = 0.05\n"), obs);
+  EXPECT_FALSE(failed.ok());
+  EXPECT_EQ(calls, 0);
 }
 
 TEST(CharacteriseLibrary, WhatAFailureDropsDoesNotDependOnTheThreadCount) {
