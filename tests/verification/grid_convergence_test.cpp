@@ -1,10 +1,11 @@
-// The grid-study arithmetic on a problem with a smooth analytic solution (the foundation's thick-walled
-// sphere under internal pressure, incompressible Mooney-Rivlin): the apparent order from the finest three of
-// four grids matches the element's formal order within 10%, and the Richardson-extrapolated value is closer
-// to the exact one than the finest grid's.
+// The grid-study arithmetic on problems with a smooth analytic solution (the foundation's thick-walled
+// sphere and cylinder under internal pressure, incompressible Mooney-Rivlin): the apparent order from the
+// finest three of four grids matches the element's order within 10%, and the Richardson-extrapolated value
+// is closer to the exact one than the finest grid's.
 #include "calib/gci.hpp"
 #include "fem/verification.hpp"
 #include "materials/rubber.hpp"
+#include "tests/verification/thick_cylinder_error.hpp"
 
 #include <gtest/gtest.h>
 
@@ -78,4 +79,30 @@ TEST(GridConvergence, ThickSphereQuadrilateralsReachTheirOrder) {
   EXPECT_LT(std::abs(r.extrapolated - exact), std::abs(g.front().value - exact));
   EXPECT_TRUE(r.warnings.empty());
   EXPECT_GT(r.gci_fine, std::abs(g.front().value - exact) / exact);
+}
+
+TEST(GridConvergence, ThickCylinderReachesTheFormalOrderInL2ForBothFamilies) {
+  // The elements' formal order, 3 for the P2 and the Q2 displacement in L2, on the foundation's thick
+  // cylinder: the quantity is the L2 error of u_r through the wall (exact value 0), on 2, 4, 8 and 16 cells,
+  // the finest three used. The GCI must find 3 within 10 % and extrapolate closer to 0 than the finest grid,
+  // for triangles and for quadrilaterals (the nodal value of the aligned quadrilateral grid above converges
+  // faster, at its superconvergent 4).
+  for (const auto shape : {mesh::CellShape::triangle, mesh::CellShape::quadrilateral}) {
+    const char* family = shape == mesh::CellShape::triangle ? "triangles" : "quadrilaterals";
+    std::vector<calib::GridValue> g;  // fine to coarse
+    for (int nr : {16, 8, 4, 2}) {
+      const double e = diaphragm::testing::thick_cylinder_ur_l2_error(nr, shape);
+      ASSERT_TRUE(std::isfinite(e)) << family << ", " << nr;
+      g.push_back({5.0 / nr, e});
+    }
+    calib::GciOptions o;
+    o.expected_order = 3;
+    const calib::GciResult r = calib::grid_convergence_index(g, o);
+    std::printf("  %s, L2 error of u_r: apparent order %.3f, extrapolated %.3e, finest %.3e (exact 0)\n", family,
+                r.apparent_order, r.extrapolated, g.front().value);
+    EXPECT_EQ(r.convergence, calib::Convergence::monotonic) << family;
+    EXPECT_NEAR(r.apparent_order, 3.0, 0.3) << family << ": within 10% of the formal order";
+    EXPECT_LT(std::abs(r.extrapolated), std::abs(g.front().value)) << family;
+    EXPECT_TRUE(r.warnings.empty()) << family;
+  }
 }

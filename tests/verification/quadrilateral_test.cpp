@@ -2,6 +2,7 @@
 // Q2/Q1 element must pass them with the triangles' tolerances, whose reasons are restated beside each check.
 #include "fem/verification.hpp"
 #include "mesh/structured.hpp"
+#include "tests/verification/thick_cylinder_error.hpp"
 
 #include <gtest/gtest.h>
 
@@ -106,39 +107,12 @@ TEST(QuadVerification, QuadrilateralsAndTrianglesAgree) {
 // quadratics); the L2 error of u_r through the wall is measured as analytic_test.cpp does for the triangles,
 // with the same bound (2.7 allows for the pre-asymptotic first halving).
 TEST(QuadVerification, ThickCylinderMeshConvergenceRate) {
-  const double A = 5, B = 10;
-  auto rubber = hnbr(1000, "incompressible");
-  const double p = thick_cylinder_pressure(rubber.mu(), A, B, 1.5);
   std::vector<double> h, e_l2;
   for (int nr : {1, 2, 4, 8}) {
-    Model m;
-    m.mesh = std::make_shared<mesh::Mesh>(mesh::rectangle_mesh(A, B, 0, 1, nr, 1, kQuad));
-    m.material = rubber.make();
-    m.displacements = {{"bottom", kZ, 0.0}, {"top", kZ, 0.0}};
-    m.pressures = {{"left", p}};
-    SolverSettings s;
-    s.newton.residual_rtol = 1e-12;
-    SolvedProblem sp = solve(m, s);
-    ASSERT_TRUE(sp.summary.completed) << sp.summary.failure;
-    auto exact_ur = [&](double R) { return std::sqrt(R * R + (1.5 * 1.5 - 1) * A * A) - R; };
-    double err2 = 0;
-    for (int i = 0; i < nr; ++i) {
-      // Nodes along z = 0 of the structured grid are 0 .. 2 nr (structured.hpp numbers them row by row).
-      const int a = 2 * i, mid = 2 * i + 1, b = 2 * i + 2;
-      const auto& nodes = sp.solid->mesh().nodes;
-      const double Ra = nodes[a].x(), Rb = nodes[b].x();
-      const double ua = sp.solid->displacement(sp.x, a).x(), um = sp.solid->displacement(sp.x, mid).x(),
-                   ub = sp.solid->displacement(sp.x, b).x();
-      const double g = std::sqrt(0.6), gs[3] = {-g, 0, g}, gw[3] = {5.0 / 9, 8.0 / 9, 5.0 / 9};
-      for (int q = 0; q < 3; ++q) {
-        const double t = gs[q];
-        const double uh = 0.5 * t * (t - 1) * ua + 0.5 * t * (t + 1) * ub + (1 - t * t) * um;
-        const double R = 0.5 * (Ra + Rb) + 0.5 * (Rb - Ra) * t;
-        err2 += gw[q] * 0.5 * (Rb - Ra) * std::pow(uh - exact_ur(R), 2);
-      }
-    }
-    h.push_back((B - A) / nr);
-    e_l2.push_back(std::sqrt(err2));
+    const double e = diaphragm::testing::thick_cylinder_ur_l2_error(nr, kQuad);
+    ASSERT_TRUE(std::isfinite(e)) << nr;
+    h.push_back(5.0 / nr);
+    e_l2.push_back(e);
   }
   for (std::size_t k = 1; k < h.size(); ++k) {
     const double rate = std::log(e_l2[k - 1] / e_l2[k]) / std::log(2.0);
