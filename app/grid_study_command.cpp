@@ -22,6 +22,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -252,15 +253,18 @@ void plot_convergence(const OutputFolder& out, const calib::GridStudyPlan& plan,
         }
       p.series.push_back(ser);
       if (st.gci && hmax > 0) {
-        const double ext = st.gci->extrapolated, band = st.gci->gci_fine * std::abs(ser.y.front());
+        // The band is GCI_fine around the finest level's value (the rows run coarse to fine).
+        const double fine = ser.y[static_cast<std::size_t>(
+            std::min_element(ser.x.begin(), ser.x.end()) - ser.x.begin())];
+        const double ext = st.gci->extrapolated, band = st.gci->gci_fine * std::abs(fine);
         plot::Series e{"extrapolated (Richardson) " + format("%.5g", ext), {hmin * 0.7, hmax}, {ext, ext},
                        plot::Style::line, colour + 1};
         e.dash = plot::Dash::dashed;
         p.series.push_back(e);
-        plot::Series lo{"GCI band of the finest level", {hmin * 0.7, hmax}, {ser.y.front() - band, ser.y.front() - band},
+        plot::Series lo{"GCI band of the finest level", {hmin * 0.7, hmax}, {fine - band, fine - band},
                         plot::Style::line, colour + 2};
         lo.dash = plot::Dash::dotted;
-        plot::Series hi{"", {hmin * 0.7, hmax}, {ser.y.front() + band, ser.y.front() + band}, plot::Style::line, colour + 2};
+        plot::Series hi{"", {hmin * 0.7, hmax}, {fine + band, fine + band}, plot::Style::line, colour + 2};
         hi.dash = plot::Dash::dotted;
         p.series.push_back(lo);
         p.series.push_back(hi);
