@@ -261,6 +261,7 @@ TEST(CharacteriseCli, EndToEndOutputsAreCompleteAndByteIdentical) {
   EXPECT_EQ(curve.rfind("x_mm,F_N,V_mm3,max_von_mises_MPa,max_principal_MPa,", 0), 0u);
   EXPECT_TRUE(has(curve, "contact_length_piston_mm"));
   EXPECT_TRUE(has(curve, "newton_iterations"));
+  EXPECT_TRUE(has(curve, ",min_J,min_J_excl,"));  // the fold flag's measure beside the whole mesh's
   // params.json: dynamic_model holds exactly Table 6's symbols plus ks.
   const std::string pj = slurp(a / "params.json");
   const auto start = pj.find("\"dynamic_model\": {"), end = pj.find("}", start);
@@ -283,8 +284,16 @@ TEST(CharacteriseCli, EndToEndOutputsAreCompleteAndByteIdentical) {
 }
 
 TEST(CharacteriseCli, InterruptedRunLeavesNoOutput) {
-  const fs::path out = scratch_dir("killed", true) / "out";
+  const fs::path dir = scratch_dir("killed", true), out = dir / "out", err = dir / "err";
   // Killed (SIGKILL, no chance to clean up) while solving: results appear only when every solve succeeded.
-  run_small(out, "timeout -s KILL 2 ");
+  // The kill comes once the progress shows a load step (not after a fixed time, which a fast machine
+  // outruns), and at the latest after 30 s.
+  const std::string cmd = "sh -c '" + std::string(DIAPHRAGM_BINARY) + " characterise " + kSource +
+                          "/tests/data/characterise_small.toml --out " + out.string() + " >/dev/null 2>" +
+                          err.string() + " & pid=$!; i=0; while ! grep -q \"step\" " + err.string() +
+                          " 2>/dev/null && [ $i -lt 600 ]; do sleep 0.05; i=$((i+1)); done; kill -KILL $pid; "
+                          "wait $pid; exit 0'";
+  ASSERT_EQ(WEXITSTATUS(std::system(cmd.c_str())), 0);
+  EXPECT_TRUE(has(slurp(err), "step")) << "killed before it solved anything";
   EXPECT_FALSE(fs::exists(out));
 }
