@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <mutex>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -126,6 +127,7 @@ Result characterise(const Case& c, const Observer& obs) {
   std::vector<Job> jobs;
   std::vector<std::vector<SweepResult>> sweeps(c.diaphragms.size());
   std::vector<std::vector<char>> ran(c.diaphragms.size());
+  std::vector<std::optional<DiaphragmResult>> fitted(c.diaphragms.size());  // diaphragms whose sweeps all completed
   for (std::size_t i = 0; i < c.diaphragms.size(); ++i) {
     const DiaphragmCase& d = c.diaphragms[i];
     const CharacterisationOptions& o = d.options;
@@ -173,24 +175,31 @@ Result characterise(const Case& c, const Observer& obs) {
       for (std::size_t k = 0; k < sweeps[job.diaphragm].size(); ++k)
         whole = whole && ran[job.diaphragm][k] && sweeps[job.diaphragm][k].completed;
     }
-    // Its slots are final now (no other job writes them): fit and report it while other sweeps run.
-    if (whole && obs.on_diaphragm) {
-      const DiaphragmResult r = diaphragm_result(c, d, sweeps[job.diaphragm]);
-      if (!r.failure) obs.on_diaphragm(d, r);
+    // Its slots are final now (no other job writes them): fit it while other sweeps run, once, and report it.
+    if (whole) {
+      DiaphragmResult r = diaphragm_result(c, d, std::move(sweeps[job.diaphragm]));
+      if (!r.failure && obs.on_diaphragm) obs.on_diaphragm(d, r);
+      std::lock_guard<std::mutex> lock(m);
+      fitted[job.diaphragm] = std::move(r);
     }
   });
 
   Result res;
   for (std::size_t i = 0; i < c.diaphragms.size(); ++i) {
     const DiaphragmCase& d = c.diaphragms[i];
-    // The sweeps in order up to the first that failed (every one before it ran: none was dropped).
-    std::vector<SweepResult> kept;
-    for (std::size_t k = 0; k < sweeps[i].size() && ran[i][k]; ++k) {
-      const bool completed = sweeps[i][k].completed;
-      kept.push_back(std::move(sweeps[i][k]));
-      if (!completed) break;
+    DiaphragmResult r;
+    if (fitted[i]) {
+      r = std::move(*fitted[i]);  // every sweep completed: fitted as its last one ended
+    } else {
+      // The sweeps in order up to the first that failed (every one before it ran: none was dropped).
+      std::vector<SweepResult> kept;
+      for (std::size_t k = 0; k < sweeps[i].size() && ran[i][k]; ++k) {
+        const bool completed = sweeps[i][k].completed;
+        kept.push_back(std::move(sweeps[i][k]));
+        if (!completed) break;
+      }
+      r = diaphragm_result(c, d, std::move(kept));
     }
-    DiaphragmResult r = diaphragm_result(c, d, std::move(kept));
     if (obs.note)
       for (const auto& s : r.coefficients.sweeps)
         obs.note(format(

@@ -235,8 +235,7 @@ SweepResult sweep_stroke(const DiaphragmSetup& setup, const StrokeSweepOptions& 
     fem::LoadSteppingOptions st = setup.solver.stepping;
     const int n = std::max(1, static_cast<int>(std::ceil(std::abs(x_end) / o.step - 1e-9)));
     st.stations.clear();
-    // The last station is the end exactly (n step / |x_end| may round below 1).
-    for (int k = 1; k <= n; ++k) st.stations.push_back(k == n ? 1.0 : std::min(1.0, k * o.step / std::abs(x_end)));
+    for (int k = 1; k <= n; ++k) st.stations.push_back(std::min(1.0, k * o.step / std::abs(x_end)));
     // Steps no longer than the station spacing: the curve is sampled where asked.
     st.max_step = std::min(st.max_step, o.step / std::abs(x_end));
     st.initial_step = std::min(st.initial_step, st.max_step);
@@ -347,7 +346,7 @@ SweepResult ramp_pressure(const DiaphragmSetup& setup, const PressureRampOptions
   const double span = std::abs(o.p_max);
   const int n = std::max(1, static_cast<int>(std::ceil(span / o.p_step - 1e-9)));
   st.stations.clear();
-  for (int k = 1; k <= n; ++k) st.stations.push_back(k == n ? 1.0 : std::min(1.0, k * o.p_step / span));
+  for (int k = 1; k <= n; ++k) st.stations.push_back(std::min(1.0, k * o.p_step / span));
   st.max_step = std::min(st.max_step, o.p_step / span);
   st.initial_step = std::min(st.initial_step, st.max_step);
   st.min_step = std::min(st.min_step, st.initial_step);
