@@ -109,14 +109,28 @@ struct Timing {
   double wall_s = 0, peak_mb = 0;
 };
 
-// At most `parallel` children at once; each writes its result into its own folder.
+// The order the jobs start in: the finest levels first (longest processing time first), so that the study
+// takes about as long as its largest job rather than that job plus whatever ran before it; the coarse jobs
+// fill the other cores meanwhile. Within a level, the plan's family order. Only the start order changes:
+// each job's result is its own.
+std::vector<std::size_t> launch_order(const std::vector<calib::GridJob>& jobs) {
+  std::vector<std::size_t> order(jobs.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t x, std::size_t y) { return jobs[x].level > jobs[y].level; });
+  return order;
+}
+
+// At most `parallel` children at once, in launch_order; each writes its result into its own folder.
 std::vector<Timing> run_children(const Args& a, const std::vector<calib::GridJob>& jobs, const fs::path& dir,
                                  int parallel, const std::function<void(std::size_t, const Timing&, int)>& done) {
   std::vector<Timing> t(jobs.size());
   std::vector<Running> running;
-  std::size_t next = 0;
-  while (next < jobs.size() || !running.empty()) {
-    while (next < jobs.size() && static_cast<int>(running.size()) < parallel) {
+  const std::vector<std::size_t> order = launch_order(jobs);
+  std::size_t started = 0;
+  while (started < jobs.size() || !running.empty()) {
+    while (started < jobs.size() && static_cast<int>(running.size()) < parallel) {
+      const std::size_t next = order[started++];
       const auto args = child_args(a, jobs[next].id(), dir / jobs[next].id());
       std::vector<char*> argv;
       for (const auto& s : args) argv.push_back(const_cast<char*>(s.c_str()));
@@ -125,7 +139,6 @@ std::vector<Timing> run_children(const Args& a, const std::vector<calib::GridJob
       if (posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0)
         throw std::runtime_error("cannot start the job " + jobs[next].id());
       running.push_back({pid, next, std::chrono::steady_clock::now()});
-      ++next;
     }
     int status = 0;
     rusage ru{};

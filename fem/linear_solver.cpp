@@ -1,4 +1,5 @@
 #include "fem/linear_solver.hpp"
+#include "fem/supernodal_ldlt.hpp"
 
 #include <Eigen/CholmodSupport>
 #include <Eigen/OrderingMethods>
@@ -101,17 +102,6 @@ class CholmodWithFallback final : public LinearSolver {
   std::unique_ptr<LinearSolver> fallback_;
 };
 
-// Eigen's simplicial LDL^T on a matrix we order and permute ourselves: the protected *_preordered entry
-// points factorise the permuted upper triangle in place, with no copy of the input per factorisation.
-class PreorderedLdlt final : public Eigen::SimplicialLDLT<SparseMatrix, Eigen::Upper, Eigen::NaturalOrdering<int>> {
- public:
-  void analyze(const SparseMatrix& upper) { analyzePattern_preordered(upper, true); }
-  bool factor(const SparseMatrix& upper) {
-    factorize_preordered<true>(upper);
-    return info() == Eigen::Success;
-  }
-};
-
 class LdltWithFallback final : public LinearSolver {
  public:
   bool factorize(const SparseMatrix& A) override {
@@ -142,10 +132,11 @@ class LdltWithFallback final : public LinearSolver {
     const Eigen::Index n = b.size();
     bp_.resize(n);
     for (Eigen::Index i = 0; i < n; ++i) bp_[perm_[i]] = b[i];
-    xp_ = ldlt_.solve(bp_);
+    ldlt_.solve(bp_, xp_);
     double err = backward_error();
     if (!(err <= kBackwardTolerance)) {
-      xp_ += ldlt_.solve(res_);  // one step of iterative refinement
+      ldlt_.solve(res_, dx_);  // one step of iterative refinement
+      xp_ += dx_;
       err = backward_error();
     }
     ++stats_.solves;
@@ -231,11 +222,11 @@ class LdltWithFallback final : public LinearSolver {
       if (t < 0 || t != k) asym = std::max(asym, t < 0 ? std::abs(v) : std::abs(v - a[t]));
     }
     if (!(asym <= kSymmetryTolerance * amax)) return false;
-    if (!ldlt_.factor(upper_)) return false;
+    if (!ldlt_.factorize(upper_)) return false;
     double dmax = 0;  // the diagonal is the last entry of each column of the upper triangle
     for (Eigen::Index j = 0; j < upper_.cols(); ++j)
       dmax = std::max(dmax, std::abs(c[upper_.outerIndexPtr()[j + 1] - 1]));
-    const auto& d = ldlt_.vectorD();
+    const auto& d = ldlt_.vector_d();
     inertia_ = {0, 0, 0};
     for (Eigen::Index i = 0; i < d.size(); ++i) {
       if (!(std::abs(d[i]) > kPivotTolerance * dmax)) return false;
@@ -287,9 +278,9 @@ class LdltWithFallback final : public LinearSolver {
 
   std::vector<int> perm_, to_upper_, transpose_;
   SparseMatrix upper_;
-  PreorderedLdlt ldlt_;
+  SupernodalLdlt ldlt_;
   Inertia inertia_;
-  Vector bp_, xp_, res_, row_abs_;
+  Vector bp_, xp_, dx_, res_, row_abs_;
   std::unique_ptr<LinearSolver> lu_;
   bool using_lu_ = false;
   int lu_rounds_ = 0;

@@ -55,7 +55,7 @@ std::unique_ptr<LinearSolver> make_umfpack();
 // loads). If a factorisation reports "not positive definite" (past a limit point, say), the solver switches
 // to UMFPACK for good rather than failing the step.
 std::unique_ptr<LinearSolver> make_cholmod_with_fallback();
-// Sparse LDL^T without pivoting (Eigen's simplicial up-looking factorisation on an AMD ordering) for
+// Sparse LDL^T without pivoting (supernodal_ldlt.hpp: multifrontal, dense blocks, on an AMD ordering) for
 // symmetric systems, definite or indefinite: the mixed u-p system is symmetric quasi-definite for a finite
 // bulk modulus (displacement block positive definite at a stable state, pressure block negative definite),
 // so an LDL^T exists in any symmetric ordering and D gives the inertia. Checked on every use: when A is not
