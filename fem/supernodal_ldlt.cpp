@@ -7,6 +7,10 @@
 
 namespace diaphragm::fem {
 
+namespace {
+constexpr int kPanel = 32;  // columns per panel of a front's dense factorisation
+}  // namespace
+
 void SupernodalLdlt::analyze(const SparseMatrix& upper, int relax) {
   if (upper.rows() != upper.cols() || !upper.isCompressed())
     throw std::invalid_argument("SupernodalLdlt: a square, compressed matrix is needed");
@@ -221,25 +225,31 @@ bool SupernodalLdlt::factorize(const SparseMatrix& upper) {
       top = stack_at_.back();
       stack_sn_.pop_back(), stack_at_.pop_back();
     }
-    // Dense LDL^T of the k x k pivot block (right-looking, no pivoting).
-    for (int j = 0; j < k; ++j) {
-      const double d = F(j, j);
-      if (!(std::abs(d) > 0) || !std::isfinite(d)) return false;
-      d_[f + j] = d;
-      for (int i = j + 1; i < k; ++i) F(i, j) /= d;
-      for (int c = j + 1; c < k; ++c) {
-        const double w = F(c, j) * d;
-        for (int i = c; i < k; ++i) F(i, c) -= F(i, j) * w;
+    // Dense LDL^T of the front's first k columns, right-looking in panels of kPanel columns: each panel
+    // factorised column by column within itself, the rows below it solved against it (X = F_below L_p^-T,
+    // L_below = X D_p^-1), and everything to its lower right updated by one product, F -= X L_below^T; the
+    // last panel's update is the Schur complement, the update matrix for the parent.
+    for (int j0 = 0; j0 < k; j0 += kPanel) {
+      const int j1 = std::min(k, j0 + kPanel), w = j1 - j0, below = m - j1;
+      for (int j = j0; j < j1; ++j) {
+        const double d = F(j, j);
+        if (!(std::abs(d) > 0) || !std::isfinite(d)) return false;
+        d_[f + j] = d;
+        for (int i = j + 1; i < j1; ++i) F(i, j) /= d;
+        for (int c = j + 1; c < j1; ++c) {
+          const double v = F(c, j) * d;
+          for (int i = c; i < j1; ++i) F(i, c) -= F(i, j) * v;
+        }
       }
+      if (below == 0) continue;
+      auto Fb = F.block(j1, j0, below, w);
+      F.block(j0, j0, w, w).transpose().triangularView<Eigen::UnitUpper>().solveInPlace<Eigen::OnTheRight>(Fb);
+      Eigen::Map<Eigen::MatrixXd> X(x_.data(), below, w);
+      X = Fb;
+      for (int j = 0; j < w; ++j) Fb.col(j) /= d_[f + j0 + j];
+      F.bottomRightCorner(below, below).triangularView<Eigen::Lower>() -= X * Fb.transpose();
     }
     if (r > 0) {
-      // X = F21 L11^-T, L21 = X D^-1, update U = F22 - X L21^T (lower triangle): dense products.
-      auto F21 = F.bottomLeftCorner(r, k);
-      F.topLeftCorner(k, k).transpose().triangularView<Eigen::UnitUpper>().solveInPlace<Eigen::OnTheRight>(F21);
-      Eigen::Map<Eigen::MatrixXd> X(x_.data(), r, k);
-      X = F21;
-      for (int j = 0; j < k; ++j) F21.col(j) /= d_[f + j];
-      F.bottomRightCorner(r, r).triangularView<Eigen::Lower>() -= X * F21.transpose();
       Eigen::Map<Eigen::MatrixXd> U(stack_.data() + top, r, r);
       U.triangularView<Eigen::Lower>() = F.bottomRightCorner(r, r);
       stack_sn_.push_back(s), stack_at_.push_back(top);

@@ -14,6 +14,7 @@
 #include <Eigen/Dense>
 #include <Eigen/SparseCore>
 
+#include <algorithm>
 #include <vector>
 
 namespace diaphragm::fem {
@@ -34,6 +35,11 @@ class SupernodalLdlt {
   Eigen::Index rows() const { return n_; }
   long supernodes() const { return static_cast<long>(first_.size()) - 1; }
   long factor_entries() const { return static_cast<long>(l_.size()); }  // stored entries of L (dense blocks)
+  int widest_supernode() const {  // columns of the widest supernode
+    int w = 0;
+    for (std::size_t s = 0; s + 1 < first_.size(); ++s) w = std::max(w, first_[s + 1] - first_[s]);
+    return w;
+  }
 
  private:
   int n_ = 0;

@@ -112,7 +112,8 @@ TEST(SupernodalLdlt, SolvesDefiniteAndQuasiDefiniteSystemsInAnyOrdering) {
 }
 
 // The same factor entries as Eigen's simplicial LDL^T of the same ordering would give, in effect: the
-// solutions agree to 1e-12 on a larger system where the supernodes are big (a 40 x 40 grid).
+// solutions agree to 1e-12 on a larger system where the supernodes are big (a 40 x 40 grid), several
+// panels wide.
 TEST(SupernodalLdlt, AgreesWithEigensSimplicialLdlt) {
   const SpMat A = grid_system(40, 40, 300, 5u);
   const int n = static_cast<int>(A.rows());
@@ -130,6 +131,8 @@ TEST(SupernodalLdlt, AgreesWithEigensSimplicialLdlt) {
   const SpMat Up = permuted_upper(full, perm);
   SupernodalLdlt f;
   f.analyze(Up);
+  // The top separators make supernodes wider than a panel (32 columns): the blocked path is exercised.
+  EXPECT_GT(f.widest_supernode(), 64);
   ASSERT_TRUE(f.factorize(Up));
   Eigen::VectorXd bp(n), xp, x(n);
   for (int i = 0; i < n; ++i) bp[perm[i]] = b[i];
