@@ -99,9 +99,11 @@ LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Ve
     }
     while (next_station < stations.size() && stations[next_station] <= t + 1e-14) ++next_station;
     const double target = next_station < stations.size() ? stations[next_station] : 1.0;
-    // Land on the next station exactly; avoid leaving a sliver smaller than a fifth of the step.
+    // Land on the next station exactly; avoid leaving a sliver smaller than a fifth of the step, or one of
+    // rounding (0.9 + 0.1 is a hair below 1, and a step of 1e-16 would follow it).
     double t_new = t + dt;
-    if (t_new > target || (t_new > target - 0.2 * dt && target - t <= o.max_step)) t_new = target;
+    if (t_new > target || target - t_new <= 1e-12 || (t_new > target - 0.2 * dt && target - t <= o.max_step))
+      t_new = target;
     const double h = t_new - t;
 
     x_trial = x;

@@ -181,6 +181,33 @@ TEST(Newton, QuadraticConvergenceOnThickSphere) {
 // stations) is one with 1: the stepper lands on t = 1 exactly and ends. Before, once on that station it had
 // no target left, read past its list and stepped to whatever it found there: 10,000 steps at a t going
 // nowhere (a CD sweep of the calibration).
+// Ten steps of 0.1 add up to 0.99999999999999989, not 1 (rounding), and with the step capped at 0.1 the
+// landing rule had no room (1 - 0.89999999999999991 > 0.1): the stepper then took a step of 1e-16 to reach
+// 1 (an extra predictor solve and, at times, a Newton iteration; seen in the main job's pressure ramps). A
+// step that ends within rounding of its station lands on it.
+TEST(LoadStepping, AStepEndingARoundingShortOfAStationLandsOnIt) {
+  double sum = 0;
+  for (int k = 0; k < 10; ++k) sum += 0.1;
+  ASSERT_LT(sum, 1.0);  // the rounding this is about
+  Atan op(1);
+  auto solver = make_umfpack();
+  Vector x = Vector::Zero(1);
+  op.t_ = 0;
+  LoadSteppingOptions o;
+  o.initial_step = 0.1;
+  o.max_step = 0.1;
+  std::vector<double> ts;
+  auto s = step_load(op, *solver, x, NewtonOptions{}, o, [&](const StepRecord& r, const Vector&) {
+    ts.push_back(r.t);
+    return true;
+  });
+  ASSERT_TRUE(s.completed) << s.failure;
+  ASSERT_FALSE(ts.empty());
+  EXPECT_EQ(ts.back(), 1.0);
+  for (std::size_t k = 1; k < ts.size(); ++k) EXPECT_GT(ts[k] - ts[k - 1], 0.05) << "step " << k;
+  EXPECT_EQ(ts.size(), 10u);
+}
+
 TEST(LoadStepping, AStationAHairBelowTheEndIsTheEnd) {
   const double hair = 11 * 0.12 / 1.32;
   ASSERT_LT(hair, 1.0);
