@@ -28,7 +28,7 @@ class SupernodalLdlt {
   void analyze(const SparseMatrix& upper, int relax = 16);
   // Numeric factorisation of a matrix with the analysed pattern. False at a zero or non-finite pivot.
   bool factorize(const SparseMatrix& upper);
-  // x = A^-1 b with the last factorisation (x may alias nothing; b and x are in the caller's ordering).
+  // x = A^-1 b with the last factorisation; b and x are distinct vectors in the caller's ordering.
   void solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) const;
   // The pivots, in this solver's internal order (their signs give the inertia).
   const Eigen::VectorXd& vector_d() const { return d_; }
