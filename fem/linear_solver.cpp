@@ -222,6 +222,7 @@ class LdltWithFallback final : public LinearSolver {
       if (t < 0 || t != k) asym = std::max(asym, t < 0 ? std::abs(v) : std::abs(v - a[t]));
     }
     if (!(asym <= kSymmetryTolerance * amax)) return false;
+    norm_inf_ = norm_inf();
     if (!ldlt_.factorize(upper_)) return false;
     double dmax = 0;  // the diagonal is the last entry of each column of the upper triangle
     for (Eigen::Index j = 0; j < upper_.cols(); ++j)
@@ -253,11 +254,9 @@ class LdltWithFallback final : public LinearSolver {
     return ok;
   }
 
-  // ||b - A x||_inf / (||A||_inf ||x||_inf + ||b||_inf) in the permuted space, A from its upper triangle;
-  // leaves the residual in res_.
-  double backward_error() {
-    const Eigen::Index n = bp_.size();
-    res_ = bp_;
+  // ||A||_inf of the factorised matrix, from its upper triangle: once per factorisation, not per solve.
+  double norm_inf() {
+    const Eigen::Index n = upper_.cols();
     row_abs_.setZero(n);
     const int* outer = upper_.outerIndexPtr();
     const int* inner = upper_.innerIndexPtr();
@@ -265,14 +264,27 @@ class LdltWithFallback final : public LinearSolver {
     for (Eigen::Index j = 0; j < n; ++j)
       for (int k = outer[j]; k < outer[j + 1]; ++k) {
         const int i = inner[k];
-        res_[i] -= v[k] * xp_[j];
         row_abs_[i] += std::abs(v[k]);
-        if (i != j) {
-          res_[j] -= v[k] * xp_[i];
-          row_abs_[j] += std::abs(v[k]);
-        }
+        if (i != j) row_abs_[j] += std::abs(v[k]);
       }
-    const double denom = row_abs_.maxCoeff() * xp_.lpNorm<Eigen::Infinity>() + bp_.lpNorm<Eigen::Infinity>();
+    return n > 0 ? row_abs_.maxCoeff() : 0.0;
+  }
+
+  // ||b - A x||_inf / (||A||_inf ||x||_inf + ||b||_inf) in the permuted space, A from its upper triangle;
+  // leaves the residual in res_.
+  double backward_error() {
+    const Eigen::Index n = bp_.size();
+    res_ = bp_;
+    const int* outer = upper_.outerIndexPtr();
+    const int* inner = upper_.innerIndexPtr();
+    const double* v = upper_.valuePtr();
+    for (Eigen::Index j = 0; j < n; ++j)
+      for (int k = outer[j]; k < outer[j + 1]; ++k) {
+        const int i = inner[k];
+        res_[i] -= v[k] * xp_[j];
+        if (i != j) res_[j] -= v[k] * xp_[i];
+      }
+    const double denom = norm_inf_ * xp_.lpNorm<Eigen::Infinity>() + bp_.lpNorm<Eigen::Infinity>();
     return denom > 0 ? res_.lpNorm<Eigen::Infinity>() / denom : 0.0;
   }
 
@@ -281,6 +293,7 @@ class LdltWithFallback final : public LinearSolver {
   SupernodalLdlt ldlt_;
   Inertia inertia_;
   Vector bp_, xp_, dx_, res_, row_abs_;
+  double norm_inf_ = 0;  // ||A||_inf of the last LDL^T-factorised matrix
   std::unique_ptr<LinearSolver> lu_;
   bool using_lu_ = false;
   int lu_rounds_ = 0;

@@ -8,6 +8,12 @@
 
 namespace diaphragm::fem {
 
+namespace {
+// Load parameters this close are the same t: station lists merge on it, and a step that ends this short of
+// its station lands on it (k step / span and sums of steps round a hair below their value).
+constexpr double kSameT = 1e-12;
+}  // namespace
+
 static std::string fmt_g(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%.6g", v);
@@ -44,12 +50,12 @@ LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Ve
   std::vector<double> stations = o.stations;
   stations.push_back(1.0);
   std::sort(stations.begin(), stations.end());
-  // Stations closer than 1e-12 are one, the later: k step / span rounds to a hair below 1 (11 x 0.12 / 1.32),
+  // Stations closer than kSameT are one, the later: k step / span rounds to a hair below 1 (11 x 0.12 / 1.32),
   // and a station within the landing tolerance of 1 left no target beyond it once landed on (the loop read
   // past the end of the list and stepped to whatever it found).
   std::vector<double> merged;
   for (double s : stations) {
-    if (!merged.empty() && s - merged.back() <= 1e-12)
+    if (!merged.empty() && s - merged.back() <= kSameT)
       merged.back() = s;
     else
       merged.push_back(s);
@@ -100,9 +106,9 @@ LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Ve
     while (next_station < stations.size() && stations[next_station] <= t + 1e-14) ++next_station;
     const double target = next_station < stations.size() ? stations[next_station] : 1.0;
     // Land on the next station exactly; avoid leaving a sliver smaller than a fifth of the step, or one of
-    // rounding (0.9 + 0.1 is a hair below 1, and a step of 1e-16 would follow it).
+    // rounding (ten steps of 0.1 end a hair below 1, and a step of 1e-16 would follow).
     double t_new = t + dt;
-    if (t_new > target || target - t_new <= 1e-12 || (t_new > target - 0.2 * dt && target - t <= o.max_step))
+    if (t_new > target || target - t_new <= kSameT || (t_new > target - 0.2 * dt && target - t <= o.max_step))
       t_new = target;
     const double h = t_new - t;
 

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 #include <stdexcept>
 
 namespace diaphragm::fem {
@@ -81,7 +80,6 @@ void SupernodalLdlt::analyze(const SparseMatrix& upper, int relax) {
         col_rows_[k] = tmp[k - col_ptr_[c]].first, value_from_[k] = tmp[k - col_ptr_[c]].second;
     }
   }
-  lower_values_.assign(col_rows_.size(), 0.0);
 
   // Column counts of L below the diagonal: row i of L holds the columns on the tree paths from each k < i
   // with a_ik != 0 up to i (the row subtree, Davis 2006 Sec. 4.4).
@@ -181,7 +179,7 @@ void SupernodalLdlt::analyze(const SparseMatrix& upper, int relax) {
   }
   l_.assign(block_[ns], 0.0);
   front_.assign(max_front_ * max_front_, 0.0);
-  x_.assign(max_front_ * max_front_, 0.0);
+  x_.assign(max_front_ * kPanel, 0.0);
   stack_.assign(max_stack_, 0.0);
   stack_sn_.reserve(ns);
   stack_at_.reserve(ns);
@@ -195,7 +193,6 @@ bool SupernodalLdlt::factorize(const SparseMatrix& upper) {
   if (upper.rows() != n_ || upper.nonZeros() != static_cast<Eigen::Index>(value_from_.size()))
     throw std::invalid_argument("SupernodalLdlt: the matrix does not have the analysed pattern");
   const double* a = upper.valuePtr();
-  for (std::size_t k = 0; k < value_from_.size(); ++k) lower_values_[k] = a[value_from_[k]];
   const int ns = static_cast<int>(first_.size()) - 1;
   long top = 0;
   stack_sn_.clear();
@@ -210,7 +207,7 @@ bool SupernodalLdlt::factorize(const SparseMatrix& upper) {
     for (int j = 0; j < k; ++j) pos_[f + j] = j;
     for (int i = 0; i < r; ++i) pos_[R[i]] = k + i;
     for (int j = 0; j < k; ++j)
-      for (int q = col_ptr_[f + j]; q < col_ptr_[f + j + 1]; ++q) F(pos_[col_rows_[q]], j) += lower_values_[q];
+      for (int q = col_ptr_[f + j]; q < col_ptr_[f + j + 1]; ++q) F(pos_[col_rows_[q]], j) += a[value_from_[q]];
     // Postorder puts the children's update matrices on top of the stack (extend-add).
     while (!stack_sn_.empty() && parent_[stack_sn_.back()] == s) {
       const int c = stack_sn_.back();

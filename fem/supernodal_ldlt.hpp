@@ -52,7 +52,7 @@ class SupernodalLdlt {
   std::vector<int> value_from_;           // for each of those entries, its index in upper.valuePtr()
   long max_front_ = 0, max_stack_ = 0;
   // Work memory (mutable: solve() is logically const).
-  std::vector<double> l_, lower_values_, front_, x_, stack_;
+  std::vector<double> l_, front_, x_, stack_;
   Eigen::VectorXd d_;
   mutable Eigen::VectorXd y_, t_;
   std::vector<int> pos_;

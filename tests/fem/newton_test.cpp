@@ -125,20 +125,30 @@ TEST(LoadStepping, FailureKeepsConvergedStepsAndSaysWhere) {
   EXPECT_NE(s.failure.find("iter"), std::string::npos);  // residual history included
 }
 
-TEST(LoadStepping, LandsOnStations) {
+namespace {
+
+// Steps the one-equation Atan problem from 0 to 1 with these options; the t of every converged step in ts.
+LoadSteppingSummary step_atan(const LoadSteppingOptions& o, std::vector<double>& ts, Vector& x) {
   Atan op(1);
   auto solver = make_umfpack();
-  Vector x = Vector::Zero(1);
+  x = Vector::Zero(1);
   op.t_ = 0;
+  return step_load(op, *solver, x, NewtonOptions{}, o, [&](const StepRecord& r, const Vector&) {
+    ts.push_back(r.t);
+    return true;
+  });
+}
+
+}  // namespace
+
+TEST(LoadStepping, LandsOnStations) {
   LoadSteppingOptions o;
   o.initial_step = 0.3;
   o.max_step = 0.3;
   o.stations = {0.25, 0.5, 0.8};
   std::vector<double> ts;
-  auto s = step_load(op, *solver, x, NewtonOptions{}, o, [&](const StepRecord& r, const Vector&) {
-    ts.push_back(r.t);
-    return true;
-  });
+  Vector x;
+  auto s = step_atan(o, ts, x);
   ASSERT_TRUE(s.completed);
   for (double st : {0.25, 0.5, 0.8, 1.0})
     EXPECT_TRUE(std::find(ts.begin(), ts.end(), st) != ts.end()) << st;
@@ -177,10 +187,6 @@ TEST(Newton, QuadraticConvergenceOnThickSphere) {
   EXPECT_GE(checked, 1) << sp.summary.steps.front().newton.full_report();
 }
 
-// A station a hair below 1 (11 x 0.12 / 1.32 = 0.99999999999999989, a sweep to 1.32 mm in 0.12 mm
-// stations) is one with 1: the stepper lands on t = 1 exactly and ends. Before, once on that station it had
-// no target left, read past its list and stepped to whatever it found there: 10,000 steps at a t going
-// nowhere (a CD sweep of the calibration).
 // Ten steps of 0.1 add up to 0.99999999999999989, not 1 (rounding), and with the step capped at 0.1 the
 // landing rule had no room (1 - 0.89999999999999991 > 0.1): the stepper then took a step of 1e-16 to reach
 // 1 (an extra predictor solve and, at times, a Newton iteration; seen in the main job's pressure ramps). A
@@ -189,18 +195,12 @@ TEST(LoadStepping, AStepEndingARoundingShortOfAStationLandsOnIt) {
   double sum = 0;
   for (int k = 0; k < 10; ++k) sum += 0.1;
   ASSERT_LT(sum, 1.0);  // the rounding this is about
-  Atan op(1);
-  auto solver = make_umfpack();
-  Vector x = Vector::Zero(1);
-  op.t_ = 0;
   LoadSteppingOptions o;
   o.initial_step = 0.1;
   o.max_step = 0.1;
   std::vector<double> ts;
-  auto s = step_load(op, *solver, x, NewtonOptions{}, o, [&](const StepRecord& r, const Vector&) {
-    ts.push_back(r.t);
-    return true;
-  });
+  Vector x;
+  auto s = step_atan(o, ts, x);
   ASSERT_TRUE(s.completed) << s.failure;
   ASSERT_FALSE(ts.empty());
   EXPECT_EQ(ts.back(), 1.0);
@@ -208,23 +208,21 @@ TEST(LoadStepping, AStepEndingARoundingShortOfAStationLandsOnIt) {
   EXPECT_EQ(ts.size(), 10u);
 }
 
+// A station a hair below 1 (11 x 0.12 / 1.32 = 0.99999999999999989, a sweep to 1.32 mm in 0.12 mm
+// stations) is one with 1: the stepper lands on t = 1 exactly and ends. Before, once on that station it had
+// no target left, read past its list and stepped to whatever it found there: 10,000 steps at a t going
+// nowhere (a CD sweep of the calibration).
 TEST(LoadStepping, AStationAHairBelowTheEndIsTheEnd) {
   const double hair = 11 * 0.12 / 1.32;
   ASSERT_LT(hair, 1.0);
   ASSERT_GT(hair, 1.0 - 1e-12);
-  Atan op(1);
-  auto solver = make_umfpack();
-  Vector x = Vector::Zero(1);
-  op.t_ = 0;
   LoadSteppingOptions o;
   o.initial_step = 0.12 / 1.32;
   o.max_step = 0.12 / 1.32;
   for (int k = 1; k <= 11; ++k) o.stations.push_back(k * 0.12 / 1.32);
   std::vector<double> ts;
-  auto s = step_load(op, *solver, x, NewtonOptions{}, o, [&](const StepRecord& r, const Vector&) {
-    ts.push_back(r.t);
-    return true;
-  });
+  Vector x;
+  auto s = step_atan(o, ts, x);
   ASSERT_TRUE(s.completed) << s.failure;
   EXPECT_EQ(ts.size(), 11u);
   ASSERT_FALSE(ts.empty());
