@@ -22,8 +22,8 @@ AxisymmetricSolid::AxisymmetricSolid(Model model) : model_(std::move(model)) {
   cell_ = mesh().shape();
   n_el_ = static_cast<int>(mesh().element_count());
   set_threads(0);
-  pressures_ = model_.pressures;
-  if (model_.liquid) pressures_.push_back({model_.liquid->tag, model_.liquid->pressure});
+  for (const auto& pl : model_.pressures) pressures_.push_back({pl.tag, pl.pressure, false});
+  if (model_.liquid) pressures_.push_back({model_.liquid->tag, model_.liquid->pressure, true});
   build_dofs();
   build_geometry();
   build_contact();

@@ -188,7 +188,14 @@ class AxisymmetricSolid final : public ParametrizedOperator {
   std::shared_ptr<ThreadTeam> team_;  // per element: value index of (i, j) in pattern_, -1 if not free
   double t_ = 0;
   double h_ = 1, mu_ = 1;                // element size and shear modulus for scaling the pressure block
-  std::vector<EdgePressure> pressures_;  // model pressures plus the liquid's
+  // Follower pressures: the model's (scaled by t) and the liquid's on its wetted surface (scaled by the liquid's
+  // own factor, liquid_factor(): held while the shaft strokes).
+  struct FollowerPressure {
+    std::string tag;
+    double pressure;
+    bool liquid;
+  };
+  std::vector<FollowerPressure> pressures_;
   double liquid_scale_ = -1, shaft_scale_ = -1;
   std::vector<bool> is_shaft_dof_;
   // Shaft

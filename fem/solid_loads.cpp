@@ -22,7 +22,7 @@ void AxisymmetricSolid::add_loads(const Vector& u, const LoadFactors& lf, Vector
   const auto line = line_rule_gauss3();
   for (const auto& pl : pressures_) {
     const int tag = m.tag_index(pl.tag);
-    const double p = factor * pl.pressure;
+    const double p = (pl.liquid ? lf.liquid : factor) * pl.pressure;
     for (const auto& edge : m.edges) {
       if (!m.edge_has(edge, tag)) continue;
       const int ne = linear ? 2 : 3;

@@ -3,6 +3,8 @@
 // reciprocity); failures returned as values.
 #include "calib/case_config.hpp"
 #include "calib/characterise.hpp"
+#include "calib/diaphragm_sweep.hpp"
+#include "fem/axisymmetric_solid.hpp"
 
 #include <gtest/gtest.h>
 
@@ -272,4 +274,44 @@ TEST(CharacteriseLibrary, TheStressCheckNamesAFoldedMeshAndIgnoresCornerJ) {
   EXPECT_TRUE(ok.stress.pass);
   EXPECT_FALSE(ok.stress.fold_from_x_mm);
   EXPECT_FALSE(ok.stress.max_excl_at_fold);
+}
+
+namespace {
+double wetted_load_balance(const fem::AxisymmetricSolid& solid, const fem::Vector& x) {
+  // Shaft and clamp hold the annulus and hub against the liquid: their axial forces sum to the liquid's
+  // axial resultant, p pi r_clamp^2 (r_clamp = 10 mm, a clamped corner, so exact in the deformed state).
+  return solid.shaft_force(x) + solid.reaction(x, "clamp", fem::kZ);
+}
+}  // namespace
+
+TEST(CharacteriseLibrary, AStrokeHoldsTheLiquidPressureAtEveryStation) {
+  // Regression: the wetted surface's follower pressure followed the stroke's load factor t instead of the
+  // liquid's held factor, so a stroke "at p" had t p on the rubber (and p only on the shaft's face) at every
+  // station but the branch ends. Checked two ways at every station: the axial force balance against p pi r^2
+  // (1e-7 relative: the residual tolerance, 1e-8 of the load), and path independence, the station's force
+  // against the same x reached first and pressurised there (1e-6 relative: two Newton solutions).
+  const double p = 0.01;
+  const calib::Case c = annulus("[characterise.annulus]\nx_min = -0.2\nx_max = 0.2\nstep = 0.1\npressures = [0.01]\n");
+  const calib::DiaphragmSetup& setup = c.diaphragms.at(0).setup;
+  calib::StrokeSweepOptions o;
+  o.x_min = -0.2, o.x_max = 0.2, o.step = 0.1, o.pressure = p;
+  int stations = 0;
+  std::map<long, double> force_at;  // x in 0.1 mm -> F
+  const calib::SweepResult s = calib::sweep_stroke(
+      setup, o, [&](const fem::AxisymmetricSolid& solid, const fem::Vector& x, const calib::SweepRow* row) {
+        if (!row) return;
+        ++stations;
+        EXPECT_NEAR(wetted_load_balance(solid, x) / (p * M_PI * 100), 1.0, 1e-7) << "x = " << row->x_mm;
+        force_at[std::lround(row->x_mm * 10)] = row->F_N;
+      });
+  ASSERT_TRUE(s.completed) << s.failure;
+  EXPECT_EQ(stations, 5);
+  for (double hold : {-0.1, 0.1}) {
+    calib::PressureRampOptions r;
+    r.hold_x_mm = hold, r.p_max = p, r.p_step = p;
+    const calib::SweepResult ramp = calib::ramp_pressure(setup, r);
+    ASSERT_TRUE(ramp.completed) << ramp.failure;
+    const double F = ramp.rows.back().F_N, F_stroke = force_at.at(std::lround(hold * 10));
+    EXPECT_NEAR(F_stroke / F, 1.0, 1e-6) << "x = " << hold << ": stroke " << F_stroke << " N, ramp " << F << " N";
+  }
 }
