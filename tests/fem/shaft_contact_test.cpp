@@ -126,6 +126,30 @@ TEST(Shaft, MaxwellReciprocityOfForceAndVolume) {
   EXPECT_NEAR(-dFdp / dVdx, 1.0, 0.01);
 }
 
+TEST(Shaft, AHeldLiquidPressureDoesNotFollowTheLoadFactor) {
+  // set_liquid_scale(1) holds the whole liquid load (the wetted surface's follower pressure and the shaft
+  // face's) at p whatever t: with the shaft held too, R(x; t) and dR/dt must not depend on t. Before the
+  // fix the wetted surface's share followed t. At a bulged state, so that the pressure does work.
+  AxisymmetricSolid solid(annulus(0.0, 0.05));
+  solid.set_shaft_scale(0.0);
+  auto ls = make_umfpack();
+  Vector x = Vector::Zero(solid.size());
+  SolverSettings s;
+  ASSERT_TRUE(step_load(solid, *ls, x, s.newton, s.stepping).completed);  // pressurised, liquid following t
+  solid.set_liquid_scale(1.0);
+  Vector r1, r0, d1, d0;
+  solid.set_parameter(1.0);
+  ASSERT_TRUE(solid.residual(x, r1));
+  ASSERT_TRUE(solid.parameter_derivative(x, d1));
+  solid.set_parameter(0.25);
+  ASSERT_TRUE(solid.residual(x, r0));
+  ASSERT_TRUE(solid.parameter_derivative(x, d0));
+  EXPECT_LT(solid.residual_norm(r1), 1e-6);  // in equilibrium at p
+  EXPECT_EQ((r1 - r0).lpNorm<Eigen::Infinity>(), 0.0);
+  EXPECT_EQ(d1.lpNorm<Eigen::Infinity>(), 0.0);  // nothing moves with t
+  EXPECT_EQ(d0.lpNorm<Eigen::Infinity>(), 0.0);
+}
+
 TEST(Contact, PlatenCompressionEqualsPrescribedDisplacement) {
   // Cylinder R 5, H 10 compressed to stretch 0.8 by a frictionless rigid platen on the shaft, against the
   // same compression prescribed on the top face with the radial motion free (what frictionless contact
