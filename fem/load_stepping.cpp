@@ -241,7 +241,11 @@ LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Ve
                     ns.reason.c_str());
       sum.failure = std::string(b) + ns.full_report() +
                     "  try: a smaller min_step or initial_step, a finer mesh near the failure, more Newton "
-                    "iterations, or a lower target load; the converged steps up to t = " +
+                    "iterations, or a lower target load" +
+                    (o.stable_path ? std::string("; on the stable path, more relaxation pseudo-steps (relaxation.max_steps, now ") +
+                                         std::to_string(o.relaxation.max_steps) + ")"
+                                   : std::string()) +
+                    "; the converged steps up to t = " +
                     fmt_g(t) + " are kept";
       op.set_parameter(t);
       return sum;

@@ -48,6 +48,18 @@ SolverSettings read_solver(ConfigTable& root) {
     o.snap_step = l->get_number("snap_step", o.snap_step,
                                 "stable_path: a failing step this short (fraction of the load) ends the branch",
                                 Range{0, 1, true, false});
+    if (auto r = l->subtable("relaxation")) {
+      // The viscous relaxation at the end of a stable branch (stable_path; relaxation.hpp).
+      auto& x = o.relaxation;
+      x.max_steps = static_cast<int>(r->get_int("max_steps", x.max_steps,
+                                                "pseudo-steps before the relaxation gives up", Range::closed(1, 100000)));
+      x.pseudo_step_iterations = static_cast<int>(
+          r->get_int("pseudo_step_iterations", x.pseudo_step_iterations,
+                     "Newton iterations per pseudo-step before it counts as failed", Range::closed(1, 1000)));
+      x.initial_damping = r->get_number("initial_damping", x.initial_damping,
+                                        "first pseudo-step's damping, relative to |diag K|", Range::positive());
+      r->finish();
+    }
     if (o.min_step > o.initial_step) l->fail("min_step", "must not exceed initial_step");
     if (o.max_step < o.initial_step) l->fail("max_step", "must not be below initial_step");
     l->finish();
@@ -75,11 +87,13 @@ ContactSettings read_contact(ConfigTable& root) {
 std::string describe(const SolverSettings& s) {
   return format(
                 "element=%s linear_solver=%s newton(max_it=%d rtol=%g atol=%g inc_rtol=%g line_search=%d) "
-                "stepping(initial=%g min=%g max=%g grow=%g cut=%g predictor=%d stable_path=%d snap_step=%g)",
+                "stepping(initial=%g min=%g max=%g grow=%g cut=%g predictor=%d stable_path=%d snap_step=%g relaxation(max_steps=%d pseudo_its=%d damping0=%g))",
                 to_string(s.element).c_str(), s.linear_solver.c_str(), s.newton.max_iterations,
                 s.newton.residual_rtol, s.newton.residual_atol, s.newton.increment_rtol, s.newton.line_search,
                 s.stepping.initial_step, s.stepping.min_step, s.stepping.max_step, s.stepping.grow_factor,
-                s.stepping.cut_factor, s.stepping.predictor, s.stepping.stable_path, s.stepping.snap_step);
+                s.stepping.cut_factor, s.stepping.predictor, s.stepping.stable_path, s.stepping.snap_step,
+                s.stepping.relaxation.max_steps, s.stepping.relaxation.pseudo_step_iterations,
+                s.stepping.relaxation.initial_damping);
 }
 
 }  // namespace diaphragm::app

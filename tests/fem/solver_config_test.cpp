@@ -1,0 +1,41 @@
+// [solver.stepping.relaxation]: the stable path's relaxation settings read from a file, described in the
+// provenance line, and bad values refused naming the key.
+#include "fem/solver_config.hpp"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+using namespace diaphragm;
+
+TEST(SolverConfig, RelaxationSettingsAreReadAndDescribed) {
+  ConfigTable t = ConfigTable::parse_string(
+      "[solver.stepping]\nstable_path = true\n[solver.stepping.relaxation]\nmax_steps = 1500\n"
+      "pseudo_step_iterations = 12\ninitial_damping = 0.5\n",
+      "s.toml");
+  const fem::SolverSettings s = fem::read_solver(t);
+  EXPECT_EQ(s.stepping.relaxation.max_steps, 1500);
+  EXPECT_EQ(s.stepping.relaxation.pseudo_step_iterations, 12);
+  EXPECT_EQ(s.stepping.relaxation.initial_damping, 0.5);
+  const std::string d = fem::describe(s);
+  EXPECT_NE(d.find("relaxation(max_steps=1500 pseudo_its=12 damping0=0.5)"), std::string::npos) << d;
+  // Defaults when the table is absent.
+  ConfigTable none = ConfigTable::parse_string("[solver]\n", "n.toml");
+  EXPECT_EQ(fem::read_solver(none).stepping.relaxation.max_steps, fem::RelaxationOptions{}.max_steps);
+}
+
+TEST(SolverConfig, BadRelaxationValuesNameTheKey) {
+  for (const std::string& bad : {std::string("max_steps = 0"), std::string("initial_damping = -1"),
+                                 std::string("pseudo_steps = 3")}) {
+    ConfigTable t = ConfigTable::parse_string("[solver.stepping.relaxation]\n" + bad + "\n", "s.toml");
+    try {
+      fem::read_solver(t);
+      ADD_FAILURE() << bad << ": expected a ConfigError";
+    } catch (const ConfigError& e) {
+      const std::string key = bad.substr(0, bad.find(' '));
+      EXPECT_NE(std::string(e.what()).find("s.toml:2: key 'solver.stepping.relaxation." + key + "'"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+}
