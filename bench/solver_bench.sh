@@ -10,6 +10,7 @@
 #            {0.4, 0.6, 1.0} mm x CD thicknesses {0.3, 0.63, 1.0} mm (one characterisation per combination),
 #            with the snaps each sweep passed (stable-path following, README "How the solver works")
 #   bash bench/solver_bench.sh [main|levels|matrix ...]      env: RUNS=5 LEVELS="1 2 3 4" THREADS=0
+#                                                             STABLE=1: the matrix on the stable path
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh >/dev/null
@@ -75,7 +76,9 @@ for part in "${parts[@]}"; do
     ;;
   matrix)
     levels=${LEVELS:-1 2 3 4}
-    echo "== convergence matrix: levels $levels x p {0, 0.05} MPa x RD wall {0.4, 0.6, 1.0} x CD thickness {0.3, 0.63, 1.0} mm"
+    stable=()
+    [ "${STABLE:-0}" = 1 ] && stable=(--set solver.stepping.stable_path=true)
+    echo "== convergence matrix: levels $levels x p {0, 0.05} MPa x RD wall {0.4, 0.6, 1.0} x CD thickness {0.3, 0.63, 1.0} mm${stable:+, stable path}"
     ok=0 bad=0
     for lv in $levels; do
       s=${scales[$((lv - 1))]}
@@ -84,7 +87,7 @@ for part in "${parts[@]}"; do
         case $w in 0.4) cdt=0.3 depth=0.5 ;; 0.6) cdt=0.63 depth=0.5 ;; *) cdt=1.0 depth=0.35 ;; esac
         read -r wall cpu peak status < <(run_once "$tmp/m" "$tmp/merr" --no-fields --set mesh.level_scale="$s" \
           --set rd.wall_thickness="$w" --set cd.thickness="$cdt" --set cd.corrugation_depth="$depth" \
-          --set 'characterise.rd.pressures=[0.0, 0.05]' --set 'characterise.cd.pressures=[0.0, 0.05]')
+          --set 'characterise.rd.pressures=[0.0, 0.05]' --set 'characterise.cd.pressures=[0.0, 0.05]' "${stable[@]}")
         n_bad=$(grep -ac 'DID NOT COMPLETE' "$tmp/merr" || true)
         if [ "$status" = 0 ] && [ "$n_bad" = 0 ]; then ok=$((ok + 1)); verdict="every sweep over its whole stroke"
         else bad=$((bad + 1)); verdict="FAILED ($n_bad sweeps stalled; $(grep -a -m1 -o 'towards [^:]*' "$tmp/merr" || grep -a -m1 'diaphragm:' "$tmp/merr"))"; fi

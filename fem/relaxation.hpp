@@ -38,7 +38,7 @@ struct RelaxationOptions {
   // |eta M du| falls below switch_rtol * max(|R(u_start)|, residual scale), or eta below min_damping.
   double switch_rtol = 1e-3;
   double min_damping = 1e-9;
-  int max_steps = 200;              // pseudo-steps
+  int max_steps = 1000;             // pseudo-steps (the 1.0 mm RD wall at 0.05 MPa needs more than 200 at a fold)
   int pseudo_step_iterations = 8;   // Newton iterations per pseudo-step before it counts as failed
   // While the flow decelerates (the damping force falling over two pseudo-steps), plain Newton is tried from
   // the current state with this iteration limit, at most every third pseudo-step.
