@@ -49,6 +49,8 @@ class AxisymmetricSolid final : public ParametrizedOperator {
   const std::vector<bool>* multiplier_equations() const override { return &is_pressure_eq_; }
   void set_parameter(double t) override { t_ = t; }
   bool parameter_derivative(const Vector& x, Vector& drdt) const override;
+  // Total potential energy (solid_energy.cpp), N mm; nothing for loads without a potential or an inverted element.
+  std::optional<double> potential_energy(const Vector& x) const override;
   bool augment(const Vector& x) override;
   void accept_step() override { lambda_committed_ = lambda_; }
   void reject_step() override { lambda_ = lambda_committed_; }

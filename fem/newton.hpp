@@ -3,6 +3,7 @@
 // operator (residual, Jacobian, admissibility, norms) and a linear solver handed to it.
 #include "fem/linear_solver.hpp"
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,12 @@ class NonlinearOperator {
   // field, whose block of a stable tangent is negative definite; null when there are none. Newton uses it to
   // read the inertia of the tangent (NewtonOptions::stabilize).
   virtual const std::vector<bool>* multiplier_equations() const { return nullptr; }
+  // The potential whose gradient is the residual, when the operator has one (conservative loads): exact energy
+  // differences for a relaxation's release. Nothing by default.
+  virtual std::optional<double> potential_energy(const Vector& x) const {
+    (void)x;
+    return std::nullopt;
+  }
   // linearize() and residual_scale() in one evaluation (operators that get the scale from their assembly
   // override it to save a second pass).
   virtual bool linearize_scaled(const Vector& x, Vector& r, SparseMatrix& J, double& scale) const {

@@ -214,6 +214,10 @@ RelaxationSummary relax_to_equilibrium(NonlinearOperator& op, LinearSolver& solv
       if (plain.converged) {
         Vector r_v;
         sum.energy_released += release(u, r, v, r_v);
+        // An operator with a potential gives the release exactly (the path integral's quadrature error can be
+        // large where an element is nearly crushed between two pseudo-steps' states).
+        if (const auto e0 = op.potential_energy(x_start), e1 = op.potential_energy(v); e0 && e1)
+          sum.energy_released = *e0 - *e1;
         sum.final_damping = 0;
         sum.final_residual = op.residual_norm(r_v);
         sum.unstable_modes = plain.unstable_modes;

@@ -150,6 +150,41 @@ TEST(Shaft, AHeldLiquidPressureDoesNotFollowTheLoadFactor) {
   EXPECT_EQ(d0.lpNorm<Eigen::Infinity>(), 0.0);
 }
 
+TEST(Energy, ItsGradientIsTheResidualWithLiquidShaftAndContact) {
+  // The total potential (solid_energy.cpp) against the residual it must be the gradient of: central
+  // differences of Pi along random directions at a deformed state of the mixed annulus with liquid pressure,
+  // a force-controlled shaft and a rigid platen it is pressed onto (contact active, multipliers updated once).
+  // Step 1e-6 of the state: truncation O(h^2) and round-off (|Pi| / h ~ 1e-10 relative) both below 1e-6.
+  // The liquid below (0.05 MPa) bulges the annulus up against a platen 0.05 mm above its top face.
+  Model m = annulus(0.0, 0.05, true, 1.0);
+  m.contacts = {{"top", segment_part("platen", {12, 1.05}, {-1, 1.05}, false)}};
+  AxisymmetricSolid solid(m);
+  auto ls = make_umfpack();
+  Vector x = Vector::Zero(solid.size());
+  SolverSettings s;
+  ASSERT_TRUE(step_load(solid, *ls, x, s.newton, s.stepping).completed);
+  ASSERT_GT(solid.contact_state(x).active_nodes, 0);
+  solid.augment(x);  // nonzero multipliers: the energy's lambda part is exercised
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n01;
+  // Off equilibrium (R of the order of the forces): 1e-3 mm of noise on every unknown.
+  for (Eigen::Index i = 0; i < x.size(); ++i) x[i] += 1e-3 * n01(rng);
+  Vector r;
+  ASSERT_TRUE(solid.residual(x, r));
+  ASSERT_TRUE(solid.potential_energy(x));
+  for (int k = 0; k < 3; ++k) {
+    Vector d(solid.size());
+    for (Eigen::Index i = 0; i < d.size(); ++i) d[i] = n01(rng);
+    const double h = 1e-6 * x.norm() / d.norm();
+    const double dE = (*solid.potential_energy(x + h * d) - *solid.potential_energy(x - h * d)) / (2 * h);
+    EXPECT_NEAR(dE / r.dot(d), 1.0, 1e-6) << "direction " << k << ": dPi " << dE << ", R.d " << r.dot(d);
+  }
+  // A follower pressure on an open surface has no potential.
+  Model open = annulus(0.0, 0.0);
+  open.pressures = {{"top", 0.01}};
+  EXPECT_FALSE(AxisymmetricSolid(open).potential_energy(Vector::Zero(AxisymmetricSolid(open).size())));
+}
+
 TEST(Contact, PlatenCompressionEqualsPrescribedDisplacement) {
   // Cylinder R 5, H 10 compressed to stretch 0.8 by a frictionless rigid platen on the shaft, against the
   // same compression prescribed on the top face with the radial motion free (what frictionless contact

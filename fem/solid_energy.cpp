@@ -1,0 +1,67 @@
+// The total potential energy of the axisymmetric solid, whose gradient in the free unknowns is the residual
+// (axisymmetric_solid.hpp):
+//   Pi(x) = sum_q w_q [W_iso(F) + p J - G(p)]                (mixed; W(F) for displacement-only elements)
+//         - p_liquid V(u)                                    (the liquid's p dV, wetted_volume.hpp)
+//         + sum_a (w_a / eps) Phi(lambda_a - eps g_a)        (contact, Phi' = the smoothed pressure)
+//         - F x_shaft                                        (a force-controlled shaft)
+// with the multipliers held. Used for exact energy differences (the energy a snap releases); a load without a
+// potential (a follower pressure on an open surface, dead tractions and ring forces, not needed by the
+// diaphragms) gives no energy.
+#include "fem/axisymmetric_solid.hpp"
+#include "fem/contact.hpp"
+
+#include <cmath>
+
+namespace diaphragm::fem {
+
+std::optional<double> AxisymmetricSolid::potential_energy(const Vector& x) const {
+  if (!model_.pressures.empty() || !model_.tractions.empty() || !model_.forces.empty()) return std::nullopt;
+  const Vector u = full_state(x);
+  const ElementLayout layout = element_layout();
+  const auto& mat = *model_.material;
+  const auto& vol = mat.vol();
+  double strain = 0;
+  int dofs[kMaxElementDofs];
+  double ue[kMaxElementDofs];
+  materials::AxisymmetricResponse resp;
+  for (int e = 0; e < n_el_; ++e) {
+    const int n = element_dofs(e, dofs);
+    for (int i = 0; i < n; ++i) ue[i] = u[dofs[i]];
+    for (int q = 0; q < nq_; ++q) {
+      const QuadraturePoint& Q = qp_[static_cast<std::size_t>(e) * nq_ + q];
+      const Mat3 F = point_F(Q, layout, ue);
+      const double J = F.determinant();
+      if (!(J > 0) || !std::isfinite(J)) return std::nullopt;
+      if (layout.mixed) {
+        mat.iso().evaluate_axisymmetric(F, resp, false);
+        const double p = point_pressure(Q, layout, ue);
+        strain += Q.w * (resp.W + p * J - vol.G(p));
+      } else {
+        mat.evaluate_axisymmetric(F, resp, false);
+        strain += Q.w * resp.W;
+      }
+    }
+  }
+  double external = 0;
+  if (wetted_) external += liquid_factor() * model_.liquid->pressure * wetted_->volume(u);
+  if (shaft_dof_ >= 0 && model_.shaft->force_control) external += shaft_factor() * model_.shaft->value * u[shaft_dof_];
+  // Contact: Phi(s) = s^3 / (12 delta) on 0 < s < 2 delta, (s - delta)^2 / 2 + delta^2 / 6 beyond (the
+  // antiderivative of contact_pressure).
+  double contact = 0;
+  const double delta = model_.contact.smoothing * eps_ * gap_tol_;
+  const auto& m = mesh();
+  const double d = shaft_dof_ >= 0 ? u[shaft_dof_] : 0.0;
+  for (std::size_t i = 0; i < contact_nodes_.size(); ++i) {
+    const ContactNode& cn = contact_nodes_[i];
+    const auto& part = model_.contacts[cn.pair].part;
+    Eigen::Vector2d y = m.nodes[cn.node] + Eigen::Vector2d(u[2 * cn.node], u[2 * cn.node + 1]);
+    if (part.moves_with_shaft) y.y() -= d;
+    const double s = lambda_[i] - eps_ * evaluate_gap(part, y).gap;
+    if (s <= 0) continue;
+    const double phi = s < 2 * delta ? s * s * s / (12 * delta) : 0.5 * (s - delta) * (s - delta) + delta * delta / 6;
+    contact += cn.weight / eps_ * phi;
+  }
+  return strain - external + contact;
+}
+
+}  // namespace diaphragm::fem
