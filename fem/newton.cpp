@@ -179,11 +179,11 @@ NewtonSummary newton_solve(NonlinearOperator& op, LinearSolver& solver, Vector& 
       return converged_at("residual and increment below tolerance");
     // Fail fast: Newton that has not halved the residual over a window of iterations is not in its basin of
     // quadratic convergence; a shorter load step is cheaper than running out the iteration limit.
-    const int w = o.contraction_window;
-    // (Not while the inertia correction is on: descending to a stable state from a saddle is slow by nature.)
-    // Nor when x has stopped moving (increment below its tolerance): the residual is then at its round-off
-    // floor, not diverging.
-    if (w > 0 && it >= w && sum.stabilized_iterations == 0 &&
+    // While the inertia correction is on, descending to a stable state from a saddle is slow by nature: the
+    // window is then twice as long. Not when x has stopped moving (increment below its tolerance): the
+    // residual is then at its round-off floor, not diverging.
+    const int w = sum.stabilized_iterations == 0 ? o.contraction_window : 2 * o.contraction_window;
+    if (w > 0 && it >= w &&
         rn > o.contraction_factor * sum.history[it - w].residual && !residual_ok(rn) &&
         inc > o.increment_rtol * std::max(xn, o.increment_floor)) {
       sum.reason = "not contracting (|r| fell by less than " + sci(1 / o.contraction_factor) + "x over " +

@@ -58,7 +58,8 @@ struct NewtonOptions {
   double line_search_min_step = 1.0 / 64.0;
   double armijo = 1e-4;            // sufficient decrease of ||r||
   double divergence_factor = 1e8;  // ||r|| > factor * ||r_0||: diverged
-  // Not contracting: ||r|| > factor * ||r|| of `window` iterations before stops the solve (0: never).
+  // Not contracting: ||r|| > factor * ||r|| of `window` iterations before stops the solve (0: never); twice
+  // the window once the inertia correction has acted (leaving a saddle is slow by nature).
   int contraction_window = 6;
   double contraction_factor = 0.5;
   // Inertia correction: when the solver reports the tangent's inertia and it has negative eigenvalues beyond
