@@ -192,9 +192,12 @@ LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Ve
     if (o.stable_path) have_factorization = false;  // the predictor's tangent at x, not at a failed iterate
     const double cut = h * o.cut_factor;
     if (o.stable_path && (h <= o.snap_step * (1 + 1e-12) || cut < o.min_step)) {
-      // The stable branch ends within (t, t_new]: relax at t_new from the last stable state.
+      // The stable branch ends within (t, t_new]: relax at t_new from the last stable state, or, where moving
+      // the prescribed values to t_new inverts an element there (a thin wall bonded to the shaft), from the
+      // Euler predictor's state.
       x_trial = x;
       op.set_parameter(t_new);
+      if (predicted && !op.residual(x_trial, r)) x_trial = x + h * v;
       ++sum.relaxations;
       RelaxationSummary rs = relax_to_equilibrium(op, solver, x_trial, newton, o.relaxation);
       sum.assembly_seconds += rs.assembly_seconds;
