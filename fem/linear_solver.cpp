@@ -254,36 +254,35 @@ class LdltWithFallback final : public LinearSolver {
     return ok;
   }
 
+  // Calls f(i, j, a_ij) for every entry (i, j) of the symmetric A, i <= j, from its stored upper triangle.
+  template <class F>
+  void for_each_upper(F&& f) const {
+    const int* outer = upper_.outerIndexPtr();
+    const int* inner = upper_.innerIndexPtr();
+    const double* v = upper_.valuePtr();
+    for (Eigen::Index j = 0; j < upper_.cols(); ++j)
+      for (int k = outer[j]; k < outer[j + 1]; ++k) f(inner[k], static_cast<int>(j), v[k]);
+  }
+
   // ||A||_inf of the factorised matrix, from its upper triangle: once per factorisation, not per solve.
   double norm_inf() {
     const Eigen::Index n = upper_.cols();
     row_abs_.setZero(n);
-    const int* outer = upper_.outerIndexPtr();
-    const int* inner = upper_.innerIndexPtr();
-    const double* v = upper_.valuePtr();
-    for (Eigen::Index j = 0; j < n; ++j)
-      for (int k = outer[j]; k < outer[j + 1]; ++k) {
-        const int i = inner[k];
-        row_abs_[i] += std::abs(v[k]);
-        if (i != j) row_abs_[j] += std::abs(v[k]);
-      }
+    for_each_upper([&](int i, int j, double a) {
+      row_abs_[i] += std::abs(a);
+      if (i != j) row_abs_[j] += std::abs(a);
+    });
     return n > 0 ? row_abs_.maxCoeff() : 0.0;
   }
 
   // ||b - A x||_inf / (||A||_inf ||x||_inf + ||b||_inf) in the permuted space, A from its upper triangle;
   // leaves the residual in res_.
   double backward_error() {
-    const Eigen::Index n = bp_.size();
     res_ = bp_;
-    const int* outer = upper_.outerIndexPtr();
-    const int* inner = upper_.innerIndexPtr();
-    const double* v = upper_.valuePtr();
-    for (Eigen::Index j = 0; j < n; ++j)
-      for (int k = outer[j]; k < outer[j + 1]; ++k) {
-        const int i = inner[k];
-        res_[i] -= v[k] * xp_[j];
-        if (i != j) res_[j] -= v[k] * xp_[i];
-      }
+    for_each_upper([&](int i, int j, double a) {
+      res_[i] -= a * xp_[j];
+      if (i != j) res_[j] -= a * xp_[i];
+    });
     const double denom = norm_inf_ * xp_.lpNorm<Eigen::Infinity>() + bp_.lpNorm<Eigen::Infinity>();
     return denom > 0 ? res_.lpNorm<Eigen::Infinity>() / denom : 0.0;
   }

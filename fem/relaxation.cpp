@@ -110,8 +110,20 @@ RelaxationSummary relax_to_equilibrium(NonlinearOperator& op, LinearSolver& solv
   for (Eigen::Index k = 0; k < m.size(); ++k)
     m[k] = multipliers && (*multipliers)[k] ? 0.0 : std::max(std::abs(J.coeff(k, k)), 1e-12 * dmax);
 
+  // An operator with a potential gives the release exactly, Pi(start) - Pi(end) (the path integral's quadrature
+  // error can be large where an element is nearly crushed between two pseudo-steps' states); the per-step
+  // integral is then not evaluated.
+  const std::optional<double> e_start = op.potential_energy(x_start);
+  auto set_exact_release = [&](const Vector& end) {
+    if (!e_start) return;
+    if (const auto e_end = op.potential_energy(end)) sum.energy_released = *e_start - *e_end;
+  };
   // -int_a^b R . du on the straight segment, composite Simpson (R at a given as r_a; R at b returned).
   auto release = [&](const Vector& a, const Vector& r_a, const Vector& b, Vector& r_b) {
+    if (e_start) {
+      op.residual(b, r_b);
+      return 0.0;
+    }
     const int n = o.simpson_segments;
     const Vector d = b - a;
     double s = r_a.dot(d);
@@ -183,6 +195,7 @@ RelaxationSummary relax_to_equilibrium(NonlinearOperator& op, LinearSolver& solv
       eta = eta_step * o.damping_increase;
       if (eta > o.max_damping) {
         sum.reason = "a pseudo-step failed at the largest damping (" + ns.reason + ")";
+        set_exact_release(u_prev);
         x = u_prev;
         return sum;
       }
@@ -214,10 +227,7 @@ RelaxationSummary relax_to_equilibrium(NonlinearOperator& op, LinearSolver& solv
       if (plain.converged) {
         Vector r_v;
         sum.energy_released += release(u, r, v, r_v);
-        // An operator with a potential gives the release exactly (the path integral's quadrature error can be
-        // large where an element is nearly crushed between two pseudo-steps' states).
-        if (const auto e0 = op.potential_energy(x_start), e1 = op.potential_energy(v); e0 && e1)
-          sum.energy_released = *e0 - *e1;
+        set_exact_release(v);
         sum.final_damping = 0;
         sum.final_residual = op.residual_norm(r_v);
         sum.unstable_modes = plain.unstable_modes;
@@ -246,6 +256,7 @@ RelaxationSummary relax_to_equilibrium(NonlinearOperator& op, LinearSolver& solv
   sum.final_damping = eta;
   sum.final_residual = op.residual_norm(r);
   sum.distance = op.increment_norm(u_prev - x_start);
+  set_exact_release(u_prev);
   sum.energy_error = std::abs(sum.energy_dissipated - sum.energy_released);
   x = u_prev;
   return sum;
