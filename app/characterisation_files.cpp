@@ -77,6 +77,10 @@ nlohmann::ordered_json coefficients_json(const calib::DiaphragmCase& d, const ca
   st["max_outside_exclusion_at_x_mm"] = c.stress.max_excl_x_mm;
   st["margin"] = c.stress.max_excl_MPa > 0 ? c.stress.margin() : 0.0;
   if (c.stress.limit_stroke_mm) st["limit_reached_at_x_mm"] = *c.stress.limit_stroke_mm;
+  if (c.stress.limit_bracket_mm) {
+    st["limit_reached_between_x_mm"] = {c.stress.limit_bracket_mm->first, c.stress.limit_bracket_mm->second};
+    st["limit_reached_across_jump"] = c.stress.limit_across_jump;
+  }
   st["pass"] = c.stress.pass;
   st["max_outside_exclusion_at_fold"] = c.stress.max_excl_at_fold;
   if (c.stress.fold_from_x_mm) st["fold_from_x_mm"] = *c.stress.fold_from_x_mm;
@@ -206,7 +210,13 @@ std::string report(const calib::Case& c, const calib::Result& r) {
         << ", (r, z) = (" << format("%.2f", s.max_r_mm) << ", " << format("%.2f", s.max_z_mm) << ")"
         << (s.max_at_singular_corner ? " **at a singular corner: mesh-dependent**" : "")
         << "; outside the exclusion radius " << format("%.3g", s.max_excl_MPa) << " MPa; limit reached "
-        << (s.limit_stroke_mm ? "at " + format("%.3g", *s.limit_stroke_mm) + " mm" : std::string("not within the sweep"))
+        << (!s.limit_stroke_mm ? std::string("not within the sweep")
+            : s.limit_across_jump
+                ? "between the stations at " + format("%.3g", s.limit_bracket_mm->first) + " and " +
+                      format("%.3g", s.limit_bracket_mm->second) +
+                      " mm, across a jump of the state (a snap or a crease): the stress rises with the jump, so "
+                      "the last station below the allowable is " + format("%.3g", *s.limit_stroke_mm) + " mm"
+                : "at " + format("%.3g", *s.limit_stroke_mm) + " mm")
         << ": **" << (s.pass ? "PASS" : "FAIL") << "**";
     if (s.window_max_excl_MPa)
       rep << " over the whole sweep; within the fit window (the operating stroke the coefficients come from) "

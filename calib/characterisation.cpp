@@ -33,17 +33,22 @@ StressCheck check_stress(const SweepResult& s, const materials::Strength& streng
   c.max_excl_at_fold = c.max_excl_min_J < StressCheck::kFoldJ;
   if (c.allowable_MPa > 0) {
     c.pass = c.max_excl_MPa <= c.allowable_MPa;
-    // First crossing going outwards from x = 0 on either side (the smaller |x|), linear between stations.
-    std::optional<double> best;
+    // First crossing going outwards from x = 0 on either side (the smaller |x|), linear between stations
+    // unless the state jumps between them (a snap, or a crease that folds the mesh).
     auto scan = [&](auto begin, auto end) {
       const SweepRow* prev = nullptr;
       for (auto it = begin; it != end; ++it) {
         const SweepRow& r = *it;
         if (prev && prev->max_von_mises_excl_MPa < c.allowable_MPa && r.max_von_mises_excl_MPa >= c.allowable_MPa) {
+          const bool jump = r.snaps_passed != prev->snaps_passed || r.min_J_excl < StressCheck::kFoldJ;
           const double f = (c.allowable_MPa - prev->max_von_mises_excl_MPa) /
                            (r.max_von_mises_excl_MPa - prev->max_von_mises_excl_MPa);
-          const double xc = prev->x_mm + f * (r.x_mm - prev->x_mm);
-          if (!best || std::abs(xc) < std::abs(*best)) best = xc;
+          const double xc = jump ? prev->x_mm : prev->x_mm + f * (r.x_mm - prev->x_mm);
+          if (!c.limit_stroke_mm || std::abs(xc) < std::abs(*c.limit_stroke_mm)) {
+            c.limit_stroke_mm = xc;
+            c.limit_bracket_mm = std::pair{prev->x_mm, r.x_mm};
+            c.limit_across_jump = jump;
+          }
           return;
         }
         prev = &r;
@@ -52,7 +57,6 @@ StressCheck check_stress(const SweepResult& s, const materials::Strength& streng
     const auto zero = std::find_if(s.rows.begin(), s.rows.end(), [](const SweepRow& r) { return r.x_mm >= 0; });
     scan(zero, s.rows.end());
     scan(std::make_reverse_iterator(zero + 1), s.rows.rend());
-    c.limit_stroke_mm = best;
   }
   return c;
 }
@@ -154,6 +158,8 @@ DiaphragmCoefficients fit_sweeps(const DiaphragmSetup& setup, const Characterisa
     c.compliance_mm3_per_MPa = -c.ramp_volume_fit.slope;
     c.stress = check_stress(ramp, strength);
     c.stress.limit_stroke_mm.reset();  // no stroke in this load case
+    c.stress.limit_bracket_mm.reset();
+    c.stress.limit_across_jump = false;
     return c;
   }
   const SweepResult& ref = c.sweeps.front();

@@ -9,6 +9,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace diaphragm::calib {
@@ -20,7 +21,13 @@ struct StressCheck {
   bool max_at_singular_corner = false;  // then it is mesh-dependent (grows under refinement)
   double max_excl_MPa = 0;              // maximum outside the exclusion radius
   double max_excl_x_mm = 0, max_excl_r_mm = 0, max_excl_z_mm = 0;
-  std::optional<double> limit_stroke_mm;  // first stroke (from 0) where max_excl reaches the allowable
+  // First stroke (from 0) where max_excl reaches the allowable, linear between the two stations that bracket
+  // it; and that bracket. Not interpolated when the state jumps between them (a snap passed, or the second
+  // station's mesh folds, kFoldJ): the stress there rises with the jump, not along a line, so the limit is
+  // only known to lie in the bracket, and limit_stroke_mm is then the last station below the allowable.
+  std::optional<double> limit_stroke_mm;
+  std::optional<std::pair<double, double>> limit_bracket_mm;
+  bool limit_across_jump = false;
   bool pass = false;                      // max_excl <= allowable over the whole sweep
   // Stroke load case: the same over the stations inside the fit window (the operating stroke the coefficients
   // describe). Reported beside the verdict, never instead of it: a stress above the allowable anywhere in the

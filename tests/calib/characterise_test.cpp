@@ -276,6 +276,48 @@ TEST(CharacteriseLibrary, TheStressCheckNamesAFoldedMeshAndIgnoresCornerJ) {
   EXPECT_FALSE(ok.stress.max_excl_at_fold);
 }
 
+// The stroke at which the allowable (6.07 MPa for HNBR 70) is reached is interpolated between the bracketing
+// stations only where the state is continuous: across a crease (the second station's mesh folds) or a snap
+// the stress jumps, and a line through 3.3 and 46 MPa would put the limit a hair past the last safe station
+// as if measured there. Synthetic rows with the answer known, through fit_sweeps.
+TEST(CharacteriseLibrary, TheLimitStrokeIsNotInterpolatedAcrossACreaseOrASnap) {
+  const calib::Case c = annulus("[characterise.annulus]\nx_min = -1\nx_max = 6\nstep = 1\npressures = [0.0]\nfit = [-1, 4]\n");
+  const auto& d = c.diaphragms.at(0);
+  const double allowable = c.material.strength.allowable();
+  ASSERT_NEAR(allowable, 18.2 / 3, 1e-12);
+  auto sweep = [](double s5, double J5, int snaps5) {
+    calib::SweepResult s;
+    s.name = "annulus";
+    s.completed = true;
+    for (int k = -1; k <= 6; ++k) {
+      calib::SweepRow r;
+      r.x_mm = k, r.F_N = 2.0 * k, r.V_mm3 = 100.0 * k;
+      r.max_von_mises_MPa = r.max_von_mises_excl_MPa = k < 5 ? 2.0 + 0.25 * k : s5 + (k - 5);
+      r.min_J = r.min_J_excl = k < 5 ? 0.97 : J5;
+      r.snaps_passed = k < 5 ? 0 : snaps5;
+      s.rows.push_back(r);
+    }
+    return s;
+  };
+  // Continuous: 3.0 MPa at 4 mm, 8.0 at 5 mm, so 6.0667 is reached at 4 + 3.0667 / 5 mm.
+  const auto smooth = calib::fit_sweeps(d.setup, d.options, c.material.strength, {sweep(8.0, 0.9, 0)});
+  ASSERT_TRUE(smooth.stress.limit_stroke_mm);
+  EXPECT_NEAR(*smooth.stress.limit_stroke_mm, 4.0 + (allowable - 3.0) / 5.0, 1e-12);
+  EXPECT_FALSE(smooth.stress.limit_across_jump);
+  ASSERT_TRUE(smooth.stress.limit_bracket_mm);
+  EXPECT_EQ(smooth.stress.limit_bracket_mm->first, 4.0);
+  EXPECT_EQ(smooth.stress.limit_bracket_mm->second, 5.0);
+  // A crease at 5 mm (J 0.12) or a snap between 4 and 5 mm: the limit lies in [4, 5], 4 the last safe station.
+  for (const auto& [J5, snaps5] : {std::pair{0.12, 0}, std::pair{0.9, 1}}) {
+    const auto jump = calib::fit_sweeps(d.setup, d.options, c.material.strength, {sweep(46.0, J5, snaps5)});
+    ASSERT_TRUE(jump.stress.limit_stroke_mm);
+    EXPECT_EQ(*jump.stress.limit_stroke_mm, 4.0) << "J " << J5 << ", snaps " << snaps5;
+    EXPECT_TRUE(jump.stress.limit_across_jump);
+    EXPECT_EQ(jump.stress.limit_bracket_mm->second, 5.0);
+    EXPECT_FALSE(jump.stress.pass);
+  }
+}
+
 namespace {
 double wetted_load_balance(const fem::AxisymmetricSolid& solid, const fem::Vector& x) {
   // Shaft and clamp hold the annulus and hub against the liquid: their axial forces sum to the liquid's
