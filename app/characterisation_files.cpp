@@ -104,7 +104,8 @@ nlohmann::ordered_json coefficients_json(const calib::DiaphragmCase& d, const ca
                        {"energy_released_mJ", sn.energy_released_mJ},
                        {"energy_dissipated_by_damping_mJ", sn.energy_dissipated_mJ},
                        {"final_damping", sn.final_damping},
-                       {"pseudo_steps", sn.pseudo_steps}});
+                       {"pseudo_steps", sn.pseudo_steps},
+                       {"relaxation_method", sn.relaxation_method}});
   j["snaps"] = snaps;
   j["mesh"] = {{"elements", s.elements},
                {"boundary_elements", static_cast<int>(d.setup.mesh->edges.size())},
@@ -242,14 +243,16 @@ std::string report(const calib::Case& c, const calib::Result& r) {
     for (const auto& sw : co.sweeps) n_snaps += static_cast<int>(sw.snaps.size());
     if (n_snaps > 0) {
       rep << "**Snap-through** (the stable equilibrium branch ends in a fold and the diaphragm jumps to the next "
-             "stable state; found by relaxation at the fold's stroke, fem/relaxation.hpp):\n\n"
+             "stable state; found by relaxation at the fold's stroke, fem/relaxation.hpp: an energy descent, or a "
+             "damped flow whose damping dissipates energy):\n\n"
              "| p (MPa) | x before (mm) | x after (mm) | F before (N) | F after (N) | energy released (mJ) | "
-             "dissipated by the damping (mJ) |\n|---|---|---|---|---|---|---|\n";
+             "dissipated by the damping (mJ) | relaxation |\n|---|---|---|---|---|---|---|---|\n";
       for (const auto& sw : co.sweeps)
         for (const auto& sn : sw.snaps)
           rep << "| " << num(sn.p_MPa) << " | " << format("%.4f", sn.x_before_mm) << " | " << format("%.4f", sn.x_mm)
               << " | " << format("%.4g", sn.F_before_N) << " | " << format("%.4g", sn.F_after_N) << " | "
-              << format("%.4g", sn.energy_released_mJ) << " | " << format("%.4g", sn.energy_dissipated_mJ) << " |\n";
+              << format("%.4g", sn.energy_released_mJ) << " | " << format("%.4g", sn.energy_dissipated_mJ) << " | "
+              << sn.relaxation_method << " |\n";
       rep << "\nStations past a snap lie on the post-snap branch (`snaps_passed` in the curve CSV).\n\n";
     }
     rep << "Run: " << co.sweeps.front().equations << " equations, " << steps << " load steps, " << its

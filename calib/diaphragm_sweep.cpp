@@ -153,6 +153,7 @@ SweepSnap record_snap(fem::AxisymmetricSolid& solid, const fem::StepRecord& r, c
   s.final_damping = rs.final_damping;
   s.pseudo_steps = rs.pseudo_steps;
   s.newton_iterations = rs.iterations;
+  s.relaxation_method = rs.method;
   return s;
 }
 // CPU time of the calling thread (sweeps run concurrently: the process's would count the others'); the

@@ -71,9 +71,10 @@ struct SweepSnap {
   double F_before_N = 0, F_after_N = 0;
   double V_before_mm3 = 0, V_after_mm3 = 0;
   double energy_released_mJ = 0;    // Pi(before) - Pi(after) at the snap's load (N mm = mJ)
-  double energy_dissipated_mJ = 0;  // by the relaxation's damping; |released - dissipated| its error
+  double energy_dissipated_mJ = 0;  // by the relaxation's damping (0 for the energy descent, which has none)
   double final_damping = 0;         // in the solve of the state after the snap: 0
-  int pseudo_steps = 0, newton_iterations = 0;
+  int pseudo_steps = 0, newton_iterations = 0;  // pseudo-steps of the flow, or steps of the descent
+  std::string relaxation_method;    // fem::RelaxationSummary::method: "descent" or "flow (...)"
 };
 
 struct SweepResult {

@@ -1,6 +1,10 @@
 #include "fem/relaxation.hpp"
 
+#include <Eigen/SparseCholesky>
+
 #include <algorithm>
+#include <chrono>
+#include <optional>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -18,14 +22,16 @@ void RelaxationOptions::validate() const {
   if (max_steps < 1) bad("max_steps", "must be >= 1");
   if (pseudo_step_iterations < 1) bad("pseudo_step_iterations", "must be >= 1");
   if (simpson_segments < 2 || simpson_segments % 2) bad("simpson_segments", "must be even and >= 2");
+  if (method != RelaxationMethod::descent && method != RelaxationMethod::flow) bad("method", "must be descent or flow");
 }
 
 std::string RelaxationSummary::brief() const {
-  char b[320];
+  char b[512];
   std::snprintf(b, sizeof b,
-                "%s after %d pseudo-steps (%d failed), %d Newton iterations; energy released %.4g, dissipated by "
+                "%s by %s after %d %s (%d failed), %d Newton iterations; energy released %.4g, dissipated by "
                 "the damping %.4g (difference %.2g); final damping %.3g, |R| %.2e, unstable modes %d",
-                converged ? "relaxed" : ("not relaxed (" + reason + ")").c_str(), pseudo_steps, failed_pseudo_steps,
+                converged ? "relaxed" : ("not relaxed (" + reason + ")").c_str(), method.c_str(), pseudo_steps,
+                method == "descent" ? "steps" : "pseudo-steps", failed_pseudo_steps,
                 iterations, energy_released, energy_dissipated, energy_error, final_damping, final_residual,
                 unstable_modes);
   return b;
@@ -82,6 +88,145 @@ class DampedOperator final : public NonlinearOperator {
   double eta_ = 0;
   Vector anchor_;
 };
+
+
+// The energy descent (relaxation.hpp, RelaxationMethod::descent) from x at the operator's current load. On
+// success x is the stable equilibrium reached; otherwise the summary says why (x is then unspecified).
+RelaxationSummary descend(NonlinearOperator& op, LinearSolver& solver, Vector& x, const NewtonOptions& no,
+                          const Vector& m, int max_steps) {
+  RelaxationSummary sum;
+  sum.method = "descent";
+  auto timed = [&](auto&& evaluate) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const bool ok = evaluate();
+    sum.assembly_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return ok;
+  };
+  auto fail = [&](const char* why) {
+    sum.reason = why;
+    return sum;
+  };
+  const std::optional<double> e_start = op.potential_energy(x);
+  if (!e_start) return fail("the operator has no potential");
+  const std::vector<bool>* multipliers = op.multiplier_equations();
+  std::vector<int> mi, pos(static_cast<std::size_t>(op.size()), -1);
+  if (multipliers)
+    for (Eigen::Index k = 0; k < op.size(); ++k)
+      if ((*multipliers)[k]) pos[k] = static_cast<int>(mi.size()), mi.push_back(static_cast<int>(k));
+  const int n_multipliers = static_cast<int>(mi.size());
+  Vector r, r_trial, d, x_trial;
+  SparseMatrix J, A;
+  double scale = 0;
+  if (!timed([&] { return op.linearize_scaled(x, r, J, scale); })) return fail("start state inadmissible");
+  // -K_pp (positive definite where the multipliers are a penalised constraint), factorised once.
+  Eigen::SimplicialLDLT<SparseMatrix> kpp;
+  if (n_multipliers > 0) {
+    std::vector<Eigen::Triplet<double>> t;
+    for (int j = 0; j < J.outerSize(); ++j)
+      if (pos[j] >= 0)
+        for (SparseMatrix::InnerIterator it(J, j); it; ++it)
+          if (pos[it.row()] >= 0) t.emplace_back(pos[it.row()], pos[j], -it.value());
+    SparseMatrix P(n_multipliers, n_multipliers);
+    P.setFromTriplets(t.begin(), t.end());
+    kpp.compute(P);
+    if (kpp.info() != Eigen::Success || !(kpp.vectorD().minCoeff() > 0))
+      return fail("the multiplier block is not negative definite (an incompressible law?)");
+  }
+  Vector rp(n_multipliers);
+  // The multipliers of xs re-solved from their equations (K_pp dp = -r_p); false when xs is inadmissible.
+  auto reduce = [&](Vector& xs, Vector& rs) {
+    if (!timed([&] { return op.residual(xs, rs); })) return false;
+    if (n_multipliers == 0) return true;
+    for (int i = 0; i < n_multipliers; ++i) rp[i] = rs[mi[i]];
+    const Vector dp = kpp.solve(rp);
+    for (int i = 0; i < n_multipliers; ++i) xs[mi[i]] += dp[i];
+    return true;
+  };
+  auto energy = [&](const Vector& xs) {
+    std::optional<double> e;
+    timed([&] { return (e = op.potential_energy(xs)).has_value(); });
+    return e;
+  };
+  if (!reduce(x, r) || !timed([&] { return op.linearize(x, r, J); })) return fail("start state inadmissible");
+  std::optional<double> e = energy(x);
+  if (!e) return fail("no potential at the start state");
+  const double e_reduced_start = *e;
+  const double ref = std::max(op.residual_norm(r), scale);
+  auto stable_inertia = [&] {
+    const Inertia in = solver.inertia();
+    return in.known() && in.negative == n_multipliers;
+  };
+  double mu = 1e-3;
+  int step = 0;
+  for (; step < max_steps; ++step) {
+    const double rn = op.residual_norm(r);
+    if (rn <= no.residual_rtol * ref || rn <= no.residual_atol) break;
+    // The smallest stable shift of the ladder, from the last one up.
+    bool stable = false;
+    for (double mu_t = mu; mu_t <= 1e8 && !stable; mu_t = std::max(10 * mu_t, 1e-8)) {
+      A = J;
+      if (mu_t > 0)
+        for (Eigen::Index k = 0; k < m.size(); ++k)
+          if (m[k] > 0) A.coeffRef(k, k) += mu_t * m[k];
+      // A large shift of a mixed system scales the pressure pivots down until the LDL^T hands over to the LU,
+      // whose inertia is unknown; its direction is used then too: the slope and the line search below check
+      // that it descends, and the closing Newton solve checks the end state's inertia.
+      if (solver.factorize(A) && (stable_inertia() || (mu_t >= 1 && !solver.inertia().known())))
+        mu = mu_t, stable = true;
+    }
+    if (!stable) return fail("no shift of the tangent up to 1e8 |diag K| gives a stable inertia");
+    if (!solver.solve(-r, d)) return fail("linear solve failed");
+    // Armijo on the (reduced) energy; its slope along d is R . d (the multipliers' equations hold at x).
+    const double slope = r.dot(d);
+    if (!(slope < 0)) {  // not a descent direction (only possible with the LU's unchecked inertia)
+      ++sum.iterations;
+      ++sum.failed_pseudo_steps;
+      mu = std::max(10 * mu, 1e-6);
+      continue;
+    }
+    // Near the minimum the decrease left falls to the energy's round-off, where Armijo can no longer tell
+    // steps apart: Newton on the residual (below) finishes from there.
+    if (-slope <= 1e-12 * (e_reduced_start - *e)) break;
+    bool accepted = false;
+    double alpha = 1;
+    for (int ls = 0; ls < 6; ++ls, alpha *= 0.5) {
+      x_trial = x + alpha * d;
+      if (!reduce(x_trial, r_trial)) continue;
+      const std::optional<double> e_trial = energy(x_trial);
+      if (e_trial && *e_trial <= *e + 1e-4 * alpha * slope) {
+        accepted = true;
+        x.swap(x_trial);
+        e = e_trial;
+        break;
+      }
+    }
+    ++sum.iterations;
+    if (!accepted) {
+      ++sum.failed_pseudo_steps;
+      mu = std::max(10 * mu, 1e-6);
+      continue;
+    }
+    ++sum.pseudo_steps;
+    mu = alpha >= 1 ? (mu < 1e-8 ? 0.0 : 0.25 * mu) : 2 * mu;
+    if (!timed([&] { return op.linearize(x, r, J); })) return fail("state inadmissible");
+  }
+  if (step == max_steps) return fail("no equilibrium within max_steps descent steps");
+  // Polish (the shift may not be 0 yet) and read the end state's inertia.
+  const NewtonSummary plain = newton_solve(op, solver, x, no);
+  sum.iterations += plain.iterations;
+  sum.assembly_seconds += plain.assembly_seconds;
+  if (!plain.converged) return fail("the closing Newton solve did not converge");
+  sum.unstable_modes = plain.unstable_modes;
+  if (plain.unstable_modes != 0) return fail("the closing Newton solve found an unstable state");
+  sum.converged = true;
+  sum.reason = "energy descent converged";
+  sum.final_damping = 0;
+  Vector rf;
+  op.residual(x, rf);
+  sum.final_residual = op.residual_norm(rf);
+  if (const auto e_end = op.potential_energy(x)) sum.energy_released = *e_start - *e_end;
+  return sum;
+}
 
 }  // namespace
 
@@ -142,6 +287,20 @@ RelaxationSummary relax_to_equilibrium(NonlinearOperator& op, LinearSolver& solv
     return -s / (3.0 * n);
   };
 
+  if (o.method == RelaxationMethod::descent) {
+    Vector xd = x_start;
+    RelaxationSummary ds = descend(op, solver, xd, no, m, o.max_steps);
+    if (ds.converged) {
+      ds.distance = op.increment_norm(xd - x_start);
+      x = xd;
+      return ds;
+    }
+    // The flow from the start instead (r and J above are still the start's); its summary says why, and
+    // counts what the descent cost.
+    sum.iterations += ds.iterations;
+    sum.assembly_seconds += ds.assembly_seconds;
+    sum.method = "flow (the descent failed: " + ds.reason + ")";
+  }
   DampedOperator damped(op, m);
   // Backward Euler on the flow is well posed along an unstable mode (curvature -lambda < 0 in the metric M)
   // only for eta > lambda: with less damping the step's equation has its root on the far side of the saddle

@@ -22,14 +22,37 @@
 // reported beside it. When each pseudo-step's solution minimises Pi(u) + eta/2 |u - u_{k-1}|_M^2,
 // Pi(u_{k-1}) - Pi(u_k) >= (1/2) eta_k du_k^T M du_k, so D/2 is a lower bound of the release,
 // and |D - released| measures how far the pseudo-steps are from the continuous flow (they agree as dt -> 0); it is
-// reported as `energy_error`. Knows nothing of finite elements.
+// reported as `energy_error`.
+//
+// Where the operator has a potential (NonlinearOperator::potential_energy) the relaxation first descends
+// that energy directly instead (RelaxationMethod::descent): Newton with a Hessian modification (Nocedal &
+// Wright 2006, Sec. 3.4), one linear solve per step, (K + mu M) d = -R with mu the smallest shift of a
+// ladder (lowered x0.25 after a full step, raised x2 after a shortened one and x10 after a failed search)
+// for which K + mu M has the inertia of a stable state, and a backtracking (Armijo) search on the energy.
+// A mixed operator's potential is a saddle in its multipliers (the pressure of a u-p element), so there the
+// merit is the reduced potential Pi_r(u) = max_p Pi(u, p): each trial's multipliers are re-solved from their
+// own equations (one solve with -K_pp, factorised once; exact for the quadratic volumetric law, whose
+// multiplier equations are linear in p). With the stable inertia the Schur complement of K + mu M is
+// positive definite, so d is a descent direction of Pi_r, and the end state is a local minimum: a stable
+// equilibrium, checked by the closing Newton solve's inertia. Each pseudo-step of the flow solves a
+// nonlinear problem (4-8 Newton iterations); a descent step is one iteration, so crossing the same fold
+// costs several times fewer factorisations (README, "How the solver works"). Should the descent fail (no
+// potential, a singular multiplier block as for the incompressible law, or no convergence) the flow runs
+// from the start. The descent dissipates nothing: energy_dissipated is 0 and the release is exact.
+// Knows nothing of finite elements.
 #include "fem/newton.hpp"
 
 #include <string>
 
 namespace diaphragm::fem {
 
+enum class RelaxationMethod {
+  descent,  // energy descent where the operator has a potential, else the damped flow
+  flow,     // the damped flow always
+};
+
 struct RelaxationOptions {
+  RelaxationMethod method = RelaxationMethod::descent;
   double initial_damping = 1.0;    // eta_0, relative to M = |diag K|
   double damping_decrease = 0.5;   // eta *= this after a pseudo-step converging in <= 4 iterations
   double damping_increase = 3.0;   // eta *= this after a failed pseudo-step
@@ -50,8 +73,9 @@ struct RelaxationOptions {
 struct RelaxationSummary {
   bool converged = false;  // R(u) = 0 to the Newton tolerances with no damping
   std::string reason;
-  int pseudo_steps = 0;          // converged damped steps
-  int failed_pseudo_steps = 0;   // damped steps that failed (damping raised)
+  std::string method = "flow";   // "descent" or "flow" (and why the descent was not used, if it failed)
+  int pseudo_steps = 0;          // converged damped steps (descent: accepted steps)
+  int failed_pseudo_steps = 0;   // damped steps that failed (damping raised; descent: searches that failed)
   int iterations = 0;            // Newton iterations, all damped and undamped solves
   double energy_dissipated = 0;  // D = sum eta du^T M du, operator units (N mm = mJ for N, mm)
   double energy_released = 0;    // Pi(start) - Pi(end) = -int R . du along the path

@@ -58,6 +58,12 @@ SolverSettings read_solver(ConfigTable& root) {
                      "Newton iterations per pseudo-step before it counts as failed", Range::closed(1, 1000)));
       x.initial_damping = r->get_number("initial_damping", x.initial_damping,
                                         "first pseudo-step's damping, relative to |diag K|", Range::positive());
+      x.method = r->get_string("method", "descent",
+                               "descent (the energy's, where the operator has one; else the flow) or flow (the "
+                               "damped flow always)",
+                               {"descent", "flow"}) == "flow"
+                     ? fem::RelaxationMethod::flow
+                     : fem::RelaxationMethod::descent;
       r->finish();
     }
     if (o.min_step > o.initial_step) l->fail("min_step", "must not exceed initial_step");
@@ -87,11 +93,12 @@ ContactSettings read_contact(ConfigTable& root) {
 std::string describe(const SolverSettings& s) {
   return format(
                 "element=%s linear_solver=%s newton(max_it=%d rtol=%g atol=%g inc_rtol=%g line_search=%d) "
-                "stepping(initial=%g min=%g max=%g grow=%g cut=%g predictor=%d stable_path=%d snap_step=%g relaxation(max_steps=%d pseudo_its=%d damping0=%g))",
+                "stepping(initial=%g min=%g max=%g grow=%g cut=%g predictor=%d stable_path=%d snap_step=%g relaxation(method=%s max_steps=%d pseudo_its=%d damping0=%g))",
                 to_string(s.element).c_str(), s.linear_solver.c_str(), s.newton.max_iterations,
                 s.newton.residual_rtol, s.newton.residual_atol, s.newton.increment_rtol, s.newton.line_search,
                 s.stepping.initial_step, s.stepping.min_step, s.stepping.max_step, s.stepping.grow_factor,
                 s.stepping.cut_factor, s.stepping.predictor, s.stepping.stable_path, s.stepping.snap_step,
+                s.stepping.relaxation.method == fem::RelaxationMethod::flow ? "flow" : "descent",
                 s.stepping.relaxation.max_steps, s.stepping.relaxation.pseudo_step_iterations,
                 s.stepping.relaxation.initial_damping);
 }

@@ -8,6 +8,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
@@ -49,7 +52,10 @@ void expect_whole_stroke(const std::vector<Override>& overrides, const std::stri
     // and releases energy (the damping's work is positive; the end state has no damping in it).
     EXPECT_LT(std::abs(s.x_mm - s.x_before_mm), 0.05) << what;
     EXPECT_GT(s.energy_released_mJ, 0) << what;
-    EXPECT_GT(s.energy_dissipated_mJ, 0) << what;
+    // The energy descent (the default where the operator has a potential, as here) has no damping; the
+    // damped flow's damping does positive work.
+    EXPECT_EQ(s.relaxation_method, "descent") << what;
+    EXPECT_EQ(s.energy_dissipated_mJ, 0.0) << what;
     EXPECT_EQ(s.final_damping, 0.0) << what;
   }
   std::string snaps;
@@ -75,6 +81,42 @@ void expect_whole_stroke(const std::vector<Override>& overrides, const std::stri
 // (bench/solver_bench.sh matrix).
 TEST(SweepMatrix, RollingDiaphragmThinWallPassesItsFold) {
   expect_whole_stroke({{"rd.wall_thickness", "0.4"}}, "rd", 0.0, 0.5);
+}
+
+// The relaxation's two methods (fem/relaxation.hpp) on the example's RD at p = 0, whose stable branch ends in
+// a fold near 5.73 mm: the energy descent and the damped flow must find the same stable state after the snap,
+// so the same stations (to 1e-6 of the force and volume; both end states are equilibria to Newton's
+// tolerance, 1e-8 relative) and the same release (both exact, Pi before - Pi after); the descent with fewer
+// Newton iterations (it solves one linear system per step, the flow a nonlinear problem per pseudo-step).
+TEST(SweepMatrix, TheEnergyDescentAndTheDampedFlowFindTheSameSnap) {
+  auto sweep = [](const char* method) {
+    const calib::Case c = calib::build_case_from_text(
+        example(), "hfam.toml",
+        {{"solver.stepping.stable_path", "true"}, {"solver.stepping.relaxation.method", method}});
+    const calib::DiaphragmCase* d = c.find("rd");
+    calib::StrokeSweepOptions o = d->options.sweep;
+    o.pressure = 0;
+    return calib::sweep_stroke(d->setup, o);
+  };
+  const calib::SweepResult descent = sweep("descent"), flow = sweep("flow");
+  ASSERT_TRUE(descent.completed) << descent.failure;
+  ASSERT_TRUE(flow.completed) << flow.failure;
+  ASSERT_EQ(descent.snaps.size(), 1u);
+  ASSERT_EQ(flow.snaps.size(), 1u);
+  const auto &a = descent.snaps[0], &b = flow.snaps[0];
+  EXPECT_EQ(a.relaxation_method, "descent");
+  EXPECT_EQ(b.relaxation_method, "flow");
+  EXPECT_EQ(a.x_before_mm, b.x_before_mm);  // the same branch up to the fold
+  EXPECT_NEAR(a.F_after_N, b.F_after_N, 1e-6 * std::abs(b.F_after_N));
+  EXPECT_NEAR(a.energy_released_mJ, b.energy_released_mJ, 1e-6 * b.energy_released_mJ);
+  ASSERT_EQ(descent.rows.size(), flow.rows.size());
+  for (std::size_t i = 0; i < flow.rows.size(); ++i) {
+    EXPECT_NEAR(descent.rows[i].F_N, flow.rows[i].F_N, 1e-6 * std::max(1.0, std::abs(flow.rows[i].F_N))) << i;
+    EXPECT_NEAR(descent.rows[i].V_mm3, flow.rows[i].V_mm3, 1e-6 * std::max(1.0, std::abs(flow.rows[i].V_mm3))) << i;
+  }
+  EXPECT_LT(2 * a.newton_iterations, b.newton_iterations);
+  std::printf("  snap: descent %d steps, %d iterations; flow %d pseudo-steps, %d iterations; %.4f mJ\n",
+              a.pseudo_steps, a.newton_iterations, b.pseudo_steps, b.newton_iterations, a.energy_released_mJ);
 }
 
 // The CD from 0.3 to 1.0 mm at levels 1 and 2; at 1.0 mm two corrugations 0.5 mm deep do not fit in the

@@ -19,6 +19,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
 
 using namespace diaphragm::fem;
 
@@ -56,6 +57,12 @@ class SnapTruss : public ParametrizedOperator {
   }
   void set_parameter(double t) override { t_ = t; }
   double t_ = 0;
+};
+
+// The same truss exposing its energy (NonlinearOperator::potential_energy): the relaxation then descends it.
+class SnapTrussWithEnergy final : public SnapTruss {
+ public:
+  std::optional<double> potential_energy(const Vector& x) const override { return energy(x); }
 };
 
 constexpr double k_series = SnapTruss::k1 * SnapTruss::k2 / (SnapTruss::k1 + SnapTruss::k2);
@@ -149,4 +156,55 @@ TEST(SnapThrough, RelaxationFromTheFoldFindsTheFarBranch) {
   EXPECT_NEAR(rs.energy_released, 27.0 / 64.0, 0.375 * 1e-3 + 1e-4);
   EXPECT_GE(rs.energy_released, 0.5 * rs.energy_dissipated - 1e-12);
   std::printf("  relaxation: %s\n", rs.brief().c_str());
+}
+
+// With the truss's energy the relaxation descends it (RelaxationMethod::descent, the default): the same far
+// branch and release as the flow above, no damping, and fewer Newton iterations than the damped flow from the
+// same start (method = flow, which ignores the energy).
+TEST(SnapThrough, TheEnergyDescentFindsTheSameFarBranchAsTheFlow) {
+  SnapTrussWithEnergy op;
+  auto solver = make_ldlt_with_fallback();
+  const double delta = 2.0 + 1e-3;
+  op.set_parameter(delta / SnapTruss::delta_max);
+  Vector start(2);
+  start[0] = 0.5;
+  start[1] = (SnapTruss::k2 * 0.5 + SnapTruss::k1 * 2.0) / (SnapTruss::k1 + SnapTruss::k2);
+  NewtonOptions no;
+  Vector x = start;
+  const RelaxationSummary rs = relax_to_equilibrium(op, *solver, x, no);
+  ASSERT_TRUE(rs.converged) << rs.brief();
+  EXPECT_EQ(rs.method, "descent");
+  EXPECT_EQ(rs.final_damping, 0.0);
+  EXPECT_EQ(rs.energy_dissipated, 0.0);
+  EXPECT_EQ(rs.unstable_modes, 0);
+  EXPECT_NEAR(x[0], 2.0 + 1e-3 / 9, 1e-4);
+  const double exact = op.energy(start) - op.energy(x);
+  EXPECT_NEAR(rs.energy_released, exact, 1e-12);
+  EXPECT_NEAR(rs.energy_released, 27.0 / 64.0, 0.375 * 1e-3 + 1e-4);
+  RelaxationOptions flow;
+  flow.method = RelaxationMethod::flow;
+  Vector y = start;
+  const RelaxationSummary fs = relax_to_equilibrium(op, *solver, y, no, flow);
+  ASSERT_TRUE(fs.converged) << fs.brief();
+  EXPECT_EQ(fs.method, "flow");
+  EXPECT_GT(fs.energy_dissipated, 0);
+  EXPECT_NEAR(y[0], x[0], 1e-9);
+  EXPECT_NEAR(y[1], x[1], 1e-9);
+  EXPECT_LT(rs.iterations, fs.iterations);
+  std::printf("  descent: %s\n  flow: %s\n", rs.brief().c_str(), fs.brief().c_str());
+}
+
+// An operator without a potential (the truss above) is relaxed by the flow even when the descent is asked
+// for, and the summary says so.
+TEST(SnapThrough, WithoutAPotentialTheRelaxationFallsBackToTheFlow) {
+  SnapTruss op;
+  auto solver = make_ldlt_with_fallback();
+  op.set_parameter((2.0 + 1e-3) / SnapTruss::delta_max);
+  Vector x(2);
+  x[0] = 0.5;
+  x[1] = (SnapTruss::k2 * 0.5 + SnapTruss::k1 * 2.0) / (SnapTruss::k1 + SnapTruss::k2);
+  const RelaxationSummary rs = relax_to_equilibrium(op, *solver, x, NewtonOptions{});
+  ASSERT_TRUE(rs.converged) << rs.brief();
+  EXPECT_EQ(rs.method, "flow (the descent failed: the operator has no potential)");
+  EXPECT_NEAR(x[0], 2.0 + 1e-3 / 9, 1e-4);
 }

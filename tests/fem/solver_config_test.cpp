@@ -11,22 +11,24 @@ using namespace diaphragm;
 TEST(SolverConfig, RelaxationSettingsAreReadAndDescribed) {
   ConfigTable t = ConfigTable::parse_string(
       "[solver.stepping]\nstable_path = true\n[solver.stepping.relaxation]\nmax_steps = 1500\n"
-      "pseudo_step_iterations = 12\ninitial_damping = 0.5\n",
+      "pseudo_step_iterations = 12\ninitial_damping = 0.5\nmethod = \"flow\"\n",
       "s.toml");
   const fem::SolverSettings s = fem::read_solver(t);
   EXPECT_EQ(s.stepping.relaxation.max_steps, 1500);
   EXPECT_EQ(s.stepping.relaxation.pseudo_step_iterations, 12);
   EXPECT_EQ(s.stepping.relaxation.initial_damping, 0.5);
+  EXPECT_EQ(s.stepping.relaxation.method, fem::RelaxationMethod::flow);
   const std::string d = fem::describe(s);
-  EXPECT_NE(d.find("relaxation(max_steps=1500 pseudo_its=12 damping0=0.5)"), std::string::npos) << d;
+  EXPECT_NE(d.find("relaxation(method=flow max_steps=1500 pseudo_its=12 damping0=0.5)"), std::string::npos) << d;
   // Defaults when the table is absent.
   ConfigTable none = ConfigTable::parse_string("[solver]\n", "n.toml");
   EXPECT_EQ(fem::read_solver(none).stepping.relaxation.max_steps, fem::RelaxationOptions{}.max_steps);
+  EXPECT_EQ(fem::read_solver(none).stepping.relaxation.method, fem::RelaxationMethod::descent);
 }
 
 TEST(SolverConfig, BadRelaxationValuesNameTheKey) {
   for (const std::string& bad : {std::string("max_steps = 0"), std::string("initial_damping = -1"),
-                                 std::string("pseudo_steps = 3")}) {
+                                 std::string("pseudo_steps = 3"), std::string("method = \"newton\"")}) {
     ConfigTable t = ConfigTable::parse_string("[solver.stepping.relaxation]\n" + bad + "\n", "s.toml");
     try {
       fem::read_solver(t);
