@@ -67,6 +67,16 @@ class SnapTrussWithEnergy final : public SnapTruss {
 
 constexpr double k_series = SnapTruss::k1 * SnapTruss::k2 / (SnapTruss::k1 + SnapTruss::k2);
 
+// The fold state (w = 0.5, y at its equilibrium for delta = 2), and the truss set just past the fold
+// (delta = 2.001): where the relaxation tests start.
+Vector fold_start(SnapTruss& op) {
+  op.set_parameter((2.0 + 1e-3) / SnapTruss::delta_max);
+  Vector x(2);
+  x[0] = 0.5;
+  x[1] = (SnapTruss::k2 * 0.5 + SnapTruss::k1 * 2.0) / (SnapTruss::k1 + SnapTruss::k2);
+  return x;
+}
+
 }  // namespace
 
 // Followed on the stable path, the truss snaps once, at delta = 2 (t = 2/3), from w = 0.5 to w = 2, with the
@@ -138,12 +148,7 @@ TEST(SnapThrough, StablePathSnapsAtTheFoldOfAShallowTruss) {
 TEST(SnapThrough, RelaxationFromTheFoldFindsTheFarBranch) {
   SnapTruss op;
   auto solver = make_ldlt_with_fallback();
-  const double delta = 2.0 + 1e-3;
-  op.set_parameter(delta / SnapTruss::delta_max);
-  // Start: the fold state (w = 0.5, y at its equilibrium for delta = 2).
-  Vector x(2);
-  x[0] = 0.5;
-  x[1] = (SnapTruss::k2 * 0.5 + SnapTruss::k1 * 2.0) / (SnapTruss::k1 + SnapTruss::k2);
+  Vector x = fold_start(op);
   const Vector start = x;
   NewtonOptions no;
   const RelaxationSummary rs = relax_to_equilibrium(op, *solver, x, no);
@@ -164,11 +169,7 @@ TEST(SnapThrough, RelaxationFromTheFoldFindsTheFarBranch) {
 TEST(SnapThrough, TheEnergyDescentFindsTheSameFarBranchAsTheFlow) {
   SnapTrussWithEnergy op;
   auto solver = make_ldlt_with_fallback();
-  const double delta = 2.0 + 1e-3;
-  op.set_parameter(delta / SnapTruss::delta_max);
-  Vector start(2);
-  start[0] = 0.5;
-  start[1] = (SnapTruss::k2 * 0.5 + SnapTruss::k1 * 2.0) / (SnapTruss::k1 + SnapTruss::k2);
+  const Vector start = fold_start(op);
   NewtonOptions no;
   Vector x = start;
   const RelaxationSummary rs = relax_to_equilibrium(op, *solver, x, no);
@@ -199,10 +200,7 @@ TEST(SnapThrough, TheEnergyDescentFindsTheSameFarBranchAsTheFlow) {
 TEST(SnapThrough, WithoutAPotentialTheRelaxationFallsBackToTheFlow) {
   SnapTruss op;
   auto solver = make_ldlt_with_fallback();
-  op.set_parameter((2.0 + 1e-3) / SnapTruss::delta_max);
-  Vector x(2);
-  x[0] = 0.5;
-  x[1] = (SnapTruss::k2 * 0.5 + SnapTruss::k1 * 2.0) / (SnapTruss::k1 + SnapTruss::k2);
+  Vector x = fold_start(op);
   const RelaxationSummary rs = relax_to_equilibrium(op, *solver, x, NewtonOptions{});
   ASSERT_TRUE(rs.converged) << rs.brief();
   EXPECT_EQ(rs.method, "flow (the descent failed: the operator has no potential)");
