@@ -34,7 +34,10 @@
 // own equations (one solve with -K_pp, factorised once; exact for the quadratic volumetric law, whose
 // multiplier equations are linear in p). With the stable inertia the Schur complement of K + mu M is
 // positive definite, so d is a descent direction of Pi_r, and the end state is a local minimum: a stable
-// equilibrium, checked by the closing Newton solve's inertia. Each pseudo-step of the flow solves a
+// equilibrium, checked by the closing Newton solve's inertia. (A large shift of a mixed system scales its
+// pressure pivots down until the LDL^T hands over to the LU, whose inertia is unknown: that direction is
+// used too, kept only if it descends. Near the minimum, where the decrease left is below the energy's
+// round-off, the closing Newton solve takes over.) Each pseudo-step of the flow solves a
 // nonlinear problem (4-8 Newton iterations); a descent step is one iteration, so crossing the same fold
 // costs several times fewer factorisations (README, "How the solver works"). Should the descent fail (no
 // potential, a singular multiplier block as for the incompressible law, or no convergence) the flow runs
