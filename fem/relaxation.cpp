@@ -133,7 +133,10 @@ RelaxationSummary descend(NonlinearOperator& op, LinearSolver& solver, Vector& x
       return fail("the multiplier block is not negative definite (an incompressible law?)");
   }
   Vector rp(n_multipliers);
-  // The multipliers of xs re-solved from their equations (K_pp dp = -r_p); false when xs is inadmissible.
+  // The multipliers of xs re-solved from their equations (K_pp dp = -r_p); false when xs is inadmissible. One
+  // solve is exact where those equations are linear in p (the quadratic volumetric law, the default); for
+  // another law the merit is then a close lower estimate of Pi_r (Pi is concave in p), and the closing
+  // Newton solve's inertia check still guards the end state.
   auto reduce = [&](Vector& xs, Vector& rs) {
     if (!timed([&] { return op.residual(xs, rs); })) return false;
     if (n_multipliers == 0) return true;
@@ -154,7 +157,7 @@ RelaxationSummary descend(NonlinearOperator& op, LinearSolver& solver, Vector& x
   const double ref = std::max(op.residual_norm(r), scale);
   auto stable_inertia = [&] {
     const Inertia in = solver.inertia();
-    return in.known() && in.negative == n_multipliers;
+    return in.known() && in.negative <= n_multipliers;  // as Newton's inertia correction counts it
   };
   double mu = 1e-3;
   int step = 0;
