@@ -199,7 +199,15 @@ LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Ve
       op.set_parameter(t_new);
       if (predicted && !op.residual(x_trial, r)) x_trial = x + h * v;
       ++sum.relaxations;
-      RelaxationSummary rs = relax_to_equilibrium(op, solver, x_trial, newton, o.relaxation);
+      RelaxationOptions ro = o.relaxation;
+      if (on_attempt && !ro.on_progress)
+        ro.on_progress = [&](const std::string& line) {
+          NewtonSummary report;
+          report.progress_only = true;
+          report.reason = line;
+          on_attempt(static_cast<int>(sum.steps.size()) + 1, t_new, h, report);
+        };
+      RelaxationSummary rs = relax_to_equilibrium(op, solver, x_trial, newton, ro);
       sum.assembly_seconds += rs.assembly_seconds;
       NewtonSummary after;
       after.converged = rs.converged;

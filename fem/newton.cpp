@@ -26,6 +26,7 @@ static std::string sci(double x) {
 }
 
 std::string NewtonSummary::brief() const {
+  if (progress_only) return reason;
   std::string s = converged ? "converged in " + std::to_string(iterations) + " iterations"
                             : "not converged after " + std::to_string(iterations) + " iterations (" + reason + ")";
   if (!history.empty()) s += ", |r| " + sci(history.front().residual) + " -> " + sci(history.back().residual);

@@ -86,6 +86,7 @@ struct NewtonIteration {
 struct NewtonSummary {
   bool converged = false;
   std::string reason;  // why it stopped, one line
+  bool progress_only = false;  // not a solve's end but a progress report of a long one (reason: the line)
   int iterations = 0;
   int stabilized_iterations = 0;  // iterations whose step used the inertia correction
   // With stabilize, on convergence: negative eigenvalues of the tangent at the converged state beyond the

@@ -22,6 +22,7 @@ void RelaxationOptions::validate() const {
   if (max_steps < 1) bad("max_steps", "must be >= 1");
   if (pseudo_step_iterations < 1) bad("pseudo_step_iterations", "must be >= 1");
   if (simpson_segments < 2 || simpson_segments % 2) bad("simpson_segments", "must be even and >= 2");
+  if (progress_every < 1) bad("progress_every", "must be >= 1");
   if (method != RelaxationMethod::descent && method != RelaxationMethod::flow) bad("method", "must be descent or flow");
 }
 
@@ -93,7 +94,8 @@ class DampedOperator final : public NonlinearOperator {
 // The energy descent (relaxation.hpp, RelaxationMethod::descent) from x at the operator's current load. On
 // success x is the stable equilibrium reached; otherwise the summary says why (x is then unspecified).
 RelaxationSummary descend(NonlinearOperator& op, LinearSolver& solver, Vector& x, const NewtonOptions& no,
-                          const Vector& m, int max_steps) {
+                          const Vector& m, const RelaxationOptions& o) {
+  const int max_steps = o.max_steps;
   RelaxationSummary sum;
   sum.method = "descent";
   auto timed = [&](auto&& evaluate) {
@@ -210,6 +212,12 @@ RelaxationSummary descend(NonlinearOperator& op, LinearSolver& solver, Vector& x
       continue;
     }
     ++sum.pseudo_steps;
+    if (o.on_progress && sum.pseudo_steps % o.progress_every == 0) {
+      char b[160];
+      std::snprintf(b, sizeof b, "relaxing by descent: step %d (%d failed), |R| %.2e, %.4g released so far, shift %.2g",
+                    sum.pseudo_steps, sum.failed_pseudo_steps, rn, *e_start - *e, mu);
+      o.on_progress(b);
+    }
     mu = alpha >= 1 ? (mu < 1e-8 ? 0.0 : 0.25 * mu) : 2 * mu;
     if (!timed([&] { return op.linearize(x, r, J); })) return fail("state inadmissible");
   }
@@ -292,7 +300,7 @@ RelaxationSummary relax_to_equilibrium(NonlinearOperator& op, LinearSolver& solv
 
   if (o.method == RelaxationMethod::descent) {
     Vector xd = x_start;
-    RelaxationSummary ds = descend(op, solver, xd, no, m, o.max_steps);
+    RelaxationSummary ds = descend(op, solver, xd, no, m, o);
     if (ds.converged) {
       ds.distance = op.increment_norm(xd - x_start);
       x = xd;
@@ -364,6 +372,12 @@ RelaxationSummary relax_to_equilibrium(NonlinearOperator& op, LinearSolver& solv
       continue;
     }
     ++sum.pseudo_steps;
+    if (o.on_progress && sum.pseudo_steps % o.progress_every == 0) {
+      char b[160];
+      std::snprintf(b, sizeof b, "relaxing by the damped flow: pseudo-step %d (%d failed), damping %.3g",
+                    sum.pseudo_steps, sum.failed_pseudo_steps, eta_step);
+      o.on_progress(b);
+    }
     const Vector du = u - u_prev;
     sum.energy_dissipated += eta_step * du.dot(m.cwiseProduct(du));
     sum.energy_released += release(u_prev, r, u, r_end);

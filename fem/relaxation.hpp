@@ -45,6 +45,7 @@
 // Knows nothing of finite elements.
 #include "fem/newton.hpp"
 
+#include <functional>
 #include <string>
 
 namespace diaphragm::fem {
@@ -70,6 +71,10 @@ struct RelaxationOptions {
   // the current state with this iteration limit, at most every third pseudo-step.
   int probe_iterations = 8;
   int simpson_segments = 2;         // per pseudo-step for the energy integral (even; 2: one Simpson panel)
+  // Called every progress_every descent steps or pseudo-steps with a one-line report (a long relaxation
+  // shows it is alive); empty: no reports.
+  std::function<void(const std::string&)> on_progress;
+  int progress_every = 25;
   void validate() const;            // throws std::invalid_argument naming the field
 };
 

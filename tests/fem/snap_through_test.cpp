@@ -20,6 +20,8 @@
 
 #include <cmath>
 #include <optional>
+#include <string>
+#include <vector>
 
 using namespace diaphragm::fem;
 
@@ -205,4 +207,24 @@ TEST(SnapThrough, WithoutAPotentialTheRelaxationFallsBackToTheFlow) {
   ASSERT_TRUE(rs.converged) << rs.brief();
   EXPECT_EQ(rs.method, "flow (the descent failed: the operator has no potential)");
   EXPECT_NEAR(x[0], 2.0 + 1e-3 / 9, 1e-4);
+}
+
+// A long relaxation reports progress every progress_every steps (descent) or pseudo-steps (flow), one line each.
+TEST(SnapThrough, ALongRelaxationReportsProgress) {
+  SnapTrussWithEnergy op;
+  auto solver = make_ldlt_with_fallback();
+  for (RelaxationMethod method : {RelaxationMethod::descent, RelaxationMethod::flow}) {
+    Vector x = fold_start(op);
+    RelaxationOptions o;
+    o.method = method;
+    o.progress_every = 2;
+    std::vector<std::string> lines;
+    o.on_progress = [&](const std::string& line) { lines.push_back(line); };
+    const RelaxationSummary rs = relax_to_equilibrium(op, *solver, x, NewtonOptions{}, o);
+    ASSERT_TRUE(rs.converged) << rs.brief();
+    EXPECT_EQ(static_cast<int>(lines.size()), rs.pseudo_steps / 2) << rs.brief();
+    const std::string head = method == RelaxationMethod::descent ? "relaxing by descent: step 2 " : "relaxing by the damped flow: pseudo-step 2 ";
+    ASSERT_FALSE(lines.empty());
+    EXPECT_EQ(lines.front().rfind(head, 0), 0u) << lines.front();
+  }
 }
