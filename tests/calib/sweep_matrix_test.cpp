@@ -119,6 +119,33 @@ TEST(SweepMatrix, TheEnergyDescentAndTheDampedFlowFindTheSameSnap) {
               a.pseudo_steps, a.newton_iterations, b.pseudo_steps, b.newton_iterations, a.energy_released_mJ);
 }
 
+// The stable path with the energy descent gives the same numbers, bit for bit, whatever the assembly's
+// thread count (its reductions are in a fixed order): the example's RD at p = 0, with a snap, on 1 and 2
+// threads.
+TEST(SweepMatrix, TheStablePathIsBitIdenticalWithOneAndTwoThreads) {
+  auto sweep = [](const char* threads) {
+    const calib::Case c = calib::build_case_from_text(
+        example(), "hfam.toml", {{"solver.stepping.stable_path", "true"}, {"solver.threads", threads}});
+    const calib::DiaphragmCase* d = c.find("rd");
+    calib::StrokeSweepOptions o = d->options.sweep;
+    o.pressure = 0;
+    return calib::sweep_stroke(d->setup, o);
+  };
+  const calib::SweepResult one = sweep("1"), two = sweep("2");
+  ASSERT_TRUE(one.completed) << one.failure;
+  ASSERT_TRUE(two.completed) << two.failure;
+  ASSERT_EQ(one.snaps.size(), 1u);
+  ASSERT_EQ(two.snaps.size(), 1u);
+  EXPECT_EQ(one.snaps[0].energy_released_mJ, two.snaps[0].energy_released_mJ);
+  EXPECT_EQ(one.snaps[0].x_mm, two.snaps[0].x_mm);
+  ASSERT_EQ(one.rows.size(), two.rows.size());
+  for (std::size_t i = 0; i < one.rows.size(); ++i) {
+    EXPECT_EQ(one.rows[i].F_N, two.rows[i].F_N) << i;
+    EXPECT_EQ(one.rows[i].V_mm3, two.rows[i].V_mm3) << i;
+    EXPECT_EQ(one.rows[i].max_von_mises_MPa, two.rows[i].max_von_mises_MPa) << i;
+  }
+}
+
 // The CD from 0.3 to 1.0 mm at levels 1 and 2; at 1.0 mm two corrugations 0.5 mm deep do not fit in the
 // 4.15 mm annulus (the builder says so), so the thick one has 0.35 mm deep corrugations.
 TEST(SweepMatrix, CorrugatedDiaphragmThicknessesPressuresAndLevels) {
