@@ -83,22 +83,26 @@ TEST(SweepMatrix, RollingDiaphragmThinWallPassesItsFold) {
   expect_whole_stroke({{"rd.wall_thickness", "0.4"}}, "rd", 0.0, 0.5);
 }
 
+namespace {
+// The example's RD swept at p = 0 on the stable path, with one more override.
+calib::SweepResult example_rd_on_stable_path(const Override& extra) {
+  const calib::Case c =
+      calib::build_case_from_text(example(), "hfam.toml", {{"solver.stepping.stable_path", "true"}, extra});
+  const calib::DiaphragmCase* d = c.find("rd");
+  calib::StrokeSweepOptions o = d->options.sweep;
+  o.pressure = 0;
+  return calib::sweep_stroke(d->setup, o);
+}
+}  // namespace
+
 // The relaxation's two methods (fem/relaxation.hpp) on the example's RD at p = 0, whose stable branch ends in
 // a fold near 5.73 mm: the energy descent and the damped flow must find the same stable state after the snap,
 // so the same stations (to 1e-6 of the force and volume; both end states are equilibria to Newton's
 // tolerance, 1e-8 relative) and the same release (both exact, Pi before - Pi after); the descent with fewer
 // Newton iterations (it solves one linear system per step, the flow a nonlinear problem per pseudo-step).
 TEST(SweepMatrix, TheEnergyDescentAndTheDampedFlowFindTheSameSnap) {
-  auto sweep = [](const char* method) {
-    const calib::Case c = calib::build_case_from_text(
-        example(), "hfam.toml",
-        {{"solver.stepping.stable_path", "true"}, {"solver.stepping.relaxation.method", method}});
-    const calib::DiaphragmCase* d = c.find("rd");
-    calib::StrokeSweepOptions o = d->options.sweep;
-    o.pressure = 0;
-    return calib::sweep_stroke(d->setup, o);
-  };
-  const calib::SweepResult descent = sweep("descent"), flow = sweep("flow");
+  const calib::SweepResult descent = example_rd_on_stable_path({"solver.stepping.relaxation.method", "descent"});
+  const calib::SweepResult flow = example_rd_on_stable_path({"solver.stepping.relaxation.method", "flow"});
   ASSERT_TRUE(descent.completed) << descent.failure;
   ASSERT_TRUE(flow.completed) << flow.failure;
   ASSERT_EQ(descent.snaps.size(), 1u);
@@ -123,15 +127,8 @@ TEST(SweepMatrix, TheEnergyDescentAndTheDampedFlowFindTheSameSnap) {
 // thread count (its reductions are in a fixed order): the example's RD at p = 0, with a snap, on 1 and 2
 // threads.
 TEST(SweepMatrix, TheStablePathIsBitIdenticalWithOneAndTwoThreads) {
-  auto sweep = [](const char* threads) {
-    const calib::Case c = calib::build_case_from_text(
-        example(), "hfam.toml", {{"solver.stepping.stable_path", "true"}, {"solver.threads", threads}});
-    const calib::DiaphragmCase* d = c.find("rd");
-    calib::StrokeSweepOptions o = d->options.sweep;
-    o.pressure = 0;
-    return calib::sweep_stroke(d->setup, o);
-  };
-  const calib::SweepResult one = sweep("1"), two = sweep("2");
+  const calib::SweepResult one = example_rd_on_stable_path({"solver.threads", "1"});
+  const calib::SweepResult two = example_rd_on_stable_path({"solver.threads", "2"});
   ASSERT_TRUE(one.completed) << one.failure;
   ASSERT_TRUE(two.completed) << two.failure;
   ASSERT_EQ(one.snaps.size(), 1u);
