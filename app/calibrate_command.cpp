@@ -361,6 +361,7 @@ int calibrate(const Args& a) {
   calib::Observer cobs;
   cobs.on_state = [&](const calib::DiaphragmCase& d, const fem::AxisymmetricSolid& solid, const fem::Vector& x,
                       const calib::SweepRow* row) { capture(d, solid, x, row); };
+  cobs.on_restart = [&](const calib::DiaphragmCase& d) { capture.forget(d.name()); };
   const calib::Result cr = calib::characterise(c, cobs);
   std::string final_failure;
   // The outcomes as the calibrated design's own characterisation gives them: what the user gets.

@@ -127,6 +127,16 @@ nlohmann::ordered_json coefficients_json(const calib::DiaphragmCase& d, const ca
   for (const auto& sw : c.sweeps) steps += sw.load_steps, its += sw.newton_iterations;
   run["load_steps"] = steps;
   run["newton_iterations"] = its;
+  // How each sweep was stepped: plain, or on the stable path (from the start, or after plain stepping stalled).
+  nlohmann::ordered_json stepping = nlohmann::ordered_json::array();
+  for (const auto& sw : c.sweeps) {
+    nlohmann::ordered_json e = {{c.load_case == LoadCase::stroke ? "p_MPa" : "p_max_MPa", sw.pressure},
+                                {"stepping", sw.stepping},
+                                {"after_plain_stepping_stalled", sw.stable_path_after_stall}};
+    if (sw.stable_path_after_stall) e["plain_stall"] = sw.plain_stall;
+    stepping.push_back(e);
+  }
+  run["sweeps"] = stepping;
   j["run"] = run;
   return j;
 }
@@ -256,7 +266,16 @@ std::string report(const calib::Case& c, const calib::Result& r) {
       rep << "\nStations past a snap lie on the post-snap branch (`snaps_passed` in the curve CSV).\n\n";
     }
     rep << "Run: " << co.sweeps.front().equations << " equations, " << steps << " load steps, " << its
-        << " Newton iterations.\n\n";
+        << " Newton iterations";
+    bool stable = false;
+    for (const auto& sw : co.sweeps) stable = stable || sw.stepping != "plain";
+    if (stable) {
+      rep << "; stepping:";
+      for (const auto& sw : co.sweeps)
+        rep << (&sw == &co.sweeps.front() ? " " : "; ") << sw.stepping << " at " << num(sw.pressure) << " MPa"
+            << (sw.stable_path_after_stall ? " (plain stepping stalled: " + sw.plain_stall + ")" : "");
+    }
+    rep << ".\n\n";
     rep << "![" << d.name << " curves](" << d.name << "_curves.png)\n\n![" << d.name << " shapes](" << d.name
         << "_shapes.png)\n";
   }

@@ -95,6 +95,12 @@ void StateCapture::operator()(const calib::DiaphragmCase& d, const fem::Axisymme
   fields_of_[d.name()].push_back({key, file, std::move(vtu)});
 }
 
+void StateCapture::forget(const std::string& diaphragm) {
+  std::lock_guard<std::mutex> lock(m_);
+  shapes_.erase(diaphragm);
+  fields_of_.erase(diaphragm);
+}
+
 std::vector<ShapeSnapshot> StateCapture::shapes(const std::string& diaphragm) const {
   std::lock_guard<std::mutex> lock(m_);
   auto it = shapes_.find(diaphragm);

@@ -30,6 +30,8 @@ class StateCapture {
   explicit StateCapture(bool fields) : fields_(fields) {}
   void operator()(const calib::DiaphragmCase& d, const fem::AxisymmetricSolid& solid, const fem::Vector& x,
                   const calib::SweepRow* row);
+  // The diaphragm's reference sweep starts again (calib::Observer::on_restart): drop what it captured.
+  void forget(const std::string& diaphragm);
   // fields/*.vtu and one NAME.pvd per diaphragm, ordered by stroke (or pressure); or one diaphragm's.
   void write_fields(const OutputFolder& out) const;
   void write_fields(const OutputFolder& out, const std::string& diaphragm) const;

@@ -53,6 +53,7 @@ int characterise(const Args& args) {
   calib::Observer obs;
   obs.on_state = [&](const calib::DiaphragmCase& d, const fem::AxisymmetricSolid& solid, const fem::Vector& x,
                      const calib::SweepRow* row) { capture(d, solid, x, row); };
+  obs.on_restart = [&](const calib::DiaphragmCase& d) { capture.forget(d.name()); };
   obs.progress = [&](const std::string& what, int step, double t, const fem::NewtonSummary& s) {
     progress.attempt(what, step, t, 0.0, s);
   };

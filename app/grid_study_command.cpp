@@ -63,6 +63,7 @@ nlohmann::ordered_json job_json(const calib::GridStudyPlan& plan, const calib::J
   j["values"] = v;
   j["newton_iterations"] = r.newton_iterations;
   j["load_steps"] = r.load_steps;
+  if (!r.path_note.empty()) j["path_note"] = r.path_note;
   return j;
 }
 
@@ -85,6 +86,7 @@ calib::JobResult job_from_json(const calib::GridStudyPlan& plan, const calib::Gr
     r.h_mm = j.at("h_mm").get<double>();
     r.newton_iterations = j.at("newton_iterations").get<int>();
     r.load_steps = j.at("load_steps").get<int>();
+    r.path_note = j.value("path_note", std::string());
     if (r.ok)
       for (auto q : plan.quantities) r.values.push_back(j.at("values").at(calib::info(q).column).get<double>());
   } catch (const nlohmann::json::exception& e) {

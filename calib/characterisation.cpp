@@ -115,22 +115,24 @@ int sweep_count(const CharacterisationOptions& o) {
 }
 
 SweepResult run_sweep(const DiaphragmSetup& setup, const CharacterisationOptions& o, int k,
-                      const StationCallback& on_station, const SweepProgress& progress) {
+                      const StationCallback& on_station, const SweepProgress& progress,
+                      const SweepRestart& on_restart) {
   o.validate();
   if (k < 0 || k >= sweep_count(o)) throw std::out_of_range("run_sweep: no sweep " + std::to_string(k));
-  if (o.load_case == LoadCase::pressure) return ramp_pressure(setup, o.ramp, on_station, progress);
+  if (o.load_case == LoadCase::pressure) return ramp_pressure(setup, o.ramp, on_station, progress, on_restart);
   StrokeSweepOptions so = o.sweep;
   so.pressure = o.pressures[static_cast<std::size_t>(k)];
-  return sweep_stroke(setup, so, on_station, progress);
+  return sweep_stroke(setup, so, on_station, progress, on_restart);
 }
 
 DiaphragmCoefficients characterise_diaphragm(const DiaphragmSetup& setup, const CharacterisationOptions& o,
                                              const materials::Strength& strength, const StationCallback& on_station,
-                                             const SweepProgress& progress) {
+                                             const SweepProgress& progress, const SweepRestart& on_restart) {
   o.validate();
   std::vector<SweepResult> sweeps;
   for (int k = 0; k < sweep_count(o); ++k) {
-    sweeps.push_back(run_sweep(setup, o, k, k == 0 ? on_station : StationCallback{}, progress));
+    sweeps.push_back(run_sweep(setup, o, k, k == 0 ? on_station : StationCallback{}, progress,
+                               k == 0 ? on_restart : SweepRestart{}));
     if (!sweeps.back().completed) break;
   }
   return fit_sweeps(setup, o, strength, std::move(sweeps));

@@ -101,7 +101,8 @@ class FitError : public std::runtime_error {
 DiaphragmCoefficients characterise_diaphragm(const DiaphragmSetup& setup, const CharacterisationOptions& options,
                                              const materials::Strength& strength,
                                              const StationCallback& on_station = {},
-                                             const SweepProgress& progress = {});
+                                             const SweepProgress& progress = {},
+                                             const SweepRestart& on_restart = {});
 
 // The same in two parts, for running the sweeps concurrently. The sweeps are independent (each starts from
 // the mounted state with its own solid and solver), so each gives the same result whatever ran beside it.
@@ -109,7 +110,8 @@ DiaphragmCoefficients characterise_diaphragm(const DiaphragmSetup& setup, const 
 int sweep_count(const CharacterisationOptions& options);
 // Sweep k of sweep_count(options). Throws InputError for invalid options.
 SweepResult run_sweep(const DiaphragmSetup& setup, const CharacterisationOptions& options, int k,
-                      const StationCallback& on_station = {}, const SweepProgress& progress = {});
+                      const StationCallback& on_station = {}, const SweepProgress& progress = {},
+                      const SweepRestart& on_restart = {});
 // The fits and checks over the sweeps in order k = 0, 1, ...; when one is incomplete, the sweeps after it are
 // dropped and nothing is fitted (as characterise_diaphragm would have stopped there). Throws FitError.
 DiaphragmCoefficients fit_sweeps(const DiaphragmSetup& setup, const CharacterisationOptions& options,

@@ -160,11 +160,14 @@ Result characterise(const Case& c, const Observer& obs) {
     DiaphragmSetup setup = d.setup;
     setup.solver.threads = assembly_threads;
     StationCallback on_state;
-    if (obs.on_state && job.sweep == 0)
+    SweepRestart on_restart;
+    if (obs.on_state && job.sweep == 0) {
       on_state = [&](const fem::AxisymmetricSolid& solid, const fem::Vector& x, const SweepRow* row) {
         obs.on_state(d, solid, x, row);
       };
-    SweepResult s = run_sweep(setup, d.options, job.sweep, on_state, obs.progress);
+      if (obs.on_restart) on_restart = [&] { obs.on_restart(d); };
+    }
+    SweepResult s = run_sweep(setup, d.options, job.sweep, on_state, obs.progress, on_restart);
     bool whole = false;  // this was the diaphragm's last sweep to end, and every one completed
     {
       std::lock_guard<std::mutex> lock(m);
@@ -206,12 +209,13 @@ Result characterise(const Case& c, const Observer& obs) {
             "timing %s %s=%g MPa: %.2f s wall, %.2f s CPU; assembly %.2f s, factorisation %.2f s (%d, "
             "%d LU fallbacks), solves %.2f s, rest %.2f s; %d equations, %d load steps (%d failed "
             "attempts), %d Newton iterations (%d attempted); unstable modes %d; snaps %d (%d relaxations, %d "
-            "unstable and %d off-path attempts rejected)%s",
+            "unstable and %d off-path attempts rejected); %s%s%s",
             d.name().c_str(), d.options.load_case == LoadCase::pressure ? "p_max" : "p", s.pressure, s.seconds,
             s.cpu_seconds, s.assembly_seconds, s.factorization_seconds, s.factorizations, s.lu_fallbacks,
             s.solve_seconds, s.seconds - s.assembly_seconds - s.factorization_seconds - s.solve_seconds, s.equations,
             s.load_steps, s.failed_attempts, s.newton_iterations, s.attempted_iterations, s.max_unstable_modes,
             static_cast<int>(s.snaps.size()), s.relaxations, s.unstable_rejected, s.jumps_rejected,
+            s.stepping.c_str(), s.stable_path_after_stall ? " after plain stepping stalled" : "",
             s.completed ? "" : "; DID NOT COMPLETE"));
     const bool failed_here = r.failure.has_value();
     res.diaphragms.push_back(std::move(r));

@@ -70,6 +70,9 @@ struct Observer {
   // station's row, or null between stations: for field output and pictures.
   std::function<void(const DiaphragmCase&, const fem::AxisymmetricSolid&, const fem::Vector&, const SweepRow*)>
       on_state;
+  // The reference sweep starts again from the mounted state (its plain stepping stalled and it is re-run on
+  // the stable path, SweepResult::stable_path_after_stall): the states on_state had from it are void.
+  std::function<void(const DiaphragmCase&)> on_restart;
   SweepProgress progress;                         // every load-step attempt
   std::function<void(const std::string&)> note;  // one-line notes: meshes, timing per sweep
   // A diaphragm whose sweeps have all completed, fitted and checked without failure: once, from the thread

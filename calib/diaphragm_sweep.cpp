@@ -165,8 +165,9 @@ double cpu_now() {
 }
 }  // namespace
 
-SweepResult sweep_stroke(const DiaphragmSetup& setup, const StrokeSweepOptions& o, const StationCallback& on_station,
-                         const SweepProgress& progress) {
+namespace {
+SweepResult sweep_stroke_once(const DiaphragmSetup& setup, const StrokeSweepOptions& o,
+                              const StationCallback& on_station, const SweepProgress& progress) {
   if (!(o.x_min <= 0))
     throw InputError(o.force_control ? "f_min" : "x_min", "must be <= 0 (the sweep starts from the mounted state)");
   if (!(o.x_max >= 0)) throw InputError(o.force_control ? "f_max" : "x_max", "must be >= 0");
@@ -285,8 +286,8 @@ SweepResult sweep_stroke(const DiaphragmSetup& setup, const StrokeSweepOptions& 
   return res;
 }
 
-SweepResult ramp_pressure(const DiaphragmSetup& setup, const PressureRampOptions& o, const StationCallback& on_station,
-                          const SweepProgress& progress) {
+SweepResult ramp_pressure_once(const DiaphragmSetup& setup, const PressureRampOptions& o,
+                               const StationCallback& on_station, const SweepProgress& progress) {
   if (!std::isfinite(o.hold_x_mm)) throw InputError("hold_x", "must be a finite number");
   if (!(std::isfinite(o.p_max) && o.p_max != 0)) throw InputError("p_max", "must be a finite pressure != 0");
   if (!(o.p_step > 0 && o.p_step <= std::abs(o.p_max)))
@@ -383,6 +384,58 @@ SweepResult ramp_pressure(const DiaphragmSetup& setup, const PressureRampOptions
     res.failed_steps = static_cast<int>(sum.steps.size());
   }
   return finish();
+}
+
+// A sweep whose plain stepping stalled, run again on the stable path (fem::SolverSettings::stable_path_on_stall).
+// From the mounted state, not from the stall: the plain run may have left the stable branch long before it
+// stalled (past a bifurcation its states are equilibria, but unstable ones), and a result must come from one
+// path. The stalled run's cost is added to the result's.
+template <class Run>
+SweepResult rerun_stalled(const DiaphragmSetup& setup, const Run& run, const SweepProgress& progress,
+                          const SweepRestart& on_restart) {
+  SweepResult first = run(setup);
+  first.stepping = setup.solver.stepping.stable_path ? "stable path" : "plain";
+  if (first.completed || setup.solver.stepping.stable_path || !setup.solver.stable_path_on_stall) return first;
+  const std::string where = first.failure.substr(0, first.failure.find('\n'));
+  if (progress) {
+    fem::NewtonSummary note;
+    note.progress_only = true;
+    note.reason = "plain stepping stalled (" + where + "); running the sweep again from the mounted state on the stable path";
+    progress(setup.name + " sweep", 0, first.failed_t_reached, note);
+  }
+  if (on_restart) on_restart();
+  DiaphragmSetup stable = setup;
+  stable.solver.stepping.stable_path = true;
+  SweepResult res = run(stable);
+  res.stepping = "stable path";
+  res.stable_path_after_stall = true;
+  res.plain_stall = where;
+  if (!res.completed) res.failure += "\n  (plain stepping had stalled before: " + where + ")";
+  res.seconds += first.seconds;
+  res.cpu_seconds += first.cpu_seconds;
+  res.assembly_seconds += first.assembly_seconds;
+  res.factorization_seconds += first.factorization_seconds;
+  res.solve_seconds += first.solve_seconds;
+  res.attempted_iterations += first.attempted_iterations;
+  res.failed_attempts += first.failed_attempts;
+  res.factorizations += first.factorizations;
+  res.lu_fallbacks += first.lu_fallbacks;
+  return res;
+}
+}  // namespace
+
+SweepResult sweep_stroke(const DiaphragmSetup& setup, const StrokeSweepOptions& o, const StationCallback& on_station,
+                         const SweepProgress& progress, const SweepRestart& on_restart) {
+  return rerun_stalled(
+      setup, [&](const DiaphragmSetup& s) { return sweep_stroke_once(s, o, on_station, progress); }, progress,
+      on_restart);
+}
+
+SweepResult ramp_pressure(const DiaphragmSetup& setup, const PressureRampOptions& o, const StationCallback& on_station,
+                          const SweepProgress& progress, const SweepRestart& on_restart) {
+  return rerun_stalled(
+      setup, [&](const DiaphragmSetup& s) { return ramp_pressure_once(s, o, on_station, progress); }, progress,
+      on_restart);
 }
 
 }  // namespace diaphragm::calib

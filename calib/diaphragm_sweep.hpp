@@ -103,6 +103,15 @@ struct SweepResult {
   // unstable state or off the path.
   std::vector<SweepSnap> snaps;
   int unstable_rejected = 0, jumps_rejected = 0, relaxations = 0;
+  // How the result was stepped: "plain" or "stable path" (fem::LoadSteppingOptions::stable_path). With
+  // fem::SolverSettings::stable_path_on_stall, a sweep whose plain stepping stalled was run again from the
+  // mounted state on the stable path: stable_path_after_stall is then true and plain_stall says where and
+  // why (the first line of that run's failure, e.g. "rd stroke + (towards x = 6 mm): load step 31 failed at
+  // t = 0.973..."). The rows, snaps and counts are the stable path's; the times, attempted iterations,
+  // failed attempts and factorisations include the stalled run's (what the sweep cost).
+  std::string stepping = "plain";
+  bool stable_path_after_stall = false;
+  std::string plain_stall;
   std::vector<std::string> part_names;
   double gap_tolerance_mm = 0;  // the contact's penetration tolerance (0 without contact)
 };
@@ -112,14 +121,19 @@ struct SweepResult {
 using StationCallback =
     std::function<void(const fem::AxisymmetricSolid&, const fem::Vector&, const SweepRow* row)>;
 using SweepProgress = std::function<void(const std::string& what, int step, double t, const fem::NewtonSummary&)>;
+// Called when a sweep starts again from the mounted state (plain stepping stalled and the sweep is re-run on
+// the stable path): the states passed to the StationCallback so far are void.
+using SweepRestart = std::function<void()>;
 
 SweepResult sweep_stroke(const DiaphragmSetup& setup, const StrokeSweepOptions& options,
-                         const StationCallback& on_station = {}, const SweepProgress& progress = {});
+                         const StationCallback& on_station = {}, const SweepProgress& progress = {},
+                         const SweepRestart& on_restart = {});
 
 // The pressure-only load case. rows are ordered by pressure (p = 0 first); `pressure` holds p_max.
 // Throws InputError ("hold_x", "p_max", "p_step") for options that cannot give a ramp.
 SweepResult ramp_pressure(const DiaphragmSetup& setup, const PressureRampOptions& options,
-                          const StationCallback& on_station = {}, const SweepProgress& progress = {});
+                          const StationCallback& on_station = {}, const SweepProgress& progress = {},
+                          const SweepRestart& on_restart = {});
 
 // The model a sweep solves: clamp edges fixed, the shaft bonded to `shaft` edges, frictionless contact of
 // `contact` edges with every rigid part, liquid pressure on `wetted` edges.

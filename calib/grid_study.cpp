@@ -228,6 +228,25 @@ JobResult run_job(const GridStudyPlan& plan, const GridJob& job) {
     co.sweeps.push_back(sweep_stroke(d.setup, so));
   }
   for (const auto& s : co.sweeps) r.newton_iterations += s.newton_iterations, r.load_steps += s.load_steps;
+  int n_snaps = 0;
+  std::string passed;
+  double F_fold = 0;  // the shaft force at the first fold
+  for (const auto& s : co.sweeps)
+    for (const auto& sn : s.snaps) {
+      if (n_snaps == 0) F_fold = sn.F_before_N;
+      ++n_snaps;
+      passed += (passed.empty() ? "" : "; ") + format("x %.4g -> %.4g mm, F %.4g -> %.4g N", sn.x_before_mm, sn.x_mm,
+                                                      sn.F_before_N, sn.F_after_N);
+    }
+  if (n_snaps > 0) {
+    const bool after_stall = std::any_of(co.sweeps.begin(), co.sweeps.end(),
+                                         [](const SweepResult& s) { return s.stable_path_after_stall; });
+    r.path_note = "reached past " + std::to_string(n_snaps) + " snap-through" + (n_snaps > 1 ? "s" : "") + " (" +
+                  passed + "), on the stable path" + (after_stall ? " after plain stepping stalled" : "") +
+                  ": its value lies on the post-snap branch; for the path before the snap, study a " +
+                  (plan.load == GridLoad::force ? "force below the first fold's, " + format("%.4g", F_fold) + " N"
+                                                : "load below the first fold's");
+  }
   if (!co.sweeps.empty()) r.unknowns = co.sweeps.front().equations;
   for (const auto& s : co.sweeps)
     if (!s.completed) {
@@ -304,6 +323,11 @@ GridStudyResult analyse(const GridStudyPlan& plan, const std::vector<JobResult>&
         st.warnings.push_back(series.size() < 3 ? "fewer than three levels succeeded: no GCI"
                                                 : "two levels give the same mesh size: no GCI");
       }
+      // A level whose path passed a snap: its value lies on a post-snap branch (past a crease the mesh folds,
+      // and the value depends on where the snap landed more than on the mesh size).
+      for (auto* row : fam)
+        if (row->job->ok && !row->job->path_note.empty())
+          st.warnings.push_back("level " + plan.levels[row->job->job.level].name + " " + row->job->path_note);
       out.studies.push_back(st);
     }
     // The recommendation: the coarsest level from which on every level agrees with the next finer within the

@@ -78,6 +78,11 @@ struct JobResult {
   double h_mm = 0;  // representative size (total area / elements)^(1/2), Celik Eq. 1
   std::vector<double> values;  // per plan.quantities
   int newton_iterations = 0, load_steps = 0;
+  // Where the job's path passed a snap-through (stable-path following, or plain stepping that stalled and was
+  // run again on the stable path): what it passed, e.g. "reached past 1 snap-through (x 4.49 -> 7.12 mm, F 6.19
+  // -> 6.19 N), on the stable path after plain stepping stalled: ..."; empty when the path was smooth. Its
+  // values then lie on a post-snap branch, which analyse() warns about.
+  std::string path_note;
 };
 
 // One job, start to end: build the case, mesh, solve, measure. Deterministic; never throws for a solver

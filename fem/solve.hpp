@@ -27,8 +27,14 @@ struct SolverSettings {
   int threads = 0;
   NewtonOptions newton;
   // Plain load stepping by default; stable-path following with snap-through ([solver.stepping] stable_path,
-  // stable_path_stepping()) is opt-in while one snap's relaxation costs ~60 s of CPU on the example's RD.
+  // stable_path_stepping()) costs about 3x as much on the example's RD, so it is used from the start only
+  // when asked for, and otherwise for a run that plain stepping could not finish (below).
   LoadSteppingOptions stepping;
+  // [solver.stepping] on_stall = "stable_path": a diaphragm sweep whose plain stepping stalls (a step that
+  // fails at the minimum increment: at a fold, a crease, the unstable branch's end) is run again from the
+  // mounted state on the stable path, and says so (calib::SweepResult::stepping). "stop": the stall ends it.
+  // Used by the sweeps (calib/diaphragm_sweep.hpp), not by step_load.
+  bool stable_path_on_stall = true;
   AttemptCallback progress;  // optional: called at every load-step attempt (progress reports)
 };
 

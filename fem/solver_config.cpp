@@ -45,6 +45,11 @@ SolverSettings read_solver(ConfigTable& root) {
     o.predictor = l->get_bool("predictor", o.predictor, "tangent (Euler) predictor");
     o.stable_path = l->get_bool("stable_path", o.stable_path,
                                 "follow the stable branch only (tangent inertia), relax and record a snap at its folds");
+    s.stable_path_on_stall =
+        l->get_string("on_stall", "stable_path",
+                      "what a sweep does when plain stepping stalls: stable_path (run it again on the stable "
+                      "path) or stop",
+                      {"stable_path", "stop"}) == "stable_path";
     o.snap_step = l->get_number("snap_step", o.snap_step,
                                 "stable_path: a failing step this short (fraction of the load) ends the branch",
                                 Range{0, 1, true, false});
@@ -93,11 +98,12 @@ ContactSettings read_contact(ConfigTable& root) {
 std::string describe(const SolverSettings& s) {
   return format(
                 "element=%s linear_solver=%s newton(max_it=%d rtol=%g atol=%g inc_rtol=%g line_search=%d) "
-                "stepping(initial=%g min=%g max=%g grow=%g cut=%g predictor=%d stable_path=%d snap_step=%g relaxation(method=%s max_steps=%d pseudo_its=%d damping0=%g))",
+                "stepping(initial=%g min=%g max=%g grow=%g cut=%g predictor=%d stable_path=%d on_stall=%s snap_step=%g relaxation(method=%s max_steps=%d pseudo_its=%d damping0=%g))",
                 to_string(s.element).c_str(), s.linear_solver.c_str(), s.newton.max_iterations,
                 s.newton.residual_rtol, s.newton.residual_atol, s.newton.increment_rtol, s.newton.line_search,
                 s.stepping.initial_step, s.stepping.min_step, s.stepping.max_step, s.stepping.grow_factor,
-                s.stepping.cut_factor, s.stepping.predictor, s.stepping.stable_path, s.stepping.snap_step,
+                s.stepping.cut_factor, s.stepping.predictor, s.stepping.stable_path,
+                s.stable_path_on_stall ? "stable_path" : "stop", s.stepping.snap_step,
                 s.stepping.relaxation.method == fem::RelaxationMethod::flow ? "flow" : "descent",
                 s.stepping.relaxation.max_steps, s.stepping.relaxation.pseudo_step_iterations,
                 s.stepping.relaxation.initial_damping);

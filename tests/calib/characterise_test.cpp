@@ -113,10 +113,12 @@ TEST(CharacteriseLibrary, NamedParametersVaryTheCase) {
 }
 
 TEST(CharacteriseLibrary, AFailedSolveIsAValueSayingWhere) {
-  // One Newton iteration per step and no room to cut: the first stroke step cannot converge.
+  // One Newton iteration per step and no room to cut: the first stroke step cannot converge with plain
+  // stepping (the stable path's relaxation would get there: on_stall = "stop" keeps the failure).
   const calib::Case c = annulus(
       "[characterise.annulus]\nx_min = 0.0\nx_max = 0.5\nstep = 0.5\npressures = [0.0]\n"
-      "[solver.newton]\nmax_iterations = 1\n[solver.stepping]\ninitial_step = 0.5\nmin_step = 0.5\nmax_step = 0.5\n");
+      "[solver.newton]\nmax_iterations = 1\n[solver.stepping]\ninitial_step = 0.5\nmin_step = 0.5\nmax_step = 0.5\n"
+      "on_stall = \"stop\"\n");
   const calib::Result r = calib::characterise(c);
   ASSERT_FALSE(r.ok());
   const calib::Failure& f = *r.failures().at(0);
@@ -140,6 +142,11 @@ calib::Case two_annuli(const std::string& pressures, int threads, const std::str
                                          "[characterise.outer]\n" + sweep + more,
                                      "two.toml", {{"solver.threads", std::to_string(threads)}});
 }
+
+// 3 MPa inflates the annulus without bound: no equilibrium to reach, on any path. Cuts stop at 1/20 of the
+// load, and the stall stops the sweep (on the stable path, on_stall's default, the relaxation would descend
+// the unbounded energy for its max_steps first).
+const std::string kUnreachable = "[solver.stepping]\nmin_step = 0.05\non_stall = \"stop\"\n";
 
 // Every number of the result's sweeps, for a bitwise comparison.
 std::vector<double> numbers(const calib::Result& r) {
@@ -208,7 +215,7 @@ TEST(CharacteriseLibrary, EachFinishedDiaphragmIsReportedOnceWithItsResult) {
   int calls = 0;
   calib::Observer obs;
   obs.on_diaphragm = [&](const calib::DiaphragmCase&, const calib::DiaphragmResult&) { ++calls; };
-  const calib::Result failed = calib::characterise(two_annuli("[0.0, 3.0]", 2, "[solver.stepping]\nmin_step = 0.05\n"), obs);
+  const calib::Result failed = calib::characterise(two_annuli("[0.0, 3.0]", 2, kUnreachable), obs);
   EXPECT_FALSE(failed.ok());
   EXPECT_EQ(calls, 0);
 }
@@ -220,7 +227,7 @@ TEST(CharacteriseLibrary, WhatAFailureDropsDoesNotDependOnTheThreadCount) {
     std::vector<double> ref;
     for (int threads : {1, 2, 6}) {
       // (Cuts stop at 1/20 of the pressure: the failure comes after a few attempts.)
-      calib::Case c = two_annuli("[0.0, 3.0, 0.01]", threads, "[solver.stepping]\nmin_step = 0.05\n");
+      calib::Case c = two_annuli("[0.0, 3.0, 0.01]", threads, kUnreachable);
       c.stop_on_failure = stop;
       const calib::Result r = calib::characterise(c);
       ASSERT_FALSE(r.ok());

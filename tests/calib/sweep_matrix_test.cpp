@@ -153,3 +153,57 @@ TEST(SweepMatrix, CorrugatedDiaphragmThicknessesPressuresAndLevels) {
           {{"mesh.level_scale", level}, {"cd.thickness", "1.0"}, {"cd.corrugation_depth", "0.35"}}, "cd", p);
     }
 }
+
+// The default stepping (fem::SolverSettings::stable_path_on_stall): a sweep that plain stepping cannot finish
+// is run again from the mounted state on the stable path, and says so. The 1.0 mm RD wall at 0.05 MPa (level 1)
+// stalls with plain stepping near x = 4.47 mm (a step not contracting at the minimum increment, on the
+// unstable branch past the bifurcation); on the stable path it passes two snaps and ends at 6 mm. The states
+// the station callback had from the stalled run are void (the restart callback says so), so what it sees after
+// the restart are the result's stations; the stalled run's cost is counted in the result's.
+TEST(SweepMatrix, APlainSweepThatStallsIsRunAgainOnTheStablePath) {
+  const calib::Case c = calib::build_case_from_text(example(), "hfam.toml", {{"rd.wall_thickness", "1.0"}});
+  const calib::DiaphragmCase* d = c.find("rd");
+  ASSERT_NE(d, nullptr);
+  calib::StrokeSweepOptions o = d->options.sweep;
+  o.pressure = 0.05;
+  o.step = 0.5;
+  ASSERT_FALSE(d->setup.solver.stepping.stable_path);  // plain stepping is the default
+  calib::DiaphragmSetup stop = d->setup;
+  stop.solver.stable_path_on_stall = false;  // on_stall = "stop"
+  const calib::SweepResult plain = calib::sweep_stroke(stop, o);
+  ASSERT_FALSE(plain.completed);
+  EXPECT_EQ(plain.stepping, "plain");
+  EXPECT_FALSE(plain.stable_path_after_stall);
+  EXPECT_GT(plain.max_unstable_modes, 0);  // it had left the stable branch before it stalled
+
+  int restarts = 0, states = 0, rows = 0;
+  const calib::SweepResult r = calib::sweep_stroke(
+      d->setup, o,
+      [&](const fem::AxisymmetricSolid&, const fem::Vector&, const calib::SweepRow* row) {
+        ++states;
+        rows += row != nullptr;
+      },
+      {},
+      [&] {
+        ++restarts;
+        states = rows = 0;
+      });
+  ASSERT_TRUE(r.completed) << r.failure;
+  EXPECT_EQ(r.stepping, "stable path");
+  EXPECT_TRUE(r.stable_path_after_stall);
+  EXPECT_EQ(r.plain_stall, plain.failure.substr(0, plain.failure.find('\n')));
+  EXPECT_NE(r.plain_stall.find("rd stroke + (towards x = 6 mm)"), std::string::npos) << r.plain_stall;
+  EXPECT_EQ(restarts, 1);
+  EXPECT_EQ(rows, static_cast<int>(r.rows.size()));
+  EXPECT_GE(states, rows);  // and the converged steps between stations
+  const int stations = static_cast<int>(std::lround((o.x_max - o.x_min) / o.step)) + 1;
+  EXPECT_EQ(static_cast<int>(r.rows.size()), stations);
+  EXPECT_NEAR(r.rows.back().x_mm, o.x_max, 1e-9);
+  EXPECT_EQ(r.max_unstable_modes, 0);
+  EXPECT_FALSE(r.snaps.empty());
+  EXPECT_GT(r.attempted_iterations, plain.attempted_iterations);  // the stalled run's included
+  std::printf("  plain stepping stalled after %d attempted iterations (%.1f s); the stable path's run: %d snaps, %d "
+              "load steps, %d attempted iterations in all, %.1f s in all\n",
+              plain.attempted_iterations, plain.seconds, static_cast<int>(r.snaps.size()), r.load_steps,
+              r.attempted_iterations, r.seconds);
+}

@@ -41,3 +41,23 @@ TEST(SolverConfig, BadRelaxationValuesNameTheKey) {
     }
   }
 }
+
+// [solver.stepping] on_stall: a sweep whose plain stepping stalls is run again on the stable path (default) or
+// stops; in the provenance line; a bad value names the key.
+TEST(SolverConfig, OnStallIsReadDescribedAndChecked) {
+  ConfigTable none = ConfigTable::parse_string("[solver]\n", "n.toml");
+  const fem::SolverSettings def = fem::read_solver(none);
+  EXPECT_TRUE(def.stable_path_on_stall);
+  EXPECT_NE(fem::describe(def).find("stable_path=0 on_stall=stable_path"), std::string::npos) << fem::describe(def);
+  ConfigTable stop = ConfigTable::parse_string("[solver.stepping]\non_stall = \"stop\"\n", "s.toml");
+  const fem::SolverSettings s = fem::read_solver(stop);
+  EXPECT_FALSE(s.stable_path_on_stall);
+  EXPECT_NE(fem::describe(s).find("on_stall=stop"), std::string::npos) << fem::describe(s);
+  ConfigTable bad = ConfigTable::parse_string("[solver.stepping]\non_stall = \"retry\"\n", "s.toml");
+  try {
+    fem::read_solver(bad);
+    ADD_FAILURE() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("s.toml:2: key 'solver.stepping.on_stall'"), std::string::npos) << e.what();
+  }
+}
