@@ -10,11 +10,15 @@
 #            {0.4, 0.6, 1.0} mm x CD thicknesses {0.3, 0.63, 1.0} mm (one characterisation per combination),
 #            with the snaps each sweep passed (stable-path following, README "How the solver works")
 #   bash bench/solver_bench.sh [main|levels|matrix ...]      env: RUNS=5 LEVELS="1 2 3 4" THREADS=0
-#                                                             STABLE=1: the matrix on the stable path
+#                                                             STABLE=1: the matrix on the stable path from the
+#                                                             start (default: plain stepping, and the stable
+#                                                             path for a sweep that stalls, on_stall)
+#                                                             BIN=path: that binary (a copy, so that a rebuild
+#                                                             during a long run does not change it)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/build.sh >/dev/null
-bin=build/bin/diaphragm
+bin=${BIN:-build/bin/diaphragm}
+[ -n "${BIN:-}" ] || bash scripts/build.sh >/dev/null
 config=examples/hfam.toml
 parts=("$@")
 [ ${#parts[@]} -eq 0 ] && parts=(main levels matrix)
@@ -31,9 +35,9 @@ sweeps() {
   # 18 LU fallbacks, 22 solves, 25 rest, 27 equations, 29 load steps, 32 failed, 35 iterations, 38 attempted,
   # 42 unstable modes, 44 snaps, 45 relaxations
   grep -a '^timing ' "$1" | sed -E 's/[(),;:]/ /g' |
-    awk '{ it = $38 > 0 ? $38 : 1; nf = $17 > 0 ? $17 : 1
-      printf "  %-3s %-7s %6.2f s wall %6.2f s CPU %7d eq %3d steps (%2d failed) %4d its (%4d attempted), snaps %d (%d relaxations), unstable modes %d; per iteration: assembly %5.1f ms, factorisation %5.1f ms (one %5.1f ms), solves %4.1f ms, rest %4.1f ms; LU fallbacks %d\n",
-        $2, $3, $5, $8, $27, $29, $32, $35, $38, $44, $45, $42, 1000 * $12 / it, 1000 * $15 / it, 1000 * $15 / nf, 1000 * $22 / it, 1000 * $25 / it, $18 }'
+    awk '{ it = $38 > 0 ? $38 : 1; nf = $17 > 0 ? $17 : 1; how = $0; sub(/.*rejected */, "", how)
+      printf "  %-3s %-7s %6.2f s wall %6.2f s CPU %7d eq %3d steps (%2d failed) %4d its (%4d attempted), snaps %d (%d relaxations), unstable modes %d, %s; per iteration: assembly %5.1f ms, factorisation %5.1f ms (one %5.1f ms), solves %4.1f ms, rest %4.1f ms; LU fallbacks %d\n",
+        $2, $3, $5, $8, $27, $29, $32, $35, $38, $44, $45, $42, how, 1000 * $12 / it, 1000 * $15 / it, 1000 * $15 / nf, 1000 * $22 / it, 1000 * $25 / it, $18 }'
 }
 
 run_once() {  # run_once OUT_DIR STDERR_FILE [extra args]: prints "wall cpu peak_kB exit_status"
