@@ -23,6 +23,8 @@ void RelaxationOptions::validate() const {
   if (pseudo_step_iterations < 1) bad("pseudo_step_iterations", "must be >= 1");
   if (simpson_segments < 2 || simpson_segments % 2) bad("simpson_segments", "must be even and >= 2");
   if (progress_every < 1) bad("progress_every", "must be >= 1");
+  if (stagnation_window < 0) bad("stagnation_window", "must be >= 0 (0: no stagnation test)");
+  if (!(stagnation_rtol >= 0 && stagnation_rtol < 1)) bad("stagnation_rtol", "must be in [0, 1)");
   if (method != RelaxationMethod::descent && method != RelaxationMethod::flow) bad("method", "must be descent or flow");
 }
 
@@ -162,6 +164,7 @@ RelaxationSummary descend(NonlinearOperator& op, LinearSolver& solver, Vector& x
     return in.known() && in.negative <= n_multipliers;  // as Newton's inertia correction counts it
   };
   double mu = 1e-3;
+  double e_window = *e;  // the energy stagnation_window accepted steps ago
   int step = 0;
   for (; step < max_steps; ++step) {
     const double rn = op.residual_norm(r);
@@ -219,6 +222,18 @@ RelaxationSummary descend(NonlinearOperator& op, LinearSolver& solver, Vector& x
       o.on_progress(b);
     }
     mu = alpha >= 1 ? (mu < 1e-8 ? 0.0 : 0.25 * mu) : 2 * mu;
+    if (o.stagnation_window > 0 && sum.pseudo_steps % o.stagnation_window == 0) {
+      const double released = e_reduced_start - *e;
+      if (released > 0 && e_window - *e < o.stagnation_rtol * released) {
+        sum.stagnated = true;
+        char b[200];
+        std::snprintf(b, sizeof b, "stagnated: %.3g released over the last %d steps, %.4g in all, |R| %.2e",
+                      e_window - *e, o.stagnation_window, released, rn);
+        sum.reason = b;
+        return sum;
+      }
+      e_window = *e;
+    }
     if (!timed([&] { return op.linearize(x, r, J); })) return fail("state inadmissible");
   }
   if (step == max_steps) return fail("no equilibrium within max_steps descent steps");
@@ -303,6 +318,11 @@ RelaxationSummary relax_to_equilibrium(NonlinearOperator& op, LinearSolver& solv
     RelaxationSummary ds = descend(op, solver, xd, no, m, o);
     if (ds.converged) {
       ds.distance = op.increment_norm(xd - x_start);
+      x = xd;
+      return ds;
+    }
+    // A pinned descent: the flow would be pinned there too (RelaxationOptions::stagnation_window).
+    if (ds.stagnated) {
       x = xd;
       return ds;
     }

@@ -71,6 +71,14 @@ struct RelaxationOptions {
   // the current state with this iteration limit, at most every third pseudo-step.
   int probe_iterations = 8;
   int simpson_segments = 2;         // per pseudo-step for the energy integral (even; 2: one Simpson panel)
+  // The descent has stagnated when the energy released over the last stagnation_window accepted steps is
+  // below stagnation_rtol times all it released so far: the state is pinned (at an element about to invert,
+  // or on an energy with no minimum, such as a membrane inflated past its limit pressure: an annulus at 3 MPa
+  // released 9033 N mm in 450 steps, then under 1 in the next 500). It then fails and the flow is not tried
+  // either: what pins the descent's states pins the flow's. A crease's crawl releases far more (the RD's 1.0 mm
+  // wall at level 4: about 5 % of the total per 50 steps).
+  int stagnation_window = 50;
+  double stagnation_rtol = 1e-3;
   // Called every progress_every descent steps or pseudo-steps with a one-line report (a long relaxation
   // shows it is alive); empty: no reports.
   std::function<void(const std::string&)> on_progress;
@@ -93,6 +101,7 @@ struct RelaxationSummary {
   int unstable_modes = -1;       // of the end state's tangent beyond the multiplier block (-1: unknown)
   double distance = 0;           // increment_norm(u_end - u_start)
   double assembly_seconds = 0;   // wall time in the inner Newton solves' operator evaluations
+  bool stagnated = false;        // the descent stopped releasing energy (RelaxationOptions::stagnation_window)
   std::string brief() const;
 };
 

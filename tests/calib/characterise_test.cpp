@@ -364,3 +364,21 @@ TEST(CharacteriseLibrary, AStrokeHoldsTheLiquidPressureAtEveryStation) {
     EXPECT_NEAR(F_stroke / F, 1.0, 1e-6) << "x = " << hold << ": stroke " << F_stroke << " N, ramp " << F << " N";
   }
 }
+
+// An unreachable load on the stable path fails fast: 3 MPa inflates the annulus without bound, plain stepping
+// stalls, the sweep is run again on the stable path (on_stall's default), and there the relaxation's energy
+// descent stagnates (fem::RelaxationOptions::stagnation_window: 9033 N mm released, then under 1 in 50 steps)
+// instead of descending for its 1000 steps and then handing over to the flow for 1000 more (2 min of CPU
+// before the test was added; 3 s now).
+TEST(CharacteriseLibrary, AnUnreachableLoadFailsFastOnTheStablePath) {
+  const calib::Case c = annulus("[characterise.annulus]\nx_min = -0.2\nx_max = 0.2\nstep = 0.1\npressures = [3.0]\n"
+                                "[solver.stepping]\nmin_step = 0.05\n");
+  const calib::Result r = calib::characterise(c);
+  ASSERT_FALSE(r.ok());
+  const calib::Failure& f = *r.failures().at(0);
+  EXPECT_NE(f.message.find("stagnated"), std::string::npos) << f.message;
+  EXPECT_NE(f.message.find("plain stepping had stalled before"), std::string::npos) << f.message;
+  const calib::SweepResult& s = r.diaphragms.at(0).coefficients.sweeps.at(0);
+  EXPECT_TRUE(s.stable_path_after_stall);
+  EXPECT_LT(s.attempted_iterations, 1000);
+}
