@@ -164,7 +164,9 @@ RelaxationSummary descend(NonlinearOperator& op, LinearSolver& solver, Vector& x
     return in.known() && in.negative <= n_multipliers;  // as Newton's inertia correction counts it
   };
   double mu = 1e-3;
-  double e_window = *e;  // the energy stagnation_window accepted steps ago
+  double e_window = *e;       // the energy stagnation_window accepted steps ago
+  double r_window = -1;       // |R| then (-1: not yet), and its smallest value since
+  double r_window_min = 0;
   int step = 0;
   for (; step < max_steps; ++step) {
     const double rn = op.residual_norm(r);
@@ -222,9 +224,12 @@ RelaxationSummary descend(NonlinearOperator& op, LinearSolver& solver, Vector& x
       o.on_progress(b);
     }
     mu = alpha >= 1 ? (mu < 1e-8 ? 0.0 : 0.25 * mu) : 2 * mu;
+    r_window_min = r_window < 0 ? rn : std::min(r_window_min, rn);
+    if (r_window < 0) r_window = rn;
     if (o.stagnation_window > 0 && sum.pseudo_steps % o.stagnation_window == 0) {
       const double released = e_reduced_start - *e;
-      if (released > 0 && e_window - *e < o.stagnation_rtol * released) {
+      // Pinned: neither the energy nor the residual moves (a slow approach to a minimum lowers |R|).
+      if (released > 0 && e_window - *e < o.stagnation_rtol * released && r_window_min >= 0.5 * r_window) {
         sum.stagnated = true;
         char b[200];
         std::snprintf(b, sizeof b, "stagnated: %.3g released over the last %d steps, %.4g in all, |R| %.2e",
@@ -233,6 +238,7 @@ RelaxationSummary descend(NonlinearOperator& op, LinearSolver& solver, Vector& x
         return sum;
       }
       e_window = *e;
+      r_window = -1;
     }
     if (!timed([&] { return op.linearize(x, r, J); })) return fail("state inadmissible");
   }

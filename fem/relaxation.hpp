@@ -71,14 +71,16 @@ struct RelaxationOptions {
   // the current state with this iteration limit, at most every third pseudo-step.
   int probe_iterations = 8;
   int simpson_segments = 2;         // per pseudo-step for the energy integral (even; 2: one Simpson panel)
-  // The descent has stagnated when the energy released over the last stagnation_window accepted steps is
-  // below stagnation_rtol times all it released so far: the state is pinned (at an element about to invert,
-  // or on an energy with no minimum, such as a membrane inflated past its limit pressure: an annulus at 3 MPa
-  // released 9033 N mm in 450 steps, then under 1 in the next 500). It then fails and the flow is not tried
-  // either: what pins the descent's states pins the flow's. A crease's crawl releases far more (the RD's 1.0 mm
-  // wall at level 4: about 5 % of the total per 50 steps).
+  // The descent has stagnated when, over the last stagnation_window accepted steps, the energy released is
+  // below stagnation_rtol times all it released so far and |R| never fell below half its value at the
+  // window's start: the state is pinned (at an element about to invert, or on an energy with no minimum,
+  // such as a membrane inflated past its limit pressure: an annulus at 3 MPa released 9033 N mm in 450
+  // steps, then 0.65 in the next 50 at a constant |R| of 13.7). It then fails and the flow is not tried
+  // either: what pins the descent's states pins the flow's. A crease's crawl releases far more, or lowers |R|
+  // (the 0.4 mm RD wall at level 3: 0.087 of 135.7 N mm in 50 steps, 6e-4, while |R| fell to 9e-3, on its
+  // way to a stable state; with the energy test alone at 1e-3 that relaxation was stopped).
   int stagnation_window = 50;
-  double stagnation_rtol = 1e-3;
+  double stagnation_rtol = 1e-4;
   // Called every progress_every descent steps or pseudo-steps with a one-line report (a long relaxation
   // shows it is alive); empty: no reports.
   std::function<void(const std::string&)> on_progress;
