@@ -54,8 +54,8 @@ int characterise(const Args& args) {
   obs.on_state = [&](const calib::DiaphragmCase& d, const fem::AxisymmetricSolid& solid, const fem::Vector& x,
                      const calib::SweepRow* row) { capture(d, solid, x, row); };
   obs.on_restart = [&](const calib::DiaphragmCase& d) { capture.forget(d.name()); };
-  obs.progress = [&](const std::string& what, int step, double t, const fem::NewtonSummary& s) {
-    progress.attempt(what, step, t, 0.0, s);
+  obs.progress = [&](const std::string& what, int step, double t, double dt, const fem::NewtonSummary& s) {
+    progress.attempt(what, step, t, dt, s);
   };
   obs.note = [&](const std::string& line) { progress.say(line); };
   // A diaphragm's fields and pictures are staged as soon as its sweeps are done, while the others' still run

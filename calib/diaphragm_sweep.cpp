@@ -198,8 +198,8 @@ SweepResult sweep_stroke_once(const DiaphragmSetup& setup, const StrokeSweepOpti
     res.gap_tolerance_mm = solid.gap_tolerance();
     const std::string branch = setup.name + (x_end >= 0 ? " stroke +" : " stroke -");
     auto attempt = [&](const std::string& what) {
-      return [&, what](int step, double t, double, const fem::NewtonSummary& s) {
-        if (progress) progress(what, step, t, s);
+      return [&, what](int step, double t, double dt, const fem::NewtonSummary& s) {
+        if (progress) progress(what, step, t, dt, s);
       };
     };
     if (!have_zero) {
@@ -310,8 +310,8 @@ SweepResult ramp_pressure_once(const DiaphragmSetup& setup, const PressureRampOp
   res.nodes = static_cast<int>(setup.mesh->nodes.size());
   res.gap_tolerance_mm = solid.gap_tolerance();
   auto attempt = [&](const std::string& what) {
-    return [&, what](int step, double t, double, const fem::NewtonSummary& s) {
-      if (progress) progress(what, step, t, s);
+    return [&, what](int step, double t, double dt, const fem::NewtonSummary& s) {
+      if (progress) progress(what, step, t, dt, s);
     };
   };
   auto finish = [&] {
@@ -401,7 +401,7 @@ SweepResult rerun_stalled(const DiaphragmSetup& setup, const Run& run, const Swe
     fem::NewtonSummary note;
     note.progress_only = true;
     note.reason = "plain stepping stalled (" + where + "); running the sweep again from the mounted state on the stable path";
-    progress(setup.name + " sweep", 0, first.failed_t_reached, note);
+    progress(setup.name + " sweep", 0, first.failed_t_reached, 0.0, note);
   }
   if (on_restart) on_restart();
   DiaphragmSetup stable = setup;

@@ -120,7 +120,8 @@ struct SweepResult {
 // null for a step between stations.
 using StationCallback =
     std::function<void(const fem::AxisymmetricSolid&, const fem::Vector&, const SweepRow* row)>;
-using SweepProgress = std::function<void(const std::string& what, int step, double t, const fem::NewtonSummary&)>;
+using SweepProgress =
+    std::function<void(const std::string& what, int step, double t, double dt, const fem::NewtonSummary&)>;
 // Called when a sweep starts again from the mounted state (plain stepping stalled and the sweep is re-run on
 // the stable path): the states passed to the StationCallback so far are void.
 using SweepRestart = std::function<void()>;

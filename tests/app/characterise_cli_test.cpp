@@ -297,3 +297,16 @@ TEST(CharacteriseCli, InterruptedRunLeavesNoOutput) {
   EXPECT_TRUE(has(slurp(err), "step")) << "killed before it solved anything";
   EXPECT_FALSE(fs::exists(out));
 }
+
+TEST(CharacteriseCli, ProgressLinesGiveEachLoadStepsIncrement) {
+  // "rd stroke + step 2: t = 0.5 (dt 0.25): converged ..." -- the increment is what a user reads to see the
+  // stepper cutting; it once printed "(dt 0)" for every step.
+  const fs::path d = scratch_dir("progress", true);
+  std::ofstream(d / "c.toml") << kTinyRd;
+  ProgramRun r = run_program("characterise " + (d / "c.toml").string() + " --out " + (d / "out").string() +
+                             " --no-fields --threads 1");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(has(r.err, "rd stroke + step 1: t = ")) << r.err;
+  EXPECT_FALSE(has(r.err, "(dt 0)")) << r.err;
+  EXPECT_TRUE(has(r.err, "(dt 0.")) << r.err;
+}
