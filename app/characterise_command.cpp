@@ -5,6 +5,7 @@
 
 #include "app/characterisation_files.hpp"
 #include "app/characterisation_pictures.hpp"
+#include "app/failed_states.hpp"
 #include "app/progress.hpp"
 #include "calib/case_config.hpp"
 #include "calib/characterise.hpp"
@@ -12,6 +13,7 @@
 #include "common/output_folder.hpp"
 
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <mutex>
 #include <set>
@@ -40,7 +42,8 @@ int characterise(const Args& args) {
       std::printf("  %s (%s, %s load case): %zu elements, %zu boundary elements, %zu nodes\n", d.name().c_str(),
                   d.kind.c_str(), calib::to_string(d.options.load_case), d.setup.mesh->element_count(),
                   d.setup.mesh->edges.size(), d.setup.mesh->nodes.size());
-    if (c.amplifier) std::printf("  amplifier pair: %s drives %s\n", c.amplifier->driver.c_str(), c.amplifier->driven.c_str());
+    if (c.amplifier)
+      std::printf("  amplifier pair: %s drives %s\n", c.amplifier->driver.c_str(), c.amplifier->driven.c_str());
     return 0;
   }
   OutputFolder out(args.out);  // an --out that cannot be written is found before the solve
@@ -72,9 +75,16 @@ int characterise(const Args& args) {
     std::lock_guard<std::mutex> lock(staging);
     stage(d);
   };
+  FailedStates failed_states;
+  obs.on_failed_state = [&](const calib::DiaphragmCase& d, int sweep, const fem::AxisymmetricSolid& solid,
+                            const fem::Vector& x,
+                            const calib::SweepResult& so_far) { failed_states.add(d, sweep, solid, x, so_far); };
   const calib::Result r = calib::characterise(c, obs);
+  const std::filesystem::path failed_dir = failed_folder(out.final_path());
   if (!r.ok()) {
     for (const calib::Failure* f : r.failures()) std::fprintf(stderr, "diaphragm: %s\n", f->message.c_str());
+    const std::string kept = failed_states.write(failed_dir, c, capture, r);
+    if (!kept.empty()) std::fprintf(stderr, "diaphragm: %s\n", kept.c_str());
     return 1;
   }
 
@@ -83,6 +93,9 @@ int characterise(const Args& args) {
     if (!staged.count(d.name)) stage(d);
   write_characterisation_files(out, c, r);
   out.commit();
+  // A failed run's diagnostics describe a case that now solves: they would only mislead.
+  std::error_code ec;
+  std::filesystem::remove_all(failed_dir, ec);
   std::fputs(characterisation_summary(c, r, args.out, !args.no_fields).c_str(), stdout);
   return 0;
 }
@@ -92,21 +105,24 @@ int characterise(const Args& args) {
 Command add_characterise_command(CLI::App& app) {
   auto args = std::make_shared<Args>();
   Command c;
-  c.sub = app.add_subcommand("characterise", "Characterise diaphragms: stroke sweeps or pressure ramps, k/kv fits, "
-                                             "effective areas, stress check; kp1, kp2 and the dynamic model's "
-                                             "parameter file for an amplifier pair");
-  c.sub->add_option("config", args->config,
-                    "TOML file ([rd], [cd], [[profile]], [mesh], [material], [characterise.NAME], [amplifier], ...)")
+  c.sub = app.add_subcommand("characterise",
+                             "Characterise diaphragms: stroke sweeps or pressure ramps, k/kv fits, "
+                             "effective areas, stress check; kp1, kp2 and the dynamic model's "
+                             "parameter file for an amplifier pair");
+  c.sub
+      ->add_option("config", args->config,
+                   "TOML file ([rd], [cd], [[profile]], [mesh], [material], [characterise.NAME], [amplifier], ...)")
       ->required()
       ->check(CLI::ExistingFile);
   auto* out = c.sub->add_option("--out", args->out, "output directory (replaced as a whole when the run succeeds)");
   auto* check = c.sub->add_flag("--check", args->check,
                                 "read, check and mesh the configuration, then stop: no solve, nothing written");
   out->excludes(check);
-  c.sub->add_option("--set", args->set,
-                    "override a configuration value, KEY=VALUE with a dotted key (rd.wall_thickness=0.7, "
-                    "cd.mesh.size=0.2, material.C10=0.8, characterise.rd.step=0.25); repeatable, checked like the "
-                    "file")
+  c.sub
+      ->add_option("--set", args->set,
+                   "override a configuration value, KEY=VALUE with a dotted key (rd.wall_thickness=0.7, "
+                   "cd.mesh.size=0.2, material.C10=0.8, characterise.rd.step=0.25); repeatable, checked like the "
+                   "file")
       ->take_all()
       ->allow_extra_args(false);
   c.sub->add_flag("--quiet,-q", args->quiet, "no progress on stderr");
@@ -114,7 +130,8 @@ Command add_characterise_command(CLI::App& app) {
   c.sub->add_option("--threads", args->threads, "threads for assembly (0: one per core; default [solver] threads)")
       ->check(CLI::Range(0, 256));
   c.run = [args] {
-    if (!args->check && args->out.empty()) throw InputError("--out", "is required (or --check to only check the input)");
+    if (!args->check && args->out.empty())
+      throw InputError("--out", "is required (or --check to only check the input)");
     return characterise(*args);
   };
   return c;

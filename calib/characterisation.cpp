@@ -115,14 +115,15 @@ int sweep_count(const CharacterisationOptions& o) {
 }
 
 SweepResult run_sweep(const DiaphragmSetup& setup, const CharacterisationOptions& o, int k,
-                      const StationCallback& on_station, const SweepProgress& progress,
-                      const SweepRestart& on_restart) {
+                      const StationCallback& on_station, const SweepProgress& progress, const SweepRestart& on_restart,
+                      const FailedStateCallback& on_failed) {
   o.validate();
   if (k < 0 || k >= sweep_count(o)) throw std::out_of_range("run_sweep: no sweep " + std::to_string(k));
-  if (o.load_case == LoadCase::pressure) return ramp_pressure(setup, o.ramp, on_station, progress, on_restart);
+  if (o.load_case == LoadCase::pressure)
+    return ramp_pressure(setup, o.ramp, on_station, progress, on_restart, on_failed);
   StrokeSweepOptions so = o.sweep;
   so.pressure = o.pressures[static_cast<std::size_t>(k)];
-  return sweep_stroke(setup, so, on_station, progress, on_restart);
+  return sweep_stroke(setup, so, on_station, progress, on_restart, on_failed);
 }
 
 DiaphragmCoefficients characterise_diaphragm(const DiaphragmSetup& setup, const CharacterisationOptions& o,
@@ -202,7 +203,8 @@ DiaphragmCoefficients fit_sweeps(const DiaphragmSetup& setup, const Characterisa
   // The same over the fit window (the operating stroke), beside the verdict (StressCheck::window_pass).
   double window_max = 0;
   for (const auto& r : ref.rows)
-    if (r.x_mm >= o.fit_lo - 1e-9 && r.x_mm <= o.fit_hi + 1e-9) window_max = std::max(window_max, r.max_von_mises_excl_MPa);
+    if (r.x_mm >= o.fit_lo - 1e-9 && r.x_mm <= o.fit_hi + 1e-9)
+      window_max = std::max(window_max, r.max_von_mises_excl_MPa);
   c.stress.window_max_excl_MPa = window_max;
   c.stress.window_pass = c.stress.allowable_MPa > 0 && window_max <= c.stress.allowable_MPa;
   return c;

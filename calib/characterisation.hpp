@@ -28,7 +28,7 @@ struct StressCheck {
   std::optional<double> limit_stroke_mm;
   std::optional<std::pair<double, double>> limit_bracket_mm;
   bool limit_across_jump = false;
-  bool pass = false;                      // max_excl <= allowable over the whole sweep
+  bool pass = false;  // max_excl <= allowable over the whole sweep
   // Stroke load case: the same over the stations inside the fit window (the operating stroke the coefficients
   // describe). Reported beside the verdict, never instead of it: a stress above the allowable anywhere in the
   // sweep (e.g. at a crease on the branch after a bifurcation or snap) still fails `pass`.
@@ -56,9 +56,9 @@ const char* to_string(LoadCase c);
 struct CharacterisationOptions {
   LoadCase load_case = LoadCase::stroke;
   // stroke:
-  StrokeSweepOptions sweep;                    // stroke and station spacing (the pressure is set per scan)
-  std::vector<double> pressures{0.0, 0.02};    // MPa, distinct; the first is the reference for the fits
-  double fit_lo = -1, fit_hi = 4;              // mm, the fit window (paper: RD -1..4, CD -0.12..1.2)
+  StrokeSweepOptions sweep;                  // stroke and station spacing (the pressure is set per scan)
+  std::vector<double> pressures{0.0, 0.02};  // MPa, distinct; the first is the reference for the fits
+  double fit_lo = -1, fit_hi = 4;            // mm, the fit window (paper: RD -1..4, CD -0.12..1.2)
   // pressure:
   PressureRampOptions ramp;
   // Throws InputError naming the option ("pressures", "fit", "x_max", "p_step", ...) when the options cannot
@@ -100,8 +100,7 @@ class FitError : public std::runtime_error {
 // parts below.
 DiaphragmCoefficients characterise_diaphragm(const DiaphragmSetup& setup, const CharacterisationOptions& options,
                                              const materials::Strength& strength,
-                                             const StationCallback& on_station = {},
-                                             const SweepProgress& progress = {},
+                                             const StationCallback& on_station = {}, const SweepProgress& progress = {},
                                              const SweepRestart& on_restart = {});
 
 // The same in two parts, for running the sweeps concurrently. The sweeps are independent (each starts from
@@ -111,7 +110,7 @@ int sweep_count(const CharacterisationOptions& options);
 // Sweep k of sweep_count(options). Throws InputError for invalid options.
 SweepResult run_sweep(const DiaphragmSetup& setup, const CharacterisationOptions& options, int k,
                       const StationCallback& on_station = {}, const SweepProgress& progress = {},
-                      const SweepRestart& on_restart = {});
+                      const SweepRestart& on_restart = {}, const FailedStateCallback& on_failed = {});
 // The fits and checks over the sweeps in order k = 0, 1, ...; when one is incomplete, the sweeps after it are
 // dropped and nothing is fitted (as characterise_diaphragm would have stopped there). Throws FitError.
 DiaphragmCoefficients fit_sweeps(const DiaphragmSetup& setup, const CharacterisationOptions& options,

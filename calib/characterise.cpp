@@ -85,8 +85,7 @@ namespace {
 // Threads for the whole characterisation: the largest [solver] threads of its diaphragms (0: one per core).
 int resolved_threads(const Case& c) {
   int t = 1;
-  for (const DiaphragmCase& d : c.diaphragms)
-    t = std::max(t, resolve_threads(d.setup.solver.threads));
+  for (const DiaphragmCase& d : c.diaphragms) t = std::max(t, resolve_threads(d.setup.solver.threads));
   return t;
 }
 
@@ -145,7 +144,7 @@ Result characterise(const Case& c, const Observer& obs) {
   const int assembly_threads = std::max(1, threads / workers);
   std::mutex m;
   std::vector<std::pair<std::size_t, int>> failed;  // (diaphragm, sweep) of every failed sweep so far
-  auto dropped = [&](std::size_t i, int k) {         // by a failure already known (under m)
+  auto dropped = [&](std::size_t i, int k) {        // by a failure already known (under m)
     for (const auto& [fi, fk] : failed)
       if ((fi == i && fk < k) || (c.stop_on_failure && fi < i)) return true;
     return false;
@@ -167,7 +166,12 @@ Result characterise(const Case& c, const Observer& obs) {
       };
       if (obs.on_restart) on_restart = [&] { obs.on_restart(d); };
     }
-    SweepResult s = run_sweep(setup, d.options, job.sweep, on_state, obs.progress, on_restart);
+    FailedStateCallback on_failed;
+    if (obs.on_failed_state)
+      on_failed = [&](const fem::AxisymmetricSolid& solid, const fem::Vector& x, const SweepResult& so_far) {
+        obs.on_failed_state(d, job.sweep, solid, x, so_far);
+      };
+    SweepResult s = run_sweep(setup, d.options, job.sweep, on_state, obs.progress, on_restart, on_failed);
     bool whole = false;  // this was the diaphragm's last sweep to end, and every one completed
     {
       std::lock_guard<std::mutex> lock(m);
@@ -214,9 +218,8 @@ Result characterise(const Case& c, const Observer& obs) {
             s.cpu_seconds, s.assembly_seconds, s.factorization_seconds, s.factorizations, s.lu_fallbacks,
             s.solve_seconds, s.seconds - s.assembly_seconds - s.factorization_seconds - s.solve_seconds, s.equations,
             s.load_steps, s.failed_attempts, s.newton_iterations, s.attempted_iterations, s.max_unstable_modes,
-            static_cast<int>(s.snaps.size()), s.relaxations, s.unstable_rejected, s.jumps_rejected,
-            s.stepping.c_str(), s.stable_path_after_stall ? " after plain stepping stalled" : "",
-            s.completed ? "" : "; DID NOT COMPLETE"));
+            static_cast<int>(s.snaps.size()), s.relaxations, s.unstable_rejected, s.jumps_rejected, s.stepping.c_str(),
+            s.stable_path_after_stall ? " after plain stepping stalled" : "", s.completed ? "" : "; DID NOT COMPLETE"));
     const bool failed_here = r.failure.has_value();
     res.diaphragms.push_back(std::move(r));
     if (failed_here && c.stop_on_failure) break;

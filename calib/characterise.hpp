@@ -37,7 +37,7 @@ struct AmplifierResult {
   double kp2_nominal = 0;  // (d1 / d2)^2; 0 when a diameter is unknown
   double kp2_fe = 0;       // A1 / A2, the FE effective areas (dF/dp where scanned, else dV/dx)
   Kp2Source kp2_used = Kp2Source::nominal;
-  dynamics::ParameterSet dynamic;   // the pair's parameter set: k1, k2, kp1, kp2 from the FE, the rest passed through
+  dynamics::ParameterSet dynamic;  // the pair's parameter set: k1, k2, kp1, kp2 from the FE, the rest passed through
 };
 
 struct Result {
@@ -73,7 +73,13 @@ struct Observer {
   // The reference sweep starts again from the mounted state (its plain stepping stalled and it is re-run on
   // the stable path, SweepResult::stable_path_after_stall): the states on_state had from it are void.
   std::function<void(const DiaphragmCase&)> on_restart;
-  SweepProgress progress;                         // every load-step attempt
+  // A sweep failed (any sweep, k = 0, 1, ...): its last converged state and the result so far (failure,
+  // phase, load factor reached), once, from the thread that ran it, before the sweep's solid is gone: for a
+  // diagnostic field file. Never a result.
+  std::function<void(const DiaphragmCase&, int sweep, const fem::AxisymmetricSolid&, const fem::Vector&,
+                     const SweepResult&)>
+      on_failed_state;
+  SweepProgress progress;                        // every load-step attempt
   std::function<void(const std::string&)> note;  // one-line notes: meshes, timing per sweep
   // A diaphragm whose sweeps have all completed, fitted and checked without failure: once, from the thread
   // that ran its last sweep, while other diaphragms' sweeps may still run (so that its outputs can be

@@ -3,11 +3,11 @@
 #include "common/error.hpp"
 #include "common/format.hpp"
 
+#include <time.h>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <ctime>
-#include <time.h>
 #include <map>
 #include <set>
 
@@ -167,7 +167,8 @@ double cpu_now() {
 
 namespace {
 SweepResult sweep_stroke_once(const DiaphragmSetup& setup, const StrokeSweepOptions& o,
-                              const StationCallback& on_station, const SweepProgress& progress) {
+                              const StationCallback& on_station, const SweepProgress& progress,
+                              const FailedStateCallback& on_failed) {
   if (!(o.x_min <= 0))
     throw InputError(o.force_control ? "f_min" : "x_min", "must be <= 0 (the sweep starts from the mounted state)");
   if (!(o.x_max >= 0)) throw InputError(o.force_control ? "f_max" : "x_max", "must be >= 0");
@@ -216,6 +217,7 @@ SweepResult sweep_stroke_once(const DiaphragmSetup& setup, const StrokeSweepOpti
           res.failed_phase = "pressurise", res.failed_target = o.pressure, res.failed_t_reached = sum.t_reached;
           res.failed_steps = static_cast<int>(sum.steps.size());
           res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          if (on_failed) on_failed(solid, x0, res);
           return res;
         }
       }
@@ -276,6 +278,7 @@ SweepResult sweep_stroke_once(const DiaphragmSetup& setup, const StrokeSweepOpti
                     (o.force_control ? " N): " : " mm): ") + sum.failure;
       res.failed_phase = x_end >= 0 ? "stroke +" : "stroke -", res.failed_target = x_end;
       res.failed_t_reached = sum.t_reached, res.failed_steps = static_cast<int>(sum.steps.size());
+      if (on_failed) on_failed(solid, x, res);
       break;
     }
   }
@@ -287,7 +290,8 @@ SweepResult sweep_stroke_once(const DiaphragmSetup& setup, const StrokeSweepOpti
 }
 
 SweepResult ramp_pressure_once(const DiaphragmSetup& setup, const PressureRampOptions& o,
-                               const StationCallback& on_station, const SweepProgress& progress) {
+                               const StationCallback& on_station, const SweepProgress& progress,
+                               const FailedStateCallback& on_failed) {
   if (!std::isfinite(o.hold_x_mm)) throw InputError("hold_x", "must be a finite number");
   if (!(std::isfinite(o.p_max) && o.p_max != 0)) throw InputError("p_max", "must be a finite pressure != 0");
   if (!(o.p_step > 0 && o.p_step <= std::abs(o.p_max)))
@@ -334,6 +338,7 @@ SweepResult ramp_pressure_once(const DiaphragmSetup& setup, const PressureRampOp
       res.failure = setup.name + ": moving the shaft to x = " + num(o.hold_x_mm) + " mm: " + sum.failure;
       res.failed_phase = "move to hold", res.failed_target = o.hold_x_mm, res.failed_t_reached = sum.t_reached;
       res.failed_steps = static_cast<int>(sum.steps.size());
+      if (on_failed) on_failed(solid, x, res);
       return finish();
     }
   }
@@ -382,6 +387,7 @@ SweepResult ramp_pressure_once(const DiaphragmSetup& setup, const PressureRampOp
                   " MPa): " + sum.failure;
     res.failed_phase = "pressure ramp", res.failed_target = o.p_max, res.failed_t_reached = sum.t_reached;
     res.failed_steps = static_cast<int>(sum.steps.size());
+    if (on_failed) on_failed(solid, x, res);
   }
   return finish();
 }
@@ -390,23 +396,26 @@ SweepResult ramp_pressure_once(const DiaphragmSetup& setup, const PressureRampOp
 // From the mounted state, not from the stall: the plain run may have left the stable branch long before it
 // stalled (past a bifurcation its states are equilibria, but unstable ones), and a result must come from one
 // path. The stalled run's cost is added to the result's.
+// on_failed hears only from the run whose failure is the sweep's: the plain run's only when no re-run follows.
 template <class Run>
 SweepResult rerun_stalled(const DiaphragmSetup& setup, const Run& run, const SweepProgress& progress,
-                          const SweepRestart& on_restart) {
-  SweepResult first = run(setup);
+                          const SweepRestart& on_restart, const FailedStateCallback& on_failed) {
+  const bool may_rerun = !setup.solver.stepping.stable_path && setup.solver.stable_path_on_stall;
+  SweepResult first = run(setup, may_rerun ? FailedStateCallback{} : on_failed);
   first.stepping = setup.solver.stepping.stable_path ? "stable path" : "plain";
   if (first.completed || setup.solver.stepping.stable_path || !setup.solver.stable_path_on_stall) return first;
   const std::string where = first.failure.substr(0, first.failure.find('\n'));
   if (progress) {
     fem::NewtonSummary note;
     note.progress_only = true;
-    note.reason = "plain stepping stalled (" + where + "); running the sweep again from the mounted state on the stable path";
+    note.reason =
+        "plain stepping stalled (" + where + "); running the sweep again from the mounted state on the stable path";
     progress(setup.name + " sweep", 0, first.failed_t_reached, 0.0, note);
   }
   if (on_restart) on_restart();
   DiaphragmSetup stable = setup;
   stable.solver.stepping.stable_path = true;
-  SweepResult res = run(stable);
+  SweepResult res = run(stable, on_failed);
   res.stepping = "stable path";
   res.stable_path_after_stall = true;
   res.plain_stall = where;
@@ -425,17 +434,25 @@ SweepResult rerun_stalled(const DiaphragmSetup& setup, const Run& run, const Swe
 }  // namespace
 
 SweepResult sweep_stroke(const DiaphragmSetup& setup, const StrokeSweepOptions& o, const StationCallback& on_station,
-                         const SweepProgress& progress, const SweepRestart& on_restart) {
+                         const SweepProgress& progress, const SweepRestart& on_restart,
+                         const FailedStateCallback& on_failed) {
   return rerun_stalled(
-      setup, [&](const DiaphragmSetup& s) { return sweep_stroke_once(s, o, on_station, progress); }, progress,
-      on_restart);
+      setup,
+      [&](const DiaphragmSetup& s, const FailedStateCallback& f) {
+        return sweep_stroke_once(s, o, on_station, progress, f);
+      },
+      progress, on_restart, on_failed);
 }
 
 SweepResult ramp_pressure(const DiaphragmSetup& setup, const PressureRampOptions& o, const StationCallback& on_station,
-                          const SweepProgress& progress, const SweepRestart& on_restart) {
+                          const SweepProgress& progress, const SweepRestart& on_restart,
+                          const FailedStateCallback& on_failed) {
   return rerun_stalled(
-      setup, [&](const DiaphragmSetup& s) { return ramp_pressure_once(s, o, on_station, progress); }, progress,
-      on_restart);
+      setup,
+      [&](const DiaphragmSetup& s, const FailedStateCallback& f) {
+        return ramp_pressure_once(s, o, on_station, progress, f);
+      },
+      progress, on_restart, on_failed);
 }
 
 }  // namespace diaphragm::calib

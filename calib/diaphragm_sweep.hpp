@@ -60,21 +60,21 @@ struct SweepRow {
   int newton_iterations = 0;  // to reach this station from the previous one
   double min_J = 1;
   double min_J_excl = 1;  // the same farther than exclusion_radius from every singular corner
-  int snaps_passed = 0;  // snaps between x = 0 (or p = 0 on a ramp) and this station (SweepResult::snaps)
+  int snaps_passed = 0;   // snaps between x = 0 (or p = 0 on a ramp) and this station (SweepResult::snaps)
 };
 
 // A snap-through passed on the way (fem/load_stepping.hpp, stable_path): the stable branch ended in a fold
 // between x_before and x (or p_before and p on a ramp) and the diaphragm jumped to the next stable state.
 struct SweepSnap {
   double p_before_MPa = 0, p_MPa = 0;
-  double x_before_mm = 0, x_mm = 0;   // shaft stroke on the ended branch and after the snap
+  double x_before_mm = 0, x_mm = 0;  // shaft stroke on the ended branch and after the snap
   double F_before_N = 0, F_after_N = 0;
   double V_before_mm3 = 0, V_after_mm3 = 0;
   double energy_released_mJ = 0;    // Pi(before) - Pi(after) at the snap's load (N mm = mJ)
   double energy_dissipated_mJ = 0;  // by the relaxation's damping (0 for the energy descent, which has none)
   double final_damping = 0;         // in the solve of the state after the snap: 0
   int pseudo_steps = 0, newton_iterations = 0;  // pseudo-steps of the flow, or steps of the descent
-  std::string relaxation_method;    // fem::RelaxationSummary::method: "descent" or "flow (...)"
+  std::string relaxation_method;                // fem::RelaxationSummary::method: "descent" or "flow (...)"
 };
 
 struct SweepResult {
@@ -118,23 +118,28 @@ struct SweepResult {
 
 // Called at every converged load step with the state (for field output); `row` is the recorded station, or
 // null for a step between stations.
-using StationCallback =
-    std::function<void(const fem::AxisymmetricSolid&, const fem::Vector&, const SweepRow* row)>;
+using StationCallback = std::function<void(const fem::AxisymmetricSolid&, const fem::Vector&, const SweepRow* row)>;
 using SweepProgress =
     std::function<void(const std::string& what, int step, double t, double dt, const fem::NewtonSummary&)>;
 // Called when a sweep starts again from the mounted state (plain stepping stalled and the sweep is re-run on
 // the stable path): the states passed to the StationCallback so far are void.
 using SweepRestart = std::function<void()>;
+// Called once when a sweep fails (after any re-run on the stable path), while its solid still exists: the
+// last converged state of the phase that failed, and the result so far (its failure, failed_phase,
+// failed_t_reached and failed_target are set). For a diagnostic field file: where the sweep stood when it
+// stopped. Never a result.
+using FailedStateCallback =
+    std::function<void(const fem::AxisymmetricSolid&, const fem::Vector& last_converged, const SweepResult&)>;
 
 SweepResult sweep_stroke(const DiaphragmSetup& setup, const StrokeSweepOptions& options,
                          const StationCallback& on_station = {}, const SweepProgress& progress = {},
-                         const SweepRestart& on_restart = {});
+                         const SweepRestart& on_restart = {}, const FailedStateCallback& on_failed = {});
 
 // The pressure-only load case. rows are ordered by pressure (p = 0 first); `pressure` holds p_max.
 // Throws InputError ("hold_x", "p_max", "p_step") for options that cannot give a ramp.
 SweepResult ramp_pressure(const DiaphragmSetup& setup, const PressureRampOptions& options,
                           const StationCallback& on_station = {}, const SweepProgress& progress = {},
-                          const SweepRestart& on_restart = {});
+                          const SweepRestart& on_restart = {}, const FailedStateCallback& on_failed = {});
 
 // The model a sweep solves: clamp edges fixed, the shaft bonded to `shaft` edges, frictionless contact of
 // `contact` edges with every rigid part, liquid pressure on `wetted` edges.

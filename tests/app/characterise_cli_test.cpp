@@ -154,8 +154,8 @@ TEST(CharacteriseCli, SetAndFileEditGiveIdenticalOutputsFromAnyFolder) {
   std::ofstream(d / "a" / "base.toml") << kTinyRd;
   ProgramRun r1 = run_program("characterise edited.toml --out o1 -q --no-fields", d / "a");
   ProgramRun r2 = run_program("characterise base.toml --set rd.wall_thickness=0.7 --out o2 -q --no-fields", d / "a");
-  ProgramRun r3 = run_program("characterise ../base.toml --out ../o3 --set rd.wall_thickness=0.7 -q --no-fields",
-                              d / "a" / "deep");
+  ProgramRun r3 =
+      run_program("characterise ../base.toml --out ../o3 --set rd.wall_thickness=0.7 -q --no-fields", d / "a" / "deep");
   ASSERT_EQ(r1.code, 0) << r1.err;
   ASSERT_EQ(r2.code, 0) << r2.err;
   ASSERT_EQ(r3.code, 0) << r3.err;
@@ -241,10 +241,10 @@ TEST(CharacteriseCli, EndToEndOutputsAreCompleteAndByteIdentical) {
   const fs::path a = scratch_dir("run_a", true) / "out", b = scratch_dir("run_b", true) / "out";
   ASSERT_EQ(run_small(a), 0);
   ASSERT_EQ(run_small(b), 0);
-  for (const char* f : {"params.json", "params.m", "rd_curve.csv", "cd_curve.csv", "rd_scan.csv", "cd_scan.csv",
-                        "characterisation.json", "provenance.json", "report.md", "rd_curves.png", "rd_curves.svg",
-                        "cd_shapes.png", "rd_shapes.svg", "rd.pvd", "fields/rd_x+01.000000.vtu",
-                        "fields/cd_x-00.060000.vtu"})
+  for (const char* f :
+       {"params.json", "params.m", "rd_curve.csv", "cd_curve.csv", "rd_scan.csv", "cd_scan.csv",
+        "characterisation.json", "provenance.json", "report.md", "rd_curves.png", "rd_curves.svg", "cd_shapes.png",
+        "rd_shapes.svg", "rd.pvd", "fields/rd_x+01.000000.vtu", "fields/cd_x-00.060000.vtu"})
     ASSERT_TRUE(fs::exists(a / f)) << f;
   EXPECT_EQ(files_under(a), files_under(b));
   for (const auto& f : files_under(a)) {
@@ -309,4 +309,56 @@ TEST(CharacteriseCli, ProgressLinesGiveEachLoadStepsIncrement) {
   EXPECT_TRUE(has(r.err, "rd stroke + step 1: t = ")) << r.err;
   EXPECT_FALSE(has(r.err, "(dt 0)")) << r.err;
   EXPECT_TRUE(has(r.err, "(dt 0.")) << r.err;
+}
+
+TEST(CharacteriseCli, AFailedSweepLeavesItsLastConvergedStateBesideTheResults) {
+  // 3 MPa at the second pressure inflates the annulus without bound: that sweep fails. The previous result
+  // stays whole; OUT.failed/ holds the failure and the failed sweep's last converged state as a VTU (a
+  // diagnostic, like an aborted Abaqus job's output database); the next run that succeeds removes it.
+  const fs::path d = scratch_dir("failed_state", true);
+  const fs::path out = d / "out", failed = d / "out.failed";
+  const std::string base = "characterise " + kSource + "/examples/annulus.toml --out " + out.string() +
+                           " -q --set profile[0].mesh.size=0.5 --set characterise.annulus.step=0.25";
+  ASSERT_EQ(run_program(base).code, 0);
+  const auto before = files_under(out);
+  ProgramRun r = run_program(base + " --set 'characterise.annulus.pressures=[0.0, 3.0]'" +
+                             " --set solver.stepping.min_step=0.05 --set solver.stepping.on_stall=stop");
+  ASSERT_EQ(r.code, 1) << r.err;
+  EXPECT_EQ(files_under(out), before) << "a failed run replaces nothing";
+  EXPECT_TRUE(has(r.err, failed.string())) << "the folder is named: " << r.err;
+  const std::string txt = slurp(failed / "failure.txt");
+  EXPECT_TRUE(has(txt, "diagnostics, not results")) << txt;
+  EXPECT_TRUE(has(txt, "pressurising to p = 3 MPa")) << txt;
+  EXPECT_TRUE(has(txt,
+                  "annulus, sweep 1 (p = 3 MPa): the last converged state, in the pressurise phase "
+                  "(towards 3 MPa) at load factor 0."))
+      << txt;
+  const std::string vtu = slurp(failed / "annulus_p3MPa_last_converged.vtu");
+  EXPECT_TRUE(has(vtu, "<VTKFile") && has(vtu, "</VTKFile>")) << "a whole VTU";
+  EXPECT_FALSE(fs::exists(failed / "annulus.pvd")) << "sweep 0 did not fail: its path is not a diagnostic";
+  for (const auto& e : fs::directory_iterator(d))
+    EXPECT_EQ(e.path().filename().string()[0] != '.', true) << "staging left behind: " << e.path();
+  ASSERT_EQ(run_program(base).code, 0);
+  EXPECT_FALSE(fs::exists(failed)) << "a run that succeeds removes the stale diagnostics";
+}
+
+TEST(CharacteriseCli, AFailedReferenceSweepAlsoLeavesItsPathToTheFailure) {
+  // One Newton iteration per step cannot converge a stroke step: the reference sweep (p = 0) fails on its
+  // first step. With fields on, its converged states up to there (only x = 0 here) come as a .pvd, beside
+  // its last converged state.
+  const fs::path d = scratch_dir("failed_path", true);
+  ProgramRun r = run_program("characterise " + kSource + "/examples/annulus.toml --out " + (d / "out").string() +
+                             " -q --set profile[0].mesh.size=0.5 --set solver.newton.max_iterations=1" +
+                             " --set solver.stepping.min_step=0.1 --set solver.stepping.on_stall=stop");
+  ASSERT_EQ(r.code, 1) << r.err;
+  EXPECT_FALSE(fs::exists(d / "out"));
+  const fs::path failed = d / "out.failed";
+  const std::string txt = slurp(failed / "failure.txt");
+  EXPECT_TRUE(has(txt, "annulus, sweep 0 (p = 0 MPa): the last converged state, in the stroke + phase")) << txt;
+  EXPECT_TRUE(has(txt, "every converged step of that sweep up to the failure: annulus.pvd")) << txt;
+  EXPECT_TRUE(has(slurp(failed / "annulus.pvd"), "fields/annulus_x+00.000000.vtu"));
+  EXPECT_TRUE(fs::exists(failed / "annulus_p0MPa_last_converged.vtu"));
+  // The p = 0.01 MPa sweep fails too when it runs, but whether it ran before the first failure dropped it
+  // depends on the threads: the folder keeps the result's failure only, so that it does not.
+  EXPECT_FALSE(fs::exists(failed / "annulus_p0.01MPa_last_converged.vtu")) << txt;
 }
