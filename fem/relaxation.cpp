@@ -217,10 +217,12 @@ RelaxationSummary descend(NonlinearOperator& op, LinearSolver& solver, Vector& x
       continue;
     }
     ++sum.pseudo_steps;
+    // The release the stagnation test judges (from the start with its multipliers re-solved): counted from
+    // the state as handed in, a failed attempt's iterate, it read 2.74 where the test saw 356.3 (level 4).
     if (o.on_progress && sum.pseudo_steps % o.progress_every == 0) {
       char b[160];
       std::snprintf(b, sizeof b, "relaxing by descent: step %d (%d failed), |R| %.2e, %.4g released so far, shift %.2g",
-                    sum.pseudo_steps, sum.failed_pseudo_steps, rn, *e_start - *e, mu);
+                    sum.pseudo_steps, sum.failed_pseudo_steps, rn, e_reduced_start - *e, mu);
       o.on_progress(b);
     }
     mu = alpha >= 1 ? (mu < 1e-8 ? 0.0 : 0.25 * mu) : 2 * mu;
@@ -398,6 +400,8 @@ RelaxationSummary relax_to_equilibrium(NonlinearOperator& op, LinearSolver& solv
       continue;
     }
     ++sum.pseudo_steps;
+    // The release the stagnation test judges (from the start with its multipliers re-solved): counted from
+    // the state as handed in, a failed attempt's iterate, it read 2.74 where the test saw 356.3 (level 4).
     if (o.on_progress && sum.pseudo_steps % o.progress_every == 0) {
       char b[160];
       std::snprintf(b, sizeof b, "relaxing by the damped flow: pseudo-step %d (%d failed), damping %.3g",
