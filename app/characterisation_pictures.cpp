@@ -116,14 +116,14 @@ void StateCapture::write_fields(const OutputFolder& out) const {
   for (const auto& name : names) write_fields(out, name);
 }
 
-void StateCapture::write_fields(const OutputFolder& out, const std::string& name) const {
+bool StateCapture::write_fields(const OutputFolder& out, const std::string& name) const {
   // The diaphragm's sweep is over, so its list is final; map nodes stay where they are while other
   // diaphragms add theirs, so it is read outside the lock.
   const std::vector<Field>* fields = nullptr;
   {
     std::lock_guard<std::mutex> lock(m_);
     auto it = fields_of_.find(name);
-    if (it == fields_of_.end()) return;
+    if (it == fields_of_.end()) return false;
     fields = &it->second;
   }
   std::vector<const Field*> order;
@@ -137,6 +137,7 @@ void StateCapture::write_fields(const OutputFolder& out, const std::string& name
   }
   pvd << "  </Collection>\n</VTKFile>\n";
   write_text_atomically(out.path(name + ".pvd"), pvd.str());
+  return true;
 }
 
 void write_curve_plots(const OutputFolder& out, const calib::DiaphragmResult& r) {
@@ -149,10 +150,10 @@ void write_curve_plots(const OutputFolder& out, const calib::DiaphragmResult& r)
         vm.push_back(row.max_von_mises_MPa), vmx.push_back(row.max_von_mises_excl_MPa);
   const std::string xlabel = ramp ? "liquid pressure p (MPa)" : "shaft displacement x (mm)";
   plot::Figure fig;
-  fig.title = ramp ? c.name + ": shaft force, displaced volume and stress as the pressure ramps (shaft held at x = " +
-                         num(s.rows.empty() ? 0.0 : s.rows.front().x_mm) + " mm)"
-                   : c.name + ": shaft force, displaced volume and stress over the stroke (p = " + num(s.pressure) +
-                         " MPa)";
+  fig.title =
+      ramp ? c.name + ": shaft force, displaced volume and stress as the pressure ramps (shaft held at x = " +
+                 num(s.rows.empty() ? 0.0 : s.rows.front().x_mm) + " mm)"
+           : c.name + ": shaft force, displaced volume and stress over the stroke (p = " + num(s.pressure) + " MPa)";
   fig.columns = 1;
   plot::Panel pf;
   pf.x.label = xlabel;
@@ -221,7 +222,8 @@ void write_shape_plots(const OutputFolder& out, const std::string& name, std::ve
         y1 = std::max(y1, t[2 * k + 1]);
   const double m = 0.08 * std::max(x1 - x0, y1 - y0);
   plot::Figure fig;
-  fig.title = name + ": deformed shape, von Mises stress (MPa), " + (ramp ? "at liquid pressures p" : "at shaft strokes x");
+  fig.title =
+      name + ": deformed shape, von Mises stress (MPa), " + (ramp ? "at liquid pressures p" : "at shaft strokes x");
   fig.columns = 2;
   for (const auto* s : pick) {
     plot::Panel p;
@@ -233,8 +235,8 @@ void write_shape_plots(const OutputFolder& out, const std::string& name, std::ve
     p.grid = false;
     p.equal_aspect = true;
     p.legend = plot::LegendPosition::none;
-    p.field = plot::FieldLayer{s->triangles, s->von_mises, std::make_pair(0.0, vmax > 0 ? vmax : 1.0), "von Mises (MPa)",
-                               s->nodes};
+    p.field = plot::FieldLayer{s->triangles, s->von_mises, std::make_pair(0.0, vmax > 0 ? vmax : 1.0),
+                               "von Mises (MPa)", s->nodes};
     for (const auto& line : s->rigid) {
       plot::Series r;
       for (const auto& [a, b] : line) r.x.push_back(a), r.y.push_back(b);

@@ -32,9 +32,10 @@ class StateCapture {
                   const calib::SweepRow* row);
   // The diaphragm's reference sweep starts again (calib::Observer::on_restart): drop what it captured.
   void forget(const std::string& diaphragm);
-  // fields/*.vtu and one NAME.pvd per diaphragm, ordered by stroke (or pressure); or one diaphragm's.
+  // fields/*.vtu and one NAME.pvd per diaphragm, ordered by stroke (or pressure); or one diaphragm's, false
+  // when it has none (fields off, or no state captured).
   void write_fields(const OutputFolder& out) const;
-  void write_fields(const OutputFolder& out, const std::string& diaphragm) const;
+  bool write_fields(const OutputFolder& out, const std::string& diaphragm) const;
   // A copy: other diaphragms' sweeps may still be adding theirs.
   std::vector<ShapeSnapshot> shapes(const std::string& diaphragm) const;
 

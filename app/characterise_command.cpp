@@ -80,7 +80,7 @@ int characterise(const Args& args) {
                             const fem::Vector& x,
                             const calib::SweepResult& so_far) { failed_states.add(d, sweep, solid, x, so_far); };
   const calib::Result r = calib::characterise(c, obs);
-  const std::filesystem::path failed_dir = failed_folder(out.final_path());
+  const std::filesystem::path failed_dir = failed_folder(out);
   if (!r.ok()) {
     for (const calib::Failure* f : r.failures()) std::fprintf(stderr, "diaphragm: %s\n", f->message.c_str());
     const std::string kept = failed_states.write(failed_dir, c, capture, r);

@@ -13,10 +13,8 @@ namespace diaphragm::app {
 
 namespace fs = std::filesystem;
 
-fs::path failed_folder(const fs::path& out) {
-  fs::path p = out.lexically_normal();
-  if (p.filename().empty()) p = p.parent_path();
-  return p.parent_path() / (p.filename().string() + ".failed");
+fs::path failed_folder(const OutputFolder& out) {
+  return out.final_path().string() + ".failed";  // final_path() is normalised, with no trailing separator
 }
 
 void FailedStates::add(const calib::DiaphragmCase& d, int sweep, const fem::AxisymmetricSolid& solid,
@@ -25,15 +23,13 @@ void FailedStates::add(const calib::DiaphragmCase& d, int sweep, const fem::Axis
   s.diaphragm = d.name();
   s.sweep = sweep;
   const bool ramp = d.options.load_case == calib::LoadCase::pressure;
-  const double p = ramp ? 0.0 : d.options.pressures[static_cast<std::size_t>(sweep)];
-  s.pressure = so_far.pressure;
-  s.label = ramp ? "pressure ramp" : "p = " + num(p) + " MPa";
-  s.file = d.name() + (ramp ? std::string("_ramp") : "_p" + num(p) + "MPa") + "_last_converged.vtu";
+  s.pressure = so_far.pressure;  // a stroke's liquid pressure, or a ramp's p_max
+  s.label = ramp ? "pressure ramp" : "p = " + num(s.pressure) + " MPa";
+  s.file = d.name() + (ramp ? std::string("_ramp") : "_p" + num(s.pressure) + "MPa") + "_last_converged.vtu";
   s.x_mm = solid.shaft_displacement(x);
   // The state's load: the failed phase at the load factor it reached ("stroke +" towards 6 mm at t = 0.73).
-  const std::string unit = so_far.failed_phase.find("pressur") != std::string::npos ? " MPa"
-                           : d.options.sweep.force_control                          ? " N"
-                                                                                    : " mm";
+  const bool pressure_phase = so_far.failed_phase == "pressurise" || so_far.failed_phase == "pressure ramp";
+  const std::string unit = pressure_phase ? " MPa" : d.options.sweep.force_control ? " N" : " mm";
   s.where = "in the " + so_far.failed_phase + " phase (towards " + num(so_far.failed_target) + unit +
             ") at load factor " + format("%.6g", so_far.failed_t_reached) + ", shaft at x = " + format("%.6g", s.x_mm) +
             " mm";
@@ -73,8 +69,7 @@ std::string FailedStates::write(const fs::path& dir, const calib::Case& c, const
       // The reference sweep's converged steps are captured for the fields (with fields on): its path to
       // the failure, for ParaView's time slider.
       if (s->sweep == 0 && !with_path.count(s->diaphragm)) {
-        capture.write_fields(folder, s->diaphragm);
-        if (fs::exists(folder.path(s->diaphragm + ".pvd"))) {
+        if (capture.write_fields(folder, s->diaphragm)) {
           with_path.insert(s->diaphragm);
           txt << s->diaphragm << ": every converged step of that sweep up to the failure: " << s->diaphragm
               << ".pvd (fields/)\n";

@@ -6,6 +6,7 @@
 // Abaqus's output database of an aborted job: the user sees where the sweep stood when it stopped.
 #include "app/characterisation_pictures.hpp"
 #include "calib/characterise.hpp"
+#include "common/output_folder.hpp"
 
 #include <filesystem>
 #include <mutex>
@@ -14,8 +15,8 @@
 
 namespace diaphragm::app {
 
-// "out/hfam" -> "out/hfam.failed" (a trailing separator ignored).
-std::filesystem::path failed_folder(const std::filesystem::path& out);
+// --out "out/hfam" (or "out/hfam/") -> "out/hfam.failed".
+std::filesystem::path failed_folder(const OutputFolder& out);
 
 class FailedStates {
  public:

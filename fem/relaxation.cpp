@@ -4,9 +4,9 @@
 
 #include <algorithm>
 #include <chrono>
-#include <optional>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <stdexcept>
 
 namespace diaphragm::fem {
@@ -34,9 +34,8 @@ std::string RelaxationSummary::brief() const {
                 "%s by %s after %d %s (%d failed), %d Newton iterations; energy released %.4g, dissipated by "
                 "the damping %.4g (difference %.2g); final damping %.3g, |R| %.2e, unstable modes %d",
                 converged ? "relaxed" : ("not relaxed (" + reason + ")").c_str(), method.c_str(), pseudo_steps,
-                method == "descent" ? "steps" : "pseudo-steps", failed_pseudo_steps,
-                iterations, energy_released, energy_dissipated, energy_error, final_damping, final_residual,
-                unstable_modes);
+                method == "descent" ? "steps" : "pseudo-steps", failed_pseudo_steps, iterations, energy_released,
+                energy_dissipated, energy_error, final_damping, final_residual, unstable_modes);
   return b;
 }
 
@@ -91,7 +90,6 @@ class DampedOperator final : public NonlinearOperator {
   double eta_ = 0;
   Vector anchor_;
 };
-
 
 // The energy descent (relaxation.hpp, RelaxationMethod::descent) from x at the operator's current load. On
 // success x is the stable equilibrium reached; otherwise the summary says why (x is then unspecified).
@@ -164,8 +162,8 @@ RelaxationSummary descend(NonlinearOperator& op, LinearSolver& solver, Vector& x
     return in.known() && in.negative <= n_multipliers;  // as Newton's inertia correction counts it
   };
   double mu = 1e-3;
-  double e_window = *e;       // the energy stagnation_window accepted steps ago
-  double r_window = -1;       // |R| then (-1: not yet), and its smallest value since
+  double e_window = *e;  // the energy stagnation_window accepted steps ago
+  double r_window = -1;  // |R| then (-1: not yet), and its smallest value since
   double r_window_min = 0;
   int step = 0;
   for (; step < max_steps; ++step) {
@@ -217,19 +215,20 @@ RelaxationSummary descend(NonlinearOperator& op, LinearSolver& solver, Vector& x
       continue;
     }
     ++sum.pseudo_steps;
-    // The release the stagnation test judges (from the start with its multipliers re-solved): counted from
-    // the state as handed in, a failed attempt's iterate, it read 2.74 where the test saw 356.3 (level 4).
+    // What the descent released, from its start with the multipliers re-solved: the progress line and the
+    // stagnation test read the same count (from the state as handed in, a failed attempt's iterate, the line
+    // once read 2.74 where the test saw 356.3, level 4).
+    const double released = e_reduced_start - *e;
     if (o.on_progress && sum.pseudo_steps % o.progress_every == 0) {
       char b[160];
       std::snprintf(b, sizeof b, "relaxing by descent: step %d (%d failed), |R| %.2e, %.4g released so far, shift %.2g",
-                    sum.pseudo_steps, sum.failed_pseudo_steps, rn, e_reduced_start - *e, mu);
+                    sum.pseudo_steps, sum.failed_pseudo_steps, rn, released, mu);
       o.on_progress(b);
     }
     mu = alpha >= 1 ? (mu < 1e-8 ? 0.0 : 0.25 * mu) : 2 * mu;
     r_window_min = r_window < 0 ? rn : std::min(r_window_min, rn);
     if (r_window < 0) r_window = rn;
     if (o.stagnation_window > 0 && sum.pseudo_steps % o.stagnation_window == 0) {
-      const double released = e_reduced_start - *e;
       // Pinned: neither the energy nor the residual moves (a slow approach to a minimum lowers |R|).
       if (released > 0 && e_window - *e < o.stagnation_rtol * released && r_window_min >= 0.5 * r_window) {
         sum.stagnated = true;
@@ -400,8 +399,6 @@ RelaxationSummary relax_to_equilibrium(NonlinearOperator& op, LinearSolver& solv
       continue;
     }
     ++sum.pseudo_steps;
-    // The release the stagnation test judges (from the start with its multipliers re-solved): counted from
-    // the state as handed in, a failed attempt's iterate, it read 2.74 where the test saw 356.3 (level 4).
     if (o.on_progress && sum.pseudo_steps % o.progress_every == 0) {
       char b[160];
       std::snprintf(b, sizeof b, "relaxing by the damped flow: pseudo-step %d (%d failed), damping %.3g",
