@@ -93,12 +93,18 @@ NewtonSummary newton_solve(NonlinearOperator& op, LinearSolver& solver, Vector& 
     return sum;
   }
   if (rn <= o.residual_atol) return converged_at("initial residual below absolute tolerance");
+  bool corrected = false;  // the last iteration's step used the inertia correction
   for (int it = 1; it <= o.max_iterations; ++it) {
-    if (!solver.factorize(J)) {
+    // After a corrected step the ladder starts at once, without first factorising J to read its inertia:
+    // J + mu D unstable implies J unstable (a positive shift of the displacement block only removes negative
+    // eigenvalues), and where J has turned stable the first shift, a decade below the last, is small.
+    const bool ladder_first = o.stabilize && corrected && 0.1 * mu_last >= 1e-6;
+    if (!ladder_first && !solver.factorize(J)) {
       sum.reason = "singular Jacobian";
       return sum;
     }
-    if (o.stabilize && unstable(solver)) {
+    corrected = false;
+    if (o.stabilize && (ladder_first || unstable(solver))) {
       // Inertia correction (NewtonOptions::stabilize).
       Js = J;
       double dmax = 0;
@@ -116,7 +122,7 @@ NewtonSummary newton_solve(NonlinearOperator& op, LinearSolver& solver, Vector& 
         sum.reason = "singular Jacobian";
         return sum;
       }
-      if (stable) ++sum.stabilized_iterations;
+      if (stable) ++sum.stabilized_iterations, corrected = true;
     }
     if (!solver.solve(-r, dx)) {
       sum.reason = "linear solve failed";
