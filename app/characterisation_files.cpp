@@ -24,15 +24,15 @@ std::string curve_csv(const calib::SweepResult& s, bool with_p, bool header = tr
     o << "x_mm,F_N,V_mm3,max_von_mises_MPa,max_principal_MPa,max_von_mises_excl_MPa,max_r_mm,max_z_mm,"
          "max_at_singular_corner";
     for (const auto& n : s.part_names) o << ",contact_length_" << n << "_mm";
-    o << ",max_penetration_mm,min_J,min_J_excl,newton_iterations,snaps_passed\n";
+    o << ",max_penetration_mm,min_J,min_J_excl,newton_iterations,snaps_passed,surface_crossings\n";
   }
   for (const auto& r : s.rows) {
     if (with_p) o << num(r.p_MPa) << ",";
     o << format("%.6f,%.9g,%.9g,%.6g,%.6g,%.6g,%.4f,%.4f,%d", r.x_mm, r.F_N, r.V_mm3, r.max_von_mises_MPa,
                 r.max_principal_MPa, r.max_von_mises_excl_MPa, r.max_r_mm, r.max_z_mm, r.max_at_singular_corner ? 1 : 0);
     for (double l : r.contact_length_mm) o << "," << format("%.4f", l);
-    o << format(",%.3e,%.4f,%.4f,%d,%d\n", r.max_penetration_mm, r.min_J, r.min_J_excl, r.newton_iterations,
-                r.snaps_passed);
+    o << format(",%.3e,%.4f,%.4f,%d,%d,%d\n", r.max_penetration_mm, r.min_J, r.min_J_excl, r.newton_iterations,
+                r.snaps_passed, r.surface_crossings);
   }
   return o.str();
 }
@@ -84,6 +84,10 @@ nlohmann::ordered_json coefficients_json(const calib::DiaphragmCase& d, const ca
   st["pass"] = c.stress.pass;
   st["max_outside_exclusion_at_fold"] = c.stress.max_excl_at_fold;
   if (c.stress.fold_from_x_mm) st["fold_from_x_mm"] = *c.stress.fold_from_x_mm;
+  if (c.stress.self_penetration_from_x_mm) {
+    st["self_penetration_from_x_mm"] = *c.stress.self_penetration_from_x_mm;
+    st["self_penetration_at_rz_mm"] = {c.stress.self_penetration_r_mm, c.stress.self_penetration_z_mm};
+  }
   if (c.stress.window_max_excl_MPa) {
     st["max_von_mises_outside_exclusion_in_fit_window_MPa"] = *c.stress.window_max_excl_MPa;
     st["pass_in_fit_window"] = c.stress.window_pass;
@@ -243,6 +247,12 @@ std::string report(const calib::Case& c, const calib::Result& r) {
                                           s.max_excl_min_J)
                                  : std::string(""))
           << ".";
+    if (s.self_penetration_from_x_mm)
+      rep << " **The deformed surface passes through itself from x = " << format("%.3g", *s.self_penetration_from_x_mm)
+          << " mm** (first at r = " << format("%.3f", s.self_penetration_r_mm) << ", z = "
+          << format("%.3f", s.self_penetration_z_mm)
+          << " mm, deformed): a crease's flanks have met, and without self-contact in the model they pass "
+             "through each other, so that station and those beyond are not physical states.";
     if (!std::isnan(rv.max_von_mises))
       rep << " " << L << ": " << format("%.3g", rv.max_von_mises) << " MPa"
           << (std::isnan(rv.max_at_x) ? "" : " at " + format("%.3g", rv.max_at_x) + " mm") << ".";
@@ -396,6 +406,9 @@ std::string characterisation_summary(const calib::Case& c, const calib::Result& 
     if (s.fold_from_x_mm)
       o << "; the mesh folds onto itself (a crease) from x = " << format("%.3g", *s.fold_from_x_mm) << " mm"
         << (s.max_excl_at_fold ? ", where the maximum is: mesh-dependent" : "");
+    if (s.self_penetration_from_x_mm)
+      o << "; the surface passes through itself (no self-contact: not physical) from x = "
+        << format("%.3g", *s.self_penetration_from_x_mm) << " mm";
     o << "\n";
     for (const auto& sw : co.sweeps)
       for (const auto& sn : sw.snaps)

@@ -29,6 +29,11 @@ StressCheck check_stress(const SweepResult& s, const materials::Strength& streng
     }
     if (r.min_J_excl < StressCheck::kFoldJ && (!c.fold_from_x_mm || std::abs(r.x_mm) < std::abs(*c.fold_from_x_mm)))
       c.fold_from_x_mm = r.x_mm;
+    if (r.surface_crossings > 0 &&
+        (!c.self_penetration_from_x_mm || std::abs(r.x_mm) < std::abs(*c.self_penetration_from_x_mm))) {
+      c.self_penetration_from_x_mm = r.x_mm;
+      c.self_penetration_r_mm = r.crossing_r_mm, c.self_penetration_z_mm = r.crossing_z_mm;
+    }
   }
   c.max_excl_at_fold = c.max_excl_min_J < StressCheck::kFoldJ;
   if (c.allowable_MPa > 0) {

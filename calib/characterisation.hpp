@@ -44,6 +44,11 @@ struct StressCheck {
   std::optional<double> fold_from_x_mm;
   bool max_excl_at_fold = false;
   double max_excl_min_J = 1;  // smallest J (outside the exclusion radius) at the station of max_excl
+  // The first station going outwards from x = 0 where the deformed surface crosses itself
+  // (SweepRow::surface_crossings), and where (deformed r, z): the crease's flanks have met and passed through
+  // each other, so this and the stations beyond are not physical states (no self-contact in the model).
+  std::optional<double> self_penetration_from_x_mm;
+  double self_penetration_r_mm = 0, self_penetration_z_mm = 0;
   double margin() const { return allowable_MPa / max_excl_MPa - 1.0; }
 };
 

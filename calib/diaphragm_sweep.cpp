@@ -1,5 +1,7 @@
 #include "calib/diaphragm_sweep.hpp"
 
+#include "mesh/surface_crossings.hpp"
+
 #include "common/error.hpp"
 #include "common/format.hpp"
 
@@ -100,6 +102,14 @@ SweepRow measure(fem::AxisymmetricSolid& solid, const fem::Vector& x, const std:
   row.contact_length_mm = cs.part_length;
   row.max_penetration_mm = cs.max_penetration;
   row.newton_iterations = iterations;
+  const auto& m = solid.mesh();
+  const fem::Vector u = solid.full_state(x);
+  std::vector<Eigen::Vector2d> deformed(m.nodes.size());
+  for (std::size_t a = 0; a < m.nodes.size(); ++a)
+    deformed[a] = m.nodes[a] + Eigen::Vector2d(u[2 * a], u[2 * a + 1]);
+  const mesh::SurfaceCrossings sc = mesh::surface_crossings(m, deformed);
+  row.surface_crossings = sc.count;
+  if (sc.first) row.crossing_r_mm = sc.first->x(), row.crossing_z_mm = sc.first->y();
   return row;
 }
 

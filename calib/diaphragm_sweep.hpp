@@ -61,6 +61,10 @@ struct SweepRow {
   double min_J = 1;
   double min_J_excl = 1;  // the same farther than exclusion_radius from every singular corner
   int snaps_passed = 0;   // snaps between x = 0 (or p = 0 on a ramp) and this station (SweepResult::snaps)
+  // Pairs of boundary chords of the deformed section that cross (mesh/surface_crossings.hpp): > 0 where the
+  // surface passes through itself (a crease whose flanks met: the model has no self-contact).
+  int surface_crossings = 0;
+  double crossing_r_mm = 0, crossing_z_mm = 0;  // deformed position of the first crossing
 };
 
 // A snap-through passed on the way (fem/load_stepping.hpp, stable_path): the stable branch ended in a fold

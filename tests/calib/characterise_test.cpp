@@ -283,6 +283,36 @@ TEST(CharacteriseLibrary, TheStressCheckNamesAFoldedMeshAndIgnoresCornerJ) {
   EXPECT_FALSE(ok.stress.max_excl_at_fold);
 }
 
+// The stress check's self-penetration: the first station outwards from x = 0 (on either side, the smaller
+// |x|) whose deformed surface crosses itself, with the crossing's position; none where no row crosses.
+TEST(CharacteriseLibrary, TheStressCheckNamesWhereTheSurfacePassesThroughItself) {
+  const calib::Case c = annulus("[characterise.annulus]\nx_min = -3\nx_max = 6\nstep = 1\npressures = [0.0]\nfit = [-1, 4]\n");
+  const auto& d = c.diaphragms.at(0);
+  calib::SweepResult s;
+  s.name = "annulus";
+  s.completed = true;
+  for (int k = -3; k <= 6; ++k) {
+    calib::SweepRow r;
+    r.x_mm = k, r.F_N = 2.0 * k, r.V_mm3 = 100.0 * k;
+    r.max_von_mises_MPa = r.max_von_mises_excl_MPa = 1.0;
+    r.surface_crossings = k == -3 ? 2 : k >= 4 ? 1 : 0;
+    r.crossing_r_mm = 10.0 + k, r.crossing_z_mm = -k;
+    s.rows.push_back(r);
+  }
+  const auto co = calib::fit_sweeps(d.setup, d.options, c.material.strength, {s});
+  ASSERT_TRUE(co.stress.self_penetration_from_x_mm);
+  EXPECT_EQ(*co.stress.self_penetration_from_x_mm, -3.0);  // |-3| < |4|
+  EXPECT_EQ(co.stress.self_penetration_r_mm, 7.0);
+  EXPECT_EQ(co.stress.self_penetration_z_mm, 3.0);
+  s.rows.front().surface_crossings = 0;
+  const auto co4 = calib::fit_sweeps(d.setup, d.options, c.material.strength, {s});
+  ASSERT_TRUE(co4.stress.self_penetration_from_x_mm);
+  EXPECT_EQ(*co4.stress.self_penetration_from_x_mm, 4.0);
+  EXPECT_EQ(co4.stress.self_penetration_r_mm, 14.0);
+  for (auto& r : s.rows) r.surface_crossings = 0;
+  EXPECT_FALSE(calib::fit_sweeps(d.setup, d.options, c.material.strength, {s}).stress.self_penetration_from_x_mm);
+}
+
 // The stroke at which the allowable (6.07 MPa for HNBR 70) is reached is interpolated between the bracketing
 // stations only where the state is continuous: across a crease (the second station's mesh folds) or a snap
 // the stress jumps, and a line through 3.3 and 46 MPa would put the limit a hair past the last safe station

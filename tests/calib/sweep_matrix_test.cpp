@@ -202,6 +202,10 @@ TEST(SweepMatrix, APlainSweepThatStallsIsRunAgainOnTheStablePath) {
   EXPECT_EQ(r.max_unstable_modes, 0);
   EXPECT_FALSE(r.snaps.empty());
   EXPECT_GT(r.attempted_iterations, plain.attempted_iterations);  // the stalled run's included
+  // Past the crease (from x = 4.07 mm at p = 0 in the field files) its flanks pass through each other, the
+  // model having no self-contact: the 4.5 mm station and those beyond cross themselves, none before.
+  for (const auto& row : r.rows)
+    EXPECT_EQ(row.surface_crossings > 0, row.x_mm > 4.25) << "x = " << row.x_mm << ": " << row.surface_crossings;
   std::printf("  plain stepping stalled after %d attempted iterations (%.1f s); the stable path's run: %d snaps, %d "
               "load steps, %d attempted iterations in all, %.1f s in all\n",
               plain.attempted_iterations, plain.seconds, static_cast<int>(r.snaps.size()), r.load_steps,
