@@ -37,6 +37,22 @@ calib::Case annulus(const std::string& characterise, const std::vector<Override>
   return calib::build_case_from_text(kAnnulus + characterise, "annulus.toml", o);
 }
 
+// A completed synthetic sweep of the annulus, one row per integer stroke x0..x1 (F = 2x, V = 100x), each
+// row finished by set(row, x): stress-check cases with the answer known.
+template <class Set>
+calib::SweepResult synthetic_sweep(int x0, int x1, Set&& set) {
+  calib::SweepResult s;
+  s.name = "annulus";
+  s.completed = true;
+  for (int k = x0; k <= x1; ++k) {
+    calib::SweepRow r;
+    r.x_mm = k, r.F_N = 2.0 * k, r.V_mm3 = 100.0 * k;
+    set(r, k);
+    s.rows.push_back(r);
+  }
+  return s;
+}
+
 }  // namespace
 
 TEST(CharacteriseLibrary, OneDiaphragmWithoutAPair) {
@@ -254,19 +270,12 @@ TEST(CharacteriseLibrary, TheStressCheckNamesAFoldedMeshAndIgnoresCornerJ) {
   const calib::Case c = annulus("[characterise.annulus]\nx_min = -1\nx_max = 6\nstep = 1\npressures = [0.0]\nfit = [-1, 4]\n");
   const auto& d = c.diaphragms.at(0);
   auto sweep = [](double corner_J) {
-    calib::SweepResult s;
-    s.name = "annulus";
-    s.completed = true;
-    for (int k = -1; k <= 6; ++k) {
-      calib::SweepRow r;
-      r.x_mm = k, r.F_N = 2.0 * k, r.V_mm3 = 100.0 * k;
+    return synthetic_sweep(-1, 6, [&](calib::SweepRow& r, int k) {
       r.max_von_mises_MPa = r.max_von_mises_excl_MPa = k >= 5 ? 50.0 : 1.0 + 0.1 * std::abs(k);
       r.min_J = std::min(corner_J, k >= 5 ? 0.1 : 0.97);  // the whole mesh, a singular corner included
       r.min_J_excl = k >= 5 ? 0.1 : 0.97;                 // away from the corners
       if (k == 4) r.min_J_excl = 0.55;                     // compressed, but not folded
-      s.rows.push_back(r);
-    }
-    return s;
+    });
   };
   const auto co = calib::fit_sweeps(d.setup, d.options, c.material.strength, {sweep(1.0)});
   EXPECT_FALSE(co.stress.pass);
@@ -288,17 +297,11 @@ TEST(CharacteriseLibrary, TheStressCheckNamesAFoldedMeshAndIgnoresCornerJ) {
 TEST(CharacteriseLibrary, TheStressCheckNamesWhereTheSurfacePassesThroughItself) {
   const calib::Case c = annulus("[characterise.annulus]\nx_min = -3\nx_max = 6\nstep = 1\npressures = [0.0]\nfit = [-1, 4]\n");
   const auto& d = c.diaphragms.at(0);
-  calib::SweepResult s;
-  s.name = "annulus";
-  s.completed = true;
-  for (int k = -3; k <= 6; ++k) {
-    calib::SweepRow r;
-    r.x_mm = k, r.F_N = 2.0 * k, r.V_mm3 = 100.0 * k;
+  calib::SweepResult s = synthetic_sweep(-3, 6, [](calib::SweepRow& r, int k) {
     r.max_von_mises_MPa = r.max_von_mises_excl_MPa = 1.0;
     r.surface_crossings = k == -3 ? 2 : k >= 4 ? 1 : 0;
     r.crossing_r_mm = 10.0 + k, r.crossing_z_mm = -k;
-    s.rows.push_back(r);
-  }
+  });
   const auto co = calib::fit_sweeps(d.setup, d.options, c.material.strength, {s});
   ASSERT_TRUE(co.stress.self_penetration_from_x_mm);
   EXPECT_EQ(*co.stress.self_penetration_from_x_mm, -3.0);  // |-3| < |4|
@@ -323,18 +326,11 @@ TEST(CharacteriseLibrary, TheLimitStrokeIsNotInterpolatedAcrossACreaseOrASnap) {
   const double allowable = c.material.strength.allowable();
   ASSERT_NEAR(allowable, 18.2 / 3, 1e-12);
   auto sweep = [](double s5, double J5, int snaps5) {
-    calib::SweepResult s;
-    s.name = "annulus";
-    s.completed = true;
-    for (int k = -1; k <= 6; ++k) {
-      calib::SweepRow r;
-      r.x_mm = k, r.F_N = 2.0 * k, r.V_mm3 = 100.0 * k;
+    return synthetic_sweep(-1, 6, [&](calib::SweepRow& r, int k) {
       r.max_von_mises_MPa = r.max_von_mises_excl_MPa = k < 5 ? 2.0 + 0.25 * k : s5 + (k - 5);
       r.min_J = r.min_J_excl = k < 5 ? 0.97 : J5;
       r.snaps_passed = k < 5 ? 0 : snaps5;
-      s.rows.push_back(r);
-    }
-    return s;
+    });
   };
   // Continuous: 3.0 MPa at 4 mm, 8.0 at 5 mm, so 6.0667 is reached at 4 + 3.0667 / 5 mm.
   const auto smooth = calib::fit_sweeps(d.setup, d.options, c.material.strength, {sweep(8.0, 0.9, 0)});
