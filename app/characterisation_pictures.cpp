@@ -20,8 +20,7 @@ ShapeSnapshot snapshot(const fem::AxisymmetricSolid& solid, const fem::Vector& x
   s.x_mm = x_mm, s.p_MPa = p_MPa;
   const auto& m = solid.mesh();
   const auto ns = solid.nodal_stresses(x);
-  std::vector<Eigen::Vector2d> p(m.nodes.size());
-  for (std::size_t a = 0; a < m.nodes.size(); ++a) p[a] = m.nodes[a] + solid.displacement(x, static_cast<int>(a));
+  const std::vector<Eigen::Vector2d> p = solid.deformed_nodes(x);
   // Each 6-node triangle as its four linear sub-triangles, through the deformed mid-side nodes.
   static constexpr int sub[4][3] = {{0, 3, 5}, {3, 1, 4}, {5, 4, 2}, {3, 4, 5}};
   auto add = [&](int a, int b, int c) {

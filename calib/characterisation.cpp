@@ -27,10 +27,10 @@ StressCheck check_stress(const SweepResult& s, const materials::Strength& streng
       c.max_excl_x_mm = r.x_mm, c.max_excl_r_mm = r.excl_r_mm, c.max_excl_z_mm = r.excl_z_mm;
       c.max_excl_min_J = r.min_J_excl;
     }
-    if (r.min_J_excl < StressCheck::kFoldJ && (!c.fold_from_x_mm || std::abs(r.x_mm) < std::abs(*c.fold_from_x_mm)))
-      c.fold_from_x_mm = r.x_mm;
-    if (r.surface_crossings > 0 &&
-        (!c.self_penetration_from_x_mm || std::abs(r.x_mm) < std::abs(*c.self_penetration_from_x_mm))) {
+    // The first station going outwards from x = 0, on either side: the smaller |x|.
+    auto nearer = [&](const std::optional<double>& from) { return !from || std::abs(r.x_mm) < std::abs(*from); };
+    if (r.min_J_excl < StressCheck::kFoldJ && nearer(c.fold_from_x_mm)) c.fold_from_x_mm = r.x_mm;
+    if (r.surface_crossings > 0 && nearer(c.self_penetration_from_x_mm)) {
       c.self_penetration_from_x_mm = r.x_mm;
       c.self_penetration_r_mm = r.crossing_r_mm, c.self_penetration_z_mm = r.crossing_z_mm;
     }

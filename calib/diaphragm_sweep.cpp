@@ -102,15 +102,7 @@ SweepRow measure(fem::AxisymmetricSolid& solid, const fem::Vector& x, const std:
   row.contact_length_mm = cs.part_length;
   row.max_penetration_mm = cs.max_penetration;
   row.newton_iterations = iterations;
-  const auto& m = solid.mesh();
-  const fem::Vector u = solid.full_state(x);
-  std::vector<Eigen::Vector2d> deformed(m.nodes.size());
-  for (std::size_t a = 0; a < m.nodes.size(); ++a)
-    deformed[a] = m.nodes[a] + Eigen::Vector2d(u[2 * a], u[2 * a + 1]);
-  // The linear element leaves the mid-side nodes unused (held at zero): its edges are straight chords.
-  if (solid.model().element == fem::ElementType::DisplacementP1)
-    for (const auto& e : m.edges) deformed[e.nodes[2]] = 0.5 * (deformed[e.nodes[0]] + deformed[e.nodes[1]]);
-  const mesh::SurfaceCrossings sc = mesh::surface_crossings(m, deformed);
+  const mesh::SurfaceCrossings sc = mesh::surface_crossings(solid.mesh(), solid.deformed_nodes(x));
   row.surface_crossings = sc.count;
   if (sc.first) row.crossing_r_mm = sc.first->x(), row.crossing_z_mm = sc.first->y();
   return row;

@@ -346,6 +346,20 @@ Eigen::Vector2d AxisymmetricSolid::displacement(const Vector& x, int node) const
   return {val(2 * node), val(2 * node + 1)};
 }
 
+std::vector<Eigen::Vector2d> AxisymmetricSolid::deformed_nodes(const Vector& x) const {
+  const auto& m = mesh();
+  std::vector<Eigen::Vector2d> p(m.nodes.size());
+  for (std::size_t a = 0; a < m.nodes.size(); ++a) p[a] = m.nodes[a] + displacement(x, static_cast<int>(a));
+  if (model_.element != ElementType::DisplacementP1) return p;
+  auto mid = [&](int a, int b) { return 0.5 * (p[a] + p[b]); };
+  for (const auto& t : m.triangles) p[t[3]] = mid(t[0], t[1]), p[t[4]] = mid(t[1], t[2]), p[t[5]] = mid(t[2], t[0]);
+  for (const auto& q : m.quads) {
+    p[q[4]] = mid(q[0], q[1]), p[q[5]] = mid(q[1], q[2]), p[q[6]] = mid(q[2], q[3]), p[q[7]] = mid(q[3], q[0]);
+    p[q[8]] = 0.25 * (p[q[0]] + p[q[1]] + p[q[2]] + p[q[3]]);
+  }
+  return p;
+}
+
 std::optional<double> AxisymmetricSolid::assemble(const Vector& x, Vector& r_full, SparseMatrix* K, const Vector* dgdt,
                                                   Vector* kd) const {
   const Vector u = full_state(x);

@@ -82,6 +82,10 @@ class AxisymmetricSolid final : public ParametrizedOperator {
   // State access. full(x) holds every dof: displacements 2*node + component, then pressures.
   Vector full_state(const Vector& x) const;
   Eigen::Vector2d displacement(const Vector& x, int node) const;
+  // Every mesh node's deformed (r, z), mm. The linear elements leave their mid-side (and centre) nodes
+  // unused, held at zero: those are placed on the straight edges (the centre of the quadrilateral) their
+  // corners span, which is where the element has them.
+  std::vector<Eigen::Vector2d> deformed_nodes(const Vector& x) const;
   // Internal minus external force on each dof at x (zero on free dofs at equilibrium): on prescribed dofs,
   // the reaction the supports exert. Index as full_state.
   Vector dof_residual(const Vector& x) const;
