@@ -27,6 +27,7 @@ AxisymmetricSolid::AxisymmetricSolid(Model model) : model_(std::move(model)) {
   build_dofs();
   build_geometry();
   build_contact();
+  build_self_contact();
   build_pattern();
   if (model_.liquid) {
     wetted_ = std::make_unique<WettedVolume>(mesh(), model_.liquid->tag, shaft_nodes_, [this](int node) {
@@ -347,24 +348,32 @@ Eigen::Vector2d AxisymmetricSolid::displacement(const Vector& x, int node) const
 }
 
 std::vector<Eigen::Vector2d> AxisymmetricSolid::deformed_nodes(const Vector& x) const {
-  const auto& m = mesh();
-  std::vector<Eigen::Vector2d> p(m.nodes.size());
-  for (std::size_t a = 0; a < m.nodes.size(); ++a) p[a] = m.nodes[a] + displacement(x, static_cast<int>(a));
-  if (model_.element != ElementType::DisplacementP1) return p;
-  auto mid = [&](int a, int b) { return 0.5 * (p[a] + p[b]); };
-  for (const auto& t : m.triangles) p[t[3]] = mid(t[0], t[1]), p[t[4]] = mid(t[1], t[2]), p[t[5]] = mid(t[2], t[0]);
-  for (const auto& q : m.quads) {
-    p[q[4]] = mid(q[0], q[1]), p[q[5]] = mid(q[1], q[2]), p[q[6]] = mid(q[2], q[3]), p[q[7]] = mid(q[3], q[0]);
-    p[q[8]] = 0.25 * (p[q[0]] + p[q[1]] + p[q[2]] + p[q[3]]);
-  }
-  return p;
+  return positions(full_state(x));
 }
 
 std::optional<double> AxisymmetricSolid::assemble(const Vector& x, Vector& r_full, SparseMatrix* K, const Vector* dgdt,
                                                   Vector* kd) const {
   const Vector u = full_state(x);
   r_full.resize(static_cast<Eigen::Index>(eq_.size()));
-  if (K && (K->nonZeros() != pattern_.nonZeros() || K->rows() != pattern_.rows())) *K = pattern_;
+  // Self-contact pairs at u, and the pattern they need (the elements' own, or it joined by their couplings).
+  std::vector<Eigen::Vector2d> pos;
+  std::vector<SelfContactGeometry::Pair> pairs;
+  std::shared_ptr<const SelfPattern> joined;
+  if (self_) {
+    pos = positions(u);
+    // A surface passing through itself is no state of the body (like an inverted element): Newton's line
+    // search and the relaxation's backtracking step back from it, so no iterate tunnels one face through
+    // another between two evaluations, which the pairs alone would not see (FEBio's check_intersections;
+    // the intersection-free line search of Li et al. 2020).
+    if (passes_through_itself(pos)) return std::nullopt;
+    pairs = self_pairs(pos, K != nullptr);
+    if (K) joined = self_pattern(pairs);
+  }
+  const SparseMatrix& pattern = joined ? joined->pattern : pattern_;
+  if (K && (K->nonZeros() != pattern.nonZeros() || K->rows() != pattern.rows() ||
+            !std::equal(pattern.innerIndexPtr(), pattern.innerIndexPtr() + pattern.nonZeros(), K->innerIndexPtr()) ||
+            !std::equal(pattern.outerIndexPtr(), pattern.outerIndexPtr() + pattern.outerSize() + 1, K->outerIndexPtr())))
+    *K = pattern;
   if (kd) kd->setZero(n_eq_);
   const ElementLayout layout = element_layout();
   const auto& mat = *model_.material;
@@ -376,7 +385,10 @@ std::optional<double> AxisymmetricSolid::assemble(const Vector& x, Vector& r_ful
   thread_local std::vector<double> scratch;
   scratch.resize(static_cast<std::size_t>(n_el) * stride);
   double* const buf = scratch.data();  // (the team's threads use the caller's, not their own)
-  double* val = K ? K->valuePtr() : nullptr;
+  // With a joined pattern the elements gather into values of their own pattern, which are then placed.
+  thread_local std::vector<double> base_values;
+  if (joined) base_values.resize(static_cast<std::size_t>(pattern_.nonZeros()));
+  double* val = K ? (joined ? base_values.data() : K->valuePtr()) : nullptr;
   // Two passes, each split over the team: (1) every element's vector and matrix into its slot of the
   // buffer; (2) every entry of r and K gathers its contributions from the buffer in element order. Each sum
   // is formed in the same order whatever the number of threads (bitwise identical results).
@@ -414,7 +426,7 @@ std::optional<double> AxisymmetricSolid::assemble(const Vector& x, Vector& r_ful
         r_full[d] = sum;
       }
       if (!val) return;
-      const auto [v0, v1] = ThreadTeam::share(static_cast<int>(K->nonZeros()), t, team_->size());
+      const auto [v0, v1] = ThreadTeam::share(static_cast<int>(pattern_.nonZeros()), t, team_->size());
       for (int v = v0; v < v1; ++v) {
         double sum = 0;
         for (int k = matrix_gather_.start[v]; k < matrix_gather_.start[v + 1]; ++k) sum += buf[matrix_gather_.index[k]];
@@ -422,6 +434,11 @@ std::optional<double> AxisymmetricSolid::assemble(const Vector& x, Vector& r_ful
       }
     });
   if (!admissible) return std::nullopt;
+  if (joined) {
+    double* kv = K->valuePtr();
+    std::fill(kv, kv + K->nonZeros(), 0.0);
+    for (std::size_t v = 0; v < joined->base_to_full.size(); ++v) kv[joined->base_to_full[v]] = base_values[v];
+  }
   if (kd) {
     // K_{eq, prescribed} dgdt, only for the load-step predictor: serial, in element order.
     int dofs[kMaxElementDofs];
@@ -437,6 +454,7 @@ std::optional<double> AxisymmetricSolid::assemble(const Vector& x, Vector& r_ful
   double ext2 = 0;
   add_loads(u, {t_, liquid_factor(), shaft_factor()}, r_full, K, dgdt, kd, ext2);
   add_contact(u, r_full, K, dgdt, kd);
+  if (self_) add_self_contact(pos, pairs, r_full, K, dgdt, kd);
   // Typical force level: external loads and support reactions.
   double reac2 = 0;
   for (std::size_t d = 0; d < 2 * static_cast<std::size_t>(n_nodes_); ++d)

@@ -20,6 +20,7 @@
 
 #include <Eigen/Core>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <vector>
 
@@ -52,8 +53,11 @@ class AxisymmetricSolid final : public ParametrizedOperator {
   // Total potential energy (solid_energy.cpp), N mm; nothing for loads without a potential or an inverted element.
   std::optional<double> potential_energy(const Vector& x) const override;
   bool augment(const Vector& x) override;
-  void accept_step() override { lambda_committed_ = lambda_; }
-  void reject_step() override { lambda_ = lambda_committed_; }
+  void accept_step() override;
+  void reject_step() override;
+  // Why x cannot be a result: the deformed surface passes through itself (boundary chords crossing deeper
+  // than self_penetration_tolerance(); mesh/surface_crossings.hpp). Empty when it can.
+  std::string state_defect(const Vector& x) const override;
 
   double parameter() const { return t_; }
   // Load histories: by default every load and prescribed value scales with t. A scale >= 0 holds the liquid
@@ -115,6 +119,18 @@ class AxisymmetricSolid final : public ParametrizedOperator {
   ContactState contact_state(const Vector& x) const;
   double contact_penalty() const { return eps_; }
   double gap_tolerance() const { return gap_tol_; }
+  // Self-contact (Model::contact.self): its state at x, penalty (MPa/mm) and penetration tolerance (mm).
+  bool has_self_contact() const { return self_ != nullptr; }
+  SelfContactState self_contact_state(const Vector& x) const;
+  // The force the self-contact exerts on each dof at x (ring forces, N; index as full_state).
+  Vector self_contact_force(const Vector& x) const;
+  double self_contact_penalty() const { return self_eps_; }
+  double self_gap_tolerance() const { return self_gap_tol_; }
+  // A crossing of the boundary's chords deeper than this is a surface passing through itself, not a
+  // contact's tolerated overlap: 5% of the mean boundary edge length (5 x the contact's default tolerance), mm.
+  double self_penetration_tolerance() const { return penetration_tol_; }
+  // Symbolic analyses the self-contact's changing pattern asked for (pattern rebuilds), for the cost report.
+  int pattern_changes() const;
 
   // Stresses at every quadrature point (element-major) and recovered to nodes (average of the values
   // evaluated at the node in each element that shares it).
@@ -168,6 +184,25 @@ class AxisymmetricSolid final : public ParametrizedOperator {
   double contact_pressure(double s, double& ds) const;
   // Contact contributions at state u (full dofs) into r_full / K / kd.
   void add_contact(const Vector& u, Vector& r_full, SparseMatrix* K, const Vector* dgdt, Vector* kd) const;
+  // Self-contact (solid_self_contact.cpp): the participating edges and the geometry, the deformed node
+  // positions of a full state, the pairs at it (chatter control updated when `linearizing`), their
+  // contributions and energy.
+  void build_self_contact();
+  std::vector<Eigen::Vector2d> positions(const Vector& u) const;
+  bool passes_through_itself(const std::vector<Eigen::Vector2d>& x) const;
+  std::vector<SelfContactGeometry::Pair> self_pairs(const std::vector<Eigen::Vector2d>& x, bool linearizing) const;
+  void add_self_contact(const std::vector<Eigen::Vector2d>& x, const std::vector<SelfContactGeometry::Pair>& pairs,
+                        Vector& r_full, SparseMatrix* K, const Vector* dgdt, Vector* kd) const;
+  double self_contact_energy(const Vector& u) const;
+  double self_multiplier(const SelfContactGeometry::Pair& p) const;
+  // The sparsity pattern of the tangent: the elements' (pattern_) joined by the couplings of the self-contact
+  // pairs in use. One per set of coupled edge pairs; rebuilt only when the set changes.
+  struct SelfPattern {
+    std::vector<std::pair<int, int>> edge_pairs;  // (slave, master) mesh edges, sorted
+    SparseMatrix pattern;
+    std::vector<int> base_to_full;  // value index in pattern_ -> value index in pattern
+  };
+  std::shared_ptr<const SelfPattern> self_pattern(const std::vector<SelfContactGeometry::Pair>& pairs) const;
   // Scatter a local vector/matrix over full dofs `dofs` (-1 entries skipped).
   void scatter(const int* dofs, int n, const double* re, const double* ke, Vector& r_full, SparseMatrix* K,
                const Vector* dgdt, Vector* kd) const;
@@ -215,6 +250,24 @@ class AxisymmetricSolid final : public ParametrizedOperator {
   std::vector<ContactNode> contact_nodes_;
   std::vector<double> lambda_, lambda_committed_;  // multipliers (MPa) per contact node
   double eps_ = 0, gap_tol_ = 0;                   // penalty (MPa/mm), gap tolerance (mm)
+  // Self-contact: geometry, multipliers per slave point, penalty, tolerance, the gap within which pairs join
+  // the pattern before they act, and the penetration gate's tolerance.
+  std::unique_ptr<SelfContactGeometry> self_;
+  std::vector<double> self_lambda_, self_lambda_committed_;  // per slave edge, at its two ends (linear field)
+  double self_eps_ = 0, self_gap_tol_ = 0, self_search_ = 0, penetration_tol_ = 0;
+  // State that evaluations update (const methods, so behind a mutex): the pattern in use, and per slave
+  // participating edge the masters it paired with at the last linearisation, how often they changed in this
+  // load step and the masters it is frozen to (empty: none).
+  mutable std::mutex self_mutex_;
+  mutable std::shared_ptr<const SelfPattern> self_pattern_;
+  mutable bool self_pattern_reset_ = false;
+  mutable int pattern_changes_ = 0;
+  mutable std::vector<std::vector<int>> last_masters_, frozen_;  // per participating edge
+  mutable std::vector<int> flips_;
+  mutable SelfContactGeometry::Segmentation cuts_;  // the pieces of the slave edges, held through a load step
+  mutable bool cuts_stale_ = true;
+  mutable int frozen_now_ = 0;
+  int frozen_last_step_ = 0;
   // Liquid
   std::unique_ptr<WettedVolume> wetted_;
   double V0_ = 0;

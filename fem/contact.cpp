@@ -28,4 +28,22 @@ GapEvaluation evaluate_gap(const mesh::RigidPart& part, const Eigen::Vector2d& y
   return g;
 }
 
+double smoothed_contact_pressure(double s, double delta, double& ds) {
+  if (s <= 0) {
+    ds = 0;
+    return 0;
+  }
+  if (s >= 2 * delta) {
+    ds = 1;
+    return s - delta;
+  }
+  ds = s / (2 * delta);
+  return s * s / (4 * delta);
+}
+
+double smoothed_contact_potential(double s, double delta) {
+  if (s <= 0) return 0;
+  return s < 2 * delta ? s * s * s / (12 * delta) : 0.5 * (s - delta) * (s - delta) + delta * delta / 6;
+}
+
 }  // namespace diaphragm::fem

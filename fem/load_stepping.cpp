@@ -98,6 +98,15 @@ LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Ve
       ns.unstable_modes = more.unstable_modes;
     }
   };
+  // A converged state that cannot be a result (NonlinearOperator::state_defect) fails the step.
+  auto reject_defect = [&](NewtonSummary& ns, const Vector& xs) {
+    if (!ns.converged) return;
+    const std::string why = op.state_defect(xs);
+    if (why.empty()) return;
+    ns.converged = false;
+    ns.reason = "converged to a state that cannot be a result: " + why;
+    ++sum.defects_rejected;
+  };
   while (t < 1.0) {
     if (static_cast<int>(sum.steps.size()) >= o.max_steps) {
       sum.failure = "step limit (" + std::to_string(o.max_steps) + ") reached at t = " + fmt_g(t);
@@ -137,6 +146,7 @@ LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Ve
     }
     have_factorization = have_factorization || ns.iterations > 0;
     augment(ns, x_trial);
+    reject_defect(ns, x_trial);
     if (ns.converged && o.stable_path) {
       // Only stable states on the path.
       if (ns.unstable_modes > 0) {
@@ -215,6 +225,7 @@ LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Ve
       after.iterations = rs.iterations;
       after.unstable_modes = rs.unstable_modes;
       augment(after, x_trial);
+      reject_defect(after, x_trial);
       if (after.converged && after.unstable_modes > 0) {
         after.converged = false;
         after.reason = "relaxation ended at an unstable equilibrium";
@@ -241,7 +252,8 @@ LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Ve
       }
       ++sum.failed_attempts;
       op.reject_step();
-      ns.reason += "; relaxation at the end of the stable branch: " + rs.brief();
+      ns.reason += "; relaxation at the end of the stable branch: " + rs.brief() +
+                   (rs.converged ? "; but " + after.reason : std::string());
     }
     if (cut < o.min_step || (o.stable_path && h <= o.snap_step * (1 + 1e-12))) {
       char b[256];

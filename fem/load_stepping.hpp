@@ -93,6 +93,7 @@ struct LoadSteppingSummary {
   // jumped off the path.
   std::vector<SnapRecord> snaps;
   int unstable_rejected = 0, jumps_rejected = 0, relaxations = 0;
+  int defects_rejected = 0;  // converged attempts rejected by NonlinearOperator::state_defect
 };
 
 // Called after every converged step with the step record and the converged x. Returning false stops the

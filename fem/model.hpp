@@ -1,6 +1,7 @@
 #pragma once
 // The definition of an axisymmetric solid problem: mesh, material, element and loads. Loads and prescribed
 // values are given at load factor t = 1 and scale linearly with t. Units: mm, N, MPa.
+#include "fem/self_contact.hpp"
 #include "materials/hyperelastic.hpp"
 #include "mesh/mesh.hpp"
 #include "mesh/rigid.hpp"
@@ -80,6 +81,10 @@ struct ContactSettings {
   double gap_tolerance = 0;     // mm; 0 = 1% of h_contact
   int max_augmentations = 20;   // multiplier updates per load step
   double smoothing = 0.5;       // the contact law is C1-smoothed over penetrations up to 2 * smoothing * gap_tolerance, in (0, 1)
+  // Self-contact of the rubber's own boundary (fem/self_contact.hpp), with the same law, penalty factor,
+  // tolerance and multiplier updates (penalty on the mean length of the boundary edges that take part: every
+  // boundary edge except those of a prescribed displacement, of the shaft and on the axis).
+  SelfContactSettings self;
 };
 
 // Liquid pressure (MPa at t = 1) on the edges tagged `tag` (the liquid on the side away from the rubber):

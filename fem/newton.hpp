@@ -16,7 +16,8 @@ class NonlinearOperator {
   // Residual at x. Returns false when x is inadmissible (e.g. an element inside out); r is then unspecified.
   // Evaluations are const: they may run concurrently on different states.
   virtual bool residual(const Vector& x, Vector& r) const = 0;
-  // Residual and Jacobian dR/dx at x; J keeps the same sparsity pattern at every call.
+  // Residual and Jacobian dR/dx at x. J's sparsity pattern may change between calls (contact pairs that
+  // come and go); linear solvers redo their symbolic analysis only when it does.
   virtual bool linearize(const Vector& x, Vector& r, SparseMatrix& J) const = 0;
   // Norms for the convergence test. Operators whose unknowns carry different units (forces and volumes)
   // scale the blocks here; the defaults are Euclidean.
@@ -37,6 +38,12 @@ class NonlinearOperator {
   virtual std::optional<double> potential_energy(const Vector& x) const {
     (void)x;
     return std::nullopt;
+  }
+  // Why an equilibrium at x cannot be taken as a result, though R(x) = 0 (a state no body can be in, such as
+  // a surface passing through itself); empty when it can. Load stepping rejects such a step and cuts back.
+  virtual std::string state_defect(const Vector& x) const {
+    (void)x;
+    return {};
   }
   // linearize() and residual_scale() in one evaluation (operators that get the scale from their assembly
   // override it to save a second pass).

@@ -47,22 +47,8 @@ void AxisymmetricSolid::build_contact() {
 }
 
 double AxisymmetricSolid::contact_pressure(double s, double& ds) const {
-  // <s> made C1 by a quadratic on the penetrating side only: s^2 / (4 delta) for 0 < s < 2 delta, then
-  // s - delta. Nothing acts at a zero or open gap (the mounted state stays force-free), Newton converges
-  // through contact switching instead of cycling on the kink, and the augmentation absorbs the offset delta
-  // (at its fixed point the penetration is delta / eps = smoothing * gap_tol). delta = smoothing * eps *
-  // gap_tol.
-  const double delta = model_.contact.smoothing * eps_ * gap_tol_;
-  if (s <= 0) {
-    ds = 0;
-    return 0;
-  }
-  if (s >= 2 * delta) {
-    ds = 1;
-    return s - delta;
-  }
-  ds = s / (2 * delta);
-  return s * s / (4 * delta);
+  // At the augmentation's fixed point the penetration is delta / eps = smoothing * gap_tol.
+  return smoothed_contact_pressure(s, model_.contact.smoothing * eps_ * gap_tol_, ds);
 }
 
 void AxisymmetricSolid::add_contact(const Vector& u, Vector& r_full, SparseMatrix* K, const Vector* dgdt,
@@ -106,8 +92,29 @@ void AxisymmetricSolid::add_contact(const Vector& u, Vector& r_full, SparseMatri
 }
 
 bool AxisymmetricSolid::augment(const Vector& x) {
-  if (contact_nodes_.empty()) return false;
   const Vector u = full_state(x);
+  bool again = false;
+  if (self_) {
+    // Uzawa on the self-contact, its multiplier a linear field on each slave edge: the pointwise update
+    // <lambda - eps g> projected onto it (lumped); an edge without pairs lets go.
+    const auto pos = positions(u);
+    const auto pairs = self_pairs(pos, false);
+    double worst = 0;
+    for (const auto& p : pairs) worst = std::max(worst, -p.gap);
+    if (worst > self_gap_tol_) {
+      const double delta = model_.contact.smoothing * self_eps_ * self_gap_tol_;
+      std::vector<double> num(self_lambda_.size(), 0.0), den(self_lambda_.size(), 0.0);
+      double ds;
+      for (const auto& p : pairs) {
+        const double tn = smoothed_contact_pressure(self_multiplier(p) - self_eps_ * p.gap, delta, ds);
+        const double l[2] = {0.5 * (1 - p.s), 0.5 * (1 + p.s)};
+        for (int a = 0; a < 2; ++a) num[2 * p.part + a] += p.weight * l[a] * tn, den[2 * p.part + a] += p.weight * l[a];
+      }
+      for (std::size_t i = 0; i < self_lambda_.size(); ++i) self_lambda_[i] = den[i] > 0 ? num[i] / den[i] : 0.0;
+      again = true;
+    }
+  }
+  if (contact_nodes_.empty()) return again;
   const auto& m = mesh();
   const double d = shaft_dof_ >= 0 ? u[shaft_dof_] : 0.0;
   std::vector<double> gaps(contact_nodes_.size());
@@ -120,7 +127,7 @@ bool AxisymmetricSolid::augment(const Vector& x) {
     gaps[i] = evaluate_gap(part, y).gap;
     worst = std::max(worst, -gaps[i]);
   }
-  if (worst <= gap_tol_) return false;
+  if (worst <= gap_tol_) return again;
   // Uzawa update of the multipliers (Simo & Laursen 1992): lambda <- <lambda - eps g>.
   double ds;
   for (std::size_t i = 0; i < contact_nodes_.size(); ++i)

@@ -45,8 +45,7 @@ std::optional<double> AxisymmetricSolid::potential_energy(const Vector& x) const
   double external = 0;
   if (wetted_) external += liquid_factor() * model_.liquid->pressure * wetted_->volume(u);
   if (shaft_dof_ >= 0 && model_.shaft->force_control) external += shaft_factor() * model_.shaft->value * u[shaft_dof_];
-  // Contact: Phi(s) = s^3 / (12 delta) on 0 < s < 2 delta, (s - delta)^2 / 2 + delta^2 / 6 beyond (the
-  // antiderivative of contact_pressure).
+  // Contact: (w / eps) Phi(lambda - eps g), Phi the antiderivative of the pressure law (contact.hpp).
   double contact = 0;
   const double delta = model_.contact.smoothing * eps_ * gap_tol_;
   const auto& m = mesh();
@@ -57,11 +56,9 @@ std::optional<double> AxisymmetricSolid::potential_energy(const Vector& x) const
     Eigen::Vector2d y = m.nodes[cn.node] + Eigen::Vector2d(u[2 * cn.node], u[2 * cn.node + 1]);
     if (part.moves_with_shaft) y.y() -= d;
     const double s = lambda_[i] - eps_ * evaluate_gap(part, y).gap;
-    if (s <= 0) continue;
-    const double phi = s < 2 * delta ? s * s * s / (12 * delta) : 0.5 * (s - delta) * (s - delta) + delta * delta / 6;
-    contact += cn.weight / eps_ * phi;
+    contact += cn.weight / eps_ * smoothed_contact_potential(s, delta);
   }
-  return strain - external + contact;
+  return strain - external + contact + self_contact_energy(u);
 }
 
 }  // namespace diaphragm::fem

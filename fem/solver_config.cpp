@@ -91,6 +91,20 @@ ContactSettings read_contact(ConfigTable& root) {
   c.smoothing = t->get_number("smoothing", c.smoothing, "C1 smoothing width / gap tolerance", Range::open(0, 1));
   c.max_augmentations = static_cast<int>(
       t->get_int("max_augmentations", c.max_augmentations, "multiplier updates per step", Range::closed(0, 200)));
+  auto& s = c.self;
+  s.enabled = t->get_bool("self", s.enabled,
+                          "self-contact of the rubber's own boundary (folds, creases, a closing convolution)");
+  s.near_factor = t->get_number("self_near_factor", s.near_factor,
+                                "within this many wall thicknesses of arc length two boundary points pair only "
+                                "across a concave turn of the boundary (a crease's flanks, not a convex bend)",
+                                Range{0, 100});
+  s.depth_factor = t->get_number("self_depth_factor", s.depth_factor,
+                                 "deepest penetration taken as contact, x the local wall thickness (deeper is the "
+                                 "wall's other face)",
+                                 Range::open(0, 1));
+  s.chatter_limit = static_cast<int>(t->get_int("self_chatter_limit", s.chatter_limit,
+                                                "master changes of a point within a step before it is frozen",
+                                                Range::closed(1, 1000)));
   t->finish();
   return c;
 }

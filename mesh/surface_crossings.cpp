@@ -20,7 +20,7 @@ using Segment = Kernel::Segment_2;
 using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 2, std::size_t>;
 }  // namespace
 
-SurfaceCrossings surface_crossings(const Mesh& mesh, const std::vector<Eigen::Vector2d>& positions) {
+SurfaceCrossings surface_crossings(const Mesh& mesh, const std::vector<Eigen::Vector2d>& positions, double min_depth) {
   if (positions.size() != mesh.nodes.size())
     throw std::invalid_argument("surface_crossings: one position per mesh node expected");
   std::vector<std::pair<int, int>> ends;  // node pairs of the chords
@@ -48,9 +48,29 @@ SurfaceCrossings surface_crossings(const Mesh& mesh, const std::vector<Eigen::Ve
     const auto [c, d] = ends[j];
     return a == c || a == d || b == c || b == d;
   };
+  // How far the ends of chord i lie behind chord j's line (chords keep their edge's orientation: the body on
+  // their left, the outward normal (dz, -dr)).
+  auto behind = [&](std::size_t i, std::size_t j) {
+    const Eigen::Vector2d q0 = positions[ends[j].first], q1 = positions[ends[j].second];
+    const Eigen::Vector2d d = q1 - q0;
+    const double L = d.norm();
+    if (!(L > 0)) return 0.0;
+    const Eigen::Vector2d n(d.y() / L, -d.x() / L);
+    double depth = 0;
+    for (int end : {ends[i].first, ends[i].second}) depth = std::max(depth, -(positions[end] - q0).dot(n));
+    return depth;
+  };
   auto report = [&](const Box& x, const Box& y) {
     const std::size_t i = std::min(x.info(), y.info()), j = std::max(x.info(), y.info());
     if (shares(i, j) || !CGAL::do_intersect(segs[i], segs[j])) return;
+    // The lesser of the two: chords that only touch (one's end on the other, a T or a corner on a face) have an
+    // end at depth 0 on one side however far the other reaches.
+    const double depth = std::min(behind(i, j), behind(j, i));
+    out.max_depth = std::max(out.max_depth, depth);
+    if (min_depth > 0 && depth <= min_depth) {
+      ++out.shallow;
+      return;
+    }
     ++out.count;
     if (std::pair{i, j} < first) first = {i, j};
   };
