@@ -24,15 +24,17 @@ std::string curve_csv(const calib::SweepResult& s, bool with_p, bool header = tr
     o << "x_mm,F_N,V_mm3,max_von_mises_MPa,max_principal_MPa,max_von_mises_excl_MPa,max_r_mm,max_z_mm,"
          "max_at_singular_corner";
     for (const auto& n : s.part_names) o << ",contact_length_" << n << "_mm";
-    o << ",max_penetration_mm,min_J,min_J_excl,newton_iterations,snaps_passed,surface_crossings\n";
+    o << ",max_penetration_mm,min_J,min_J_excl,newton_iterations,snaps_passed,surface_crossings,"
+         "self_contact_length_mm,self_penetration_mm,self_penetration_per_wall\n";
   }
   for (const auto& r : s.rows) {
     if (with_p) o << num(r.p_MPa) << ",";
     o << format("%.6f,%.9g,%.9g,%.6g,%.6g,%.6g,%.4f,%.4f,%d", r.x_mm, r.F_N, r.V_mm3, r.max_von_mises_MPa,
                 r.max_principal_MPa, r.max_von_mises_excl_MPa, r.max_r_mm, r.max_z_mm, r.max_at_singular_corner ? 1 : 0);
     for (double l : r.contact_length_mm) o << "," << format("%.4f", l);
-    o << format(",%.3e,%.4f,%.4f,%d,%d,%d\n", r.max_penetration_mm, r.min_J, r.min_J_excl, r.newton_iterations,
-                r.snaps_passed, r.surface_crossings);
+    o << format(",%.3e,%.4f,%.4f,%d,%d,%d,%.4f,%.3e,%.3e\n", r.max_penetration_mm, r.min_J, r.min_J_excl,
+                r.newton_iterations, r.snaps_passed, r.surface_crossings, r.self_contact_length_mm,
+                r.self_penetration_mm, r.self_penetration_rel);
   }
   return o.str();
 }

@@ -102,9 +102,15 @@ SweepRow measure(fem::AxisymmetricSolid& solid, const fem::Vector& x, const std:
   row.contact_length_mm = cs.part_length;
   row.max_penetration_mm = cs.max_penetration;
   row.newton_iterations = iterations;
-  const mesh::SurfaceCrossings sc = mesh::surface_crossings(solid.mesh(), solid.deformed_nodes(x));
+  const mesh::SurfaceCrossings sc =
+      mesh::surface_crossings(solid.mesh(), solid.deformed_nodes(x), solid.self_penetration_tolerance());
   row.surface_crossings = sc.count;
   if (sc.first) row.crossing_r_mm = sc.first->x(), row.crossing_z_mm = sc.first->y();
+  const fem::SelfContactState self = solid.self_contact_state(x);
+  row.self_contact_length_mm = self.length_mm;
+  row.self_penetration_mm = self.max_penetration_mm;
+  row.self_penetration_rel = self.max_penetration_rel;
+  row.self_contact_r_mm = self.where.x(), row.self_contact_z_mm = self.where.y();
   return row;
 }
 

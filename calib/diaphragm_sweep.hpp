@@ -61,10 +61,15 @@ struct SweepRow {
   double min_J = 1;
   double min_J_excl = 1;  // the same farther than exclusion_radius from every singular corner
   int snaps_passed = 0;   // snaps between x = 0 (or p = 0 on a ramp) and this station (SweepResult::snaps)
-  // Pairs of boundary chords of the deformed section that cross (mesh/surface_crossings.hpp): > 0 where the
-  // surface passes through itself (a crease whose flanks met: the model has no self-contact).
+  // Pairs of boundary chords of the deformed section that cross deeper than the solid's tolerance
+  // (mesh/surface_crossings.hpp, fem::AxisymmetricSolid::self_penetration_tolerance): > 0 where the surface
+  // passes through itself (only without self-contact: a step ending so is rejected).
   int surface_crossings = 0;
   double crossing_r_mm = 0, crossing_z_mm = 0;  // deformed position of the first crossing
+  // Self-contact (fem/self_contact.hpp): the length of the interface in contact (reference, each face once),
+  // the deepest penetration, it over the local wall thickness, and where it is (deformed r, z).
+  double self_contact_length_mm = 0, self_penetration_mm = 0, self_penetration_rel = 0;
+  double self_contact_r_mm = 0, self_contact_z_mm = 0;
 };
 
 // A snap-through passed on the way (fem/load_stepping.hpp, stable_path): the stable branch ended in a fold

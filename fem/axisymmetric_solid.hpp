@@ -53,6 +53,7 @@ class AxisymmetricSolid final : public ParametrizedOperator {
   // Total potential energy (solid_energy.cpp), N mm; nothing for loads without a potential or an inverted element.
   std::optional<double> potential_energy(const Vector& x) const override;
   bool augment(const Vector& x) override;
+  void begin_step(const Vector& x) override;
   void accept_step() override;
   void reject_step() override;
   // Why x cannot be a result: the deformed surface passes through itself (boundary chords crossing deeper
@@ -253,7 +254,9 @@ class AxisymmetricSolid final : public ParametrizedOperator {
   // Self-contact: geometry, multipliers per slave point, penalty, tolerance, the gap within which pairs join
   // the pattern before they act, and the penetration gate's tolerance.
   std::unique_ptr<SelfContactGeometry> self_;
+  std::vector<char> self_edges_;  // per mesh edge: takes part
   std::vector<double> self_lambda_, self_lambda_committed_;  // per slave edge, at its two ends (linear field)
+  double self_last_worst_ = -1;  // the deepest penetration at the last multiplier update of this step (-1: none)
   double self_eps_ = 0, self_gap_tol_ = 0, self_search_ = 0, penetration_tol_ = 0;
   // State that evaluations update (const methods, so behind a mutex): the pattern in use, and per slave
   // participating edge the masters it paired with at the last linearisation, how often they changed in this
@@ -265,7 +268,8 @@ class AxisymmetricSolid final : public ParametrizedOperator {
   mutable std::vector<std::vector<int>> last_masters_, frozen_;  // per participating edge
   mutable std::vector<int> flips_;
   mutable SelfContactGeometry::Segmentation cuts_;  // the pieces of the slave edges, held through a load step
-  mutable bool cuts_stale_ = true;
+  // The pairs approached from outside (SelfContactGeometry::find), now and at the start of the step.
+  mutable SelfContactGeometry::PairSet allowed_, allowed_at_start_;
   mutable int frozen_now_ = 0;
   int frozen_last_step_ = 0;
   // Liquid

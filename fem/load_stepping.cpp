@@ -123,6 +123,7 @@ LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Ve
 
     x_trial = x;
     op.set_parameter(t);
+    op.begin_step(x);
     bool predicted = false;
     if (o.predictor && timed([&] { return op.parameter_derivative(x, drdt); })) {
       // Euler predictor along the solution path: J x' + dR/dt = 0, with dR/dt at (x, t). After a converged

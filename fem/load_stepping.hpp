@@ -26,6 +26,9 @@ class ParametrizedOperator : public NonlinearOperator {
     (void)x;
     return false;
   }
+  // A load step (each attempt at it) starts from the converged state x: internal state that the step holds
+  // fixed is taken from it here (the self-contact's integration pieces).
+  virtual void begin_step(const Vector& x) { (void)x; }
   // The step converged (commit internal state such as multipliers) / failed (restore the last commit).
   virtual void accept_step() {}
   virtual void reject_step() {}

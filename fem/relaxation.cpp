@@ -11,6 +11,14 @@
 
 namespace diaphragm::fem {
 
+namespace {
+std::string fmt(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.2e", v);
+  return b;
+}
+}  // namespace
+
 void RelaxationOptions::validate() const {
   auto bad = [](const char* key, const char* what) { throw std::invalid_argument(std::string(key) + ": " + what); };
   if (!(initial_damping > 0)) bad("initial_damping", "must be > 0");
@@ -162,6 +170,7 @@ RelaxationSummary descend(NonlinearOperator& op, LinearSolver& solver, Vector& x
     return in.known() && in.negative <= n_multipliers;  // as Newton's inertia correction counts it
   };
   double mu = 1e-3;
+  int inadmissible_searches = 0;  // failed line searches in a row whose every trial was inadmissible
   double e_window = *e;  // the energy stagnation_window accepted steps ago
   double r_window = -1;  // |R| then (-1: not yet), and its smallest value since
   double r_window_min = 0;
@@ -182,6 +191,19 @@ RelaxationSummary descend(NonlinearOperator& op, LinearSolver& solver, Vector& x
       if (solver.factorize(A) && (stable_inertia() || (mu_t >= 1 && !solver.inertia().known())))
         mu = mu_t, stable = true;
     }
+    if (!stable && inadmissible_searches > 0 && mu > 1e8) {
+      // The shift grew past the ladder because every trial along the direction was inadmissible: the state is
+      // pinned against an element about to invert or a surface about to pass through itself, which pins the
+      // flow's states too.
+      sum.stagnated = true;
+      char b[200];
+      std::snprintf(b, sizeof b,
+                    "stagnated: no admissible trial state along the descent direction at any shift (an element "
+                    "about to invert or the surface about to pass through itself), |R| %.2e",
+                    rn);
+      sum.reason = b;
+      return sum;
+    }
     if (!stable) return fail("no shift of the tangent up to 1e8 |diag K| gives a stable inertia");
     if (!solver.solve(-r, d)) return fail("linear solve failed");
     // Armijo on the (reduced) energy; its slope along d is R . d (the multipliers' equations hold at x).
@@ -195,11 +217,12 @@ RelaxationSummary descend(NonlinearOperator& op, LinearSolver& solver, Vector& x
     // Near the minimum the decrease left falls to the energy's round-off, where Armijo can no longer tell
     // steps apart: Newton on the residual (below) finishes from there.
     if (-slope <= 1e-12 * (e_reduced_start - *e)) break;
-    bool accepted = false;
+    bool accepted = false, any_admissible = false;
     double alpha = 1;
     for (int ls = 0; ls < 6; ++ls, alpha *= 0.5) {
       x_trial = x + alpha * d;
       if (!reduce(x_trial, r_trial)) continue;
+      any_admissible = true;
       const std::optional<double> e_trial = energy(x_trial);
       if (e_trial && *e_trial <= *e + 1e-4 * alpha * slope) {
         accepted = true;
@@ -211,9 +234,11 @@ RelaxationSummary descend(NonlinearOperator& op, LinearSolver& solver, Vector& x
     ++sum.iterations;
     if (!accepted) {
       ++sum.failed_pseudo_steps;
+      inadmissible_searches = any_admissible ? 0 : inadmissible_searches + 1;
       mu = std::max(10 * mu, 1e-6);
       continue;
     }
+    inadmissible_searches = 0;
     ++sum.pseudo_steps;
     // What the descent released, from its start with the multipliers re-solved: the progress line and the
     // stagnation test read the same count (from the state as handed in, a failed attempt's iterate, the line
@@ -248,7 +273,12 @@ RelaxationSummary descend(NonlinearOperator& op, LinearSolver& solver, Vector& x
   const NewtonSummary plain = newton_solve(op, solver, x, no);
   sum.iterations += plain.iterations;
   sum.assembly_seconds += plain.assembly_seconds;
-  if (!plain.converged) return fail("the closing Newton solve did not converge");
+  if (!plain.converged) {
+    sum.reason = "the closing Newton solve did not converge (" + plain.reason + ", |r| " +
+                 (plain.history.empty() ? std::string("?") : fmt(plain.history.front().residual)) + " -> " +
+                 (plain.history.empty() ? std::string("?") : fmt(plain.history.back().residual)) + ")";
+    return sum;
+  }
   sum.unstable_modes = plain.unstable_modes;
   if (plain.unstable_modes != 0) return fail("the closing Newton solve found an unstable state");
   sum.converged = true;

@@ -46,7 +46,7 @@ EdgeCurve curve(const mesh::Mesh& m, const std::vector<V2>& x, int e, bool linea
 void SelfContactSettings::validate() const {
   if (!(near_factor >= 0)) throw InputError("contact.self_near_factor", "must be >= 0");
   if (!(depth_factor > 0 && depth_factor < 1)) throw InputError("contact.self_depth_factor", "must be in (0, 1)");
-  if (!(opposing >= 0 && opposing < 1)) throw InputError("contact.self_opposing", "must be in [0, 1)");
+  if (!(opposing >= -1 && opposing < 1)) throw InputError("contact.self_opposing", "must be in [-1, 1)");
   if (chatter_limit < 1) throw InputError("contact.self_chatter_limit", "must be >= 1");
 }
 
@@ -75,6 +75,7 @@ SelfContactGeometry::SelfContactGeometry(const mesh::Mesh& mesh, std::vector<int
     double arc = 0;
     for (int e = e0; e >= 0 && info_[e].loop < 0;) {
       info_[e].loop = loop;
+      info_[e].position = static_cast<int>(loops_.back().size());
       info_[e].arc_start = arc;
       info_[e].length = edge_length(e);
       arc += info_[e].length;
@@ -183,29 +184,30 @@ double SelfContactGeometry::turning_at(const Turning& T, const std::vector<V2>& 
   return T.at_start[edge] + signed_angle(c.tangent(-1), c.tangent(s));
 }
 
-bool SelfContactGeometry::admissible(const std::vector<V2>& x, const Turning& T, int edge, double s,
-                                     double thickness, int master, double xi, double& gap, double& distance) const {
+bool SelfContactGeometry::admissible(const std::vector<V2>& x, int edge, double s, double thickness, int master,
+                                     double xi, double& gap, double& distance) const {
   const EdgeCurve cs = curve(*mesh_, x, edge, linear_), cm = curve(*mesh_, x, master, linear_);
   const V2 xs = cs.at(s), xm = cm.at(xi);
   const V2 ns = outward(cs.tangent(s)), nm = outward(cm.tangent(xi));
   if (!(ns.dot(nm) < -settings_.opposing)) return false;
   gap = (xs - xm).dot(nm);
   distance = (xs - xm).norm();
-  if (!(gap > -settings_.depth_factor * thickness)) return false;
+  return gap > -settings_.depth_factor * thickness;
+}
+
+bool SelfContactGeometry::across_concave_turn(const std::vector<V2>& x, const Turning& T, int edge, double s,
+                                              double thickness, int master, double xi) const {
   const EdgeInfo &is = info_[edge], &im = info_[master];
-  if (is.loop == im.loop && settings_.near_factor > 0) {
-    const double L = loop_length_[is.loop];
-    const double Ss = is.arc_start + 0.5 * (s + 1) * is.length, Sm = im.arc_start + 0.5 * (xi + 1) * im.length;
-    const double fwd = Sm >= Ss ? Sm - Ss : Sm - Ss + L, back = L - fwd;
-    if (std::min(fwd, back) < settings_.near_factor * thickness) {
-      // The turn of the boundary traversed with the body on its left, over the shorter arc between them.
-      double turn = turning_at(T, x, master, xi) - turning_at(T, x, edge, s);
-      if (Sm < Ss) turn += T.total[is.loop];
-      if (back < fwd) turn = T.total[is.loop] - turn;
-      if (!(turn <= -0.5 * std::numbers::pi)) return false;
-    }
-  }
-  return true;
+  if (is.loop != im.loop || settings_.near_factor <= 0) return true;
+  const double L = loop_length_[is.loop];
+  const double Ss = is.arc_start + 0.5 * (s + 1) * is.length, Sm = im.arc_start + 0.5 * (xi + 1) * im.length;
+  const double fwd = Sm >= Ss ? Sm - Ss : Sm - Ss + L, back = L - fwd;
+  if (std::min(fwd, back) >= settings_.near_factor * thickness) return true;
+  // The turn of the boundary traversed with the body on its left, over the shorter arc between them.
+  double turn = turning_at(T, x, master, xi) - turning_at(T, x, edge, s);
+  if (Sm < Ss) turn += T.total[is.loop];
+  if (back < fwd) turn = T.total[is.loop] - turn;
+  return turn <= -0.5 * std::numbers::pi;
 }
 
 std::vector<std::vector<int>> SelfContactGeometry::candidates(const std::vector<V2>& x, double search_gap) const {
@@ -258,8 +260,21 @@ SelfContactGeometry::Segmentation SelfContactGeometry::segmentation(const std::v
   return cuts;
 }
 
+bool SelfContactGeometry::allowed(const PairSet& set, int slave, int master) const {
+  // The master itself or one within two edges of it along its boundary (the contact slid on).
+  const EdgeInfo& im = info_[master];
+  const auto& loop = loops_[im.loop];
+  const int n = static_cast<int>(loop.size());
+  for (int d = -2; d <= 2; ++d) {
+    const int e = loop[((im.position + d) % n + n) % n];
+    if (std::binary_search(set.begin(), set.end(), std::pair{slave, e})) return true;
+  }
+  return false;
+}
+
 std::vector<SelfContactGeometry::Pair> SelfContactGeometry::find(const std::vector<V2>& x, double search_gap,
-                                                                 const Segmentation& cuts,
+                                                                 const Segmentation& cuts, const PairSet* allow,
+                                                                 double approach,
                                                                  const std::vector<std::vector<int>>* restrict_to) const {
   std::vector<Pair> out;
   if (edges_.empty()) return out;
@@ -288,7 +303,13 @@ std::vector<SelfContactGeometry::Pair> SelfContactGeometry::find(const std::vect
         double best_d = std::numeric_limits<double>::infinity();
         for (int me : cand[k]) {
           double xi, gap, dist;
-          if (me == e || !project(x, me, xs, xi) || !admissible(x, T, e, s, thickness_[k], me, xi, gap, dist)) continue;
+          if (me == e || !project(x, me, xs, xi) || !admissible(x, e, s, thickness_[k], me, xi, gap, dist)) continue;
+          // A pair not yet approached must be approached now: at a gap no deeper than `approach` and across a
+          // concave turn if near along the boundary. Once approached it is not asked again: a tolerated
+          // overlap may close a small loop of the boundary, which turns it by a whole turn.
+          if (allow && !allowed(*allow, e, me) &&
+              (gap < -approach || !across_concave_turn(x, T, e, s, thickness_[k], me, xi)))
+            continue;
           if (dist < best_d) best_d = dist, best.master = me, best.xi = xi, best.gap = gap;
         }
         if (best.master < 0 || best.gap > search_gap) continue;

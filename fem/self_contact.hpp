@@ -87,7 +87,18 @@ class SelfContactGeometry {
   // derivatives the residual and tangent are (cuts that moved with the state change the quadrature of the
   // smoothed law: the finite-difference check then misses by 1e-5). restrict_to: per participating edge,
   // the masters it may pair with (a frozen edge's, empty: any), or null.
+  //
+  // allow: the (slave edge, master edge) pairs that were approached from outside, or null for any. A pair
+  // acts only once it was seen at a gap no deeper than `approach` (Wriggers 2006, Sec. 4.1: contact is
+  // established from an open gap), and from then on while it is found: a pair deeper than `approach` that is
+  // not in `allow` is passed over. The caller adds the pairs found to it. The other face of a wall starts a
+  // whole thickness "deep" and never pairs, however thin the wall is stretched (a membrane inflated to a
+  // quarter of its thickness), and neither do the two sides of a convex fold. With every evaluated state
+  // free of crossings (the solid's barrier), a penetration can only grow from a shallower one, so a pair seen
+  // at any evaluated state counts. A master may slide on by two edges along its boundary.
+  using PairSet = std::vector<std::pair<int, int>>;  // sorted
   std::vector<Pair> find(const std::vector<Eigen::Vector2d>& x, double search_gap, const Segmentation& cuts,
+                         const PairSet* allow, double approach,
                          const std::vector<std::vector<int>>* restrict_to = nullptr) const;
   // The same slave point and master at other positions: xi and gap anew; false when the projection leaves
   // the master.
@@ -100,6 +111,7 @@ class SelfContactGeometry {
     int loop = -1;
     double arc_start = 0, length = 0;  // reference arc length along the loop at the edge's start, its length
     int part = -1;                     // index into edges_, or -1 when the edge does not take part
+    int position = 0;                  // in its loop
   };
   // The angle the tangent has turned through along each loop, current state.
   struct Turning {
@@ -107,15 +119,21 @@ class SelfContactGeometry {
     std::vector<double> total;     // per loop
   };
   Turning turning(const std::vector<Eigen::Vector2d>& x) const;
+  bool allowed(const PairSet& set, int slave, int master) const;
   // Per participating edge, the mesh edges whose boxes (grown by the reach) overlap its own; sorted.
   std::vector<std::vector<int>> candidates(const std::vector<Eigen::Vector2d>& x, double search_gap) const;
   double turning_at(const Turning& T, const std::vector<Eigen::Vector2d>& x, int edge, double s) const;
   // Closest point of y on edge e; false when it lies beyond the edge's ends (by more than `beyond`).
   bool project(const std::vector<Eigen::Vector2d>& x, int e, const Eigen::Vector2d& y, double& xi,
-               double beyond = 1e-2) const;
-  // Whether slave point (edge, s) may pair with (master, xi); its gap and distance.
-  bool admissible(const std::vector<Eigen::Vector2d>& x, const Turning& T, int edge, double s, double thickness,
-                  int master, double xi, double& gap, double& distance) const;
+               double beyond = 0.0) const;
+  // Whether slave point (edge, s) may pair with (master, xi) (facing normals, not deeper than the wall); its gap
+  // and distance.
+  bool admissible(const std::vector<Eigen::Vector2d>& x, int edge, double s, double thickness, int master,
+                  double xi, double& gap, double& distance) const;
+  // Whether the shorter boundary arc between them, if within near_factor wall thicknesses, turns concavely by
+  // more than 90 degrees.
+  bool across_concave_turn(const std::vector<Eigen::Vector2d>& x, const Turning& T, int edge, double s,
+                           double thickness, int master, double xi) const;
 
   const mesh::Mesh* mesh_;
   std::vector<int> edges_;

@@ -101,7 +101,12 @@ bool AxisymmetricSolid::augment(const Vector& x) {
     const auto pairs = self_pairs(pos, false);
     double worst = 0;
     for (const auto& p : pairs) worst = std::max(worst, -p.gap);
-    if (worst > self_gap_tol_) {
+    // A linear multiplier per edge cannot follow the pressure into a crease's tip, where the penetration
+    // stays above the tolerance however often it is updated: the updates stop once they no longer lower the
+    // deepest penetration by a tenth (what is left is reported, and the crossing gate bounds it).
+    const bool progressing = self_last_worst_ < 0 || worst < 0.9 * self_last_worst_;
+    self_last_worst_ = worst;
+    if (worst > self_gap_tol_ && progressing) {
       const double delta = model_.contact.smoothing * self_eps_ * self_gap_tol_;
       std::vector<double> num(self_lambda_.size(), 0.0), den(self_lambda_.size(), 0.0);
       double ds;

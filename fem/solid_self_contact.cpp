@@ -35,6 +35,8 @@ void AxisymmetricSolid::build_self_contact() {
     if (!skip) edges.push_back(static_cast<int>(k));
   }
   if (edges.empty()) return;
+  self_edges_.assign(m.edges.size(), 0);
+  for (int k : edges) self_edges_[k] = 1;
   self_ = std::make_unique<SelfContactGeometry>(m, std::move(edges), model_.element == ElementType::DisplacementP1,
                                                 model_.contact.self);
   const double h = self_->mean_edge_length();
@@ -47,7 +49,6 @@ void AxisymmetricSolid::build_self_contact() {
   last_masters_.assign(n, {});
   flips_.assign(n, 0);
   frozen_.assign(n, {});
-  cuts_stale_ = true;
 }
 
 double AxisymmetricSolid::self_multiplier(const SelfContactGeometry::Pair& p) const {
@@ -71,7 +72,11 @@ std::vector<Eigen::Vector2d> AxisymmetricSolid::positions(const Vector& u) const
 }
 
 bool AxisymmetricSolid::passes_through_itself(const std::vector<Eigen::Vector2d>& x) const {
-  return mesh::surface_crossings(mesh(), x, penetration_tol_).count > 0;
+  // Among the edges the contact acts on: a crossing that involves a held edge (clamped, bonded), which no
+  // contact force can undo, is left to the gate (state_defect), so that a solve fails there instead of being
+  // pinned against a barrier nothing pushes back from.
+  const auto sc = mesh::surface_crossings(mesh(), x, penetration_tol_, &self_edges_);
+  return sc.count > 0;
 }
 
 std::vector<SelfContactGeometry::Pair> AxisymmetricSolid::self_pairs(const std::vector<Eigen::Vector2d>& x,
@@ -82,11 +87,17 @@ std::vector<SelfContactGeometry::Pair> AxisymmetricSolid::self_pairs(const std::
   std::lock_guard<std::mutex> lock(self_mutex_);
   // The pieces of the state a load step starts from (the first evaluation after the last accepted step: the
   // predictor's, at that state), held through the step.
-  if (cuts_stale_) {
-    cuts_ = self_->segmentation(x, reach);
-    cuts_stale_ = false;
-  }
-  auto pairs = self_->find(x, reach, cuts_, &frozen_);
+  // The pieces of the first state evaluated (until a load step starts: begin_step).
+  if (cuts_.empty()) cuts_ = self_->segmentation(x, reach);
+  auto pairs = self_->find(x, reach, cuts_, &allowed_, penetration_tol_, &frozen_);
+  // The pairs approached grow with every state evaluated (begin_step prunes them to those found).
+  SelfContactGeometry::PairSet found;
+  for (const auto& p : pairs) found.emplace_back(p.edge, p.master);
+  std::sort(found.begin(), found.end());
+  found.erase(std::unique(found.begin(), found.end()), found.end());
+  SelfContactGeometry::PairSet joined;
+  std::set_union(allowed_.begin(), allowed_.end(), found.begin(), found.end(), std::back_inserter(joined));
+  allowed_ = std::move(joined);
   if (linearizing) {
     // Chattering (an edge whose masters keep changing between Newton iterations, the ping-pong of
     // node-to-segment contact; MOOSE's RANFS freezes a node after 5 flips): after chatter_limit changes in one
@@ -202,6 +213,26 @@ int AxisymmetricSolid::pattern_changes() const {
   return pattern_changes_;
 }
 
+void AxisymmetricSolid::begin_step(const Vector& x) {
+  if (!self_) return;
+  self_last_worst_ = -1;
+  // The step's pieces and approached pairs from the state it starts from, held (pieces) and grown (pairs)
+  // through it: the points then do not move with the iterates (self_contact.hpp, find).
+  const auto pos = positions(full_state(x));
+  double reach = self_search_;
+  for (double l : self_lambda_) reach = std::max(reach, 2 * l / self_eps_);
+  auto cuts = self_->segmentation(pos, reach);
+  std::lock_guard<std::mutex> lock(self_mutex_);
+  cuts_ = std::move(cuts);
+  SelfContactGeometry::PairSet found;
+  for (const auto& p : self_->find(pos, reach, cuts_, &allowed_, penetration_tol_, nullptr))
+    found.emplace_back(p.edge, p.master);
+  std::sort(found.begin(), found.end());
+  found.erase(std::unique(found.begin(), found.end()), found.end());
+  allowed_ = std::move(found);
+  allowed_at_start_ = allowed_;
+}
+
 void AxisymmetricSolid::accept_step() {
   lambda_committed_ = lambda_;
   self_lambda_committed_ = self_lambda_;
@@ -211,13 +242,13 @@ void AxisymmetricSolid::accept_step() {
   std::fill(flips_.begin(), flips_.end(), 0);
   for (auto& f : frozen_) f.clear();
   self_pattern_reset_ = true;
-  cuts_stale_ = true;
 }
 
 void AxisymmetricSolid::reject_step() {
   lambda_ = lambda_committed_;
   self_lambda_ = self_lambda_committed_;
   std::lock_guard<std::mutex> lock(self_mutex_);
+  allowed_ = allowed_at_start_;
   frozen_now_ = 0;
   std::fill(flips_.begin(), flips_.end(), 0);
   for (auto& f : frozen_) f.clear();

@@ -102,6 +102,10 @@ ContactSettings read_contact(ConfigTable& root) {
                                  "deepest penetration taken as contact, x the local wall thickness (deeper is the "
                                  "wall's other face)",
                                  Range::open(0, 1));
+  s.opposing = t->get_number("self_opposing", s.opposing,
+                             "two boundary points pair only where n_slave . n_master < -self_opposing (0.5: facing "
+                             "at more than 120 degrees)",
+                             Range{-1, 1, false, true});
   s.chatter_limit = static_cast<int>(t->get_int("self_chatter_limit", s.chatter_limit,
                                                 "master changes of a point within a step before it is frozen",
                                                 Range::closed(1, 1000)));

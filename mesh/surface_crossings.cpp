@@ -20,22 +20,43 @@ using Segment = Kernel::Segment_2;
 using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 2, std::size_t>;
 }  // namespace
 
-SurfaceCrossings surface_crossings(const Mesh& mesh, const std::vector<Eigen::Vector2d>& positions, double min_depth) {
+SurfaceCrossings surface_crossings(const Mesh& mesh, const std::vector<Eigen::Vector2d>& positions, double min_depth,
+                                   const std::vector<char>* only) {
   if (positions.size() != mesh.nodes.size())
     throw std::invalid_argument("surface_crossings: one position per mesh node expected");
-  std::vector<std::pair<int, int>> ends;  // node pairs of the chords
-  ends.reserve(2 * mesh.edges.size());
-  for (const auto& e : mesh.edges) {
-    ends.emplace_back(e.nodes[0], e.nodes[2]);
-    ends.emplace_back(e.nodes[2], e.nodes[1]);
+  // The sample points of the edges' quadratic curves x(s) = N_a x_a + N_b x_b + N_m x_m at s = -1 + 2 i / k:
+  // an edge's ends are its nodes (shared with the neighbouring edge), the rest its own.
+  const int k = kChordsPerEdge;
+  const int n_nodes = static_cast<int>(positions.size());
+  std::vector<Eigen::Vector2d> sample;
+  std::vector<std::pair<int, int>> ends;  // the chords, as sample ids (a node's id is its index)
+  std::vector<int> edge_of;               // the chords' mesh edges
+  auto id_of = [&](const Eigen::Vector2d& p) {
+    sample.push_back(p);
+    return n_nodes + static_cast<int>(sample.size()) - 1;
+  };
+  for (std::size_t e = 0; e < mesh.edges.size(); ++e) {
+    if (only && !(*only)[e]) continue;
+    const auto& n = mesh.edges[e].nodes;
+    const Eigen::Vector2d &xa = positions[n[0]], &xb = positions[n[1]], &xm = positions[n[2]];
+    int prev = n[0];
+    for (int i = 1; i <= k; ++i) {
+      const double s = -1.0 + 2.0 * i / k;
+      const int id = i == k ? n[1]
+                            : id_of(0.5 * s * (s - 1) * xa + 0.5 * s * (s + 1) * xb + (1 - s * s) * xm);
+      ends.emplace_back(prev, id);
+      edge_of.push_back(static_cast<int>(e));
+      prev = id;
+    }
   }
+  auto at = [&](int id) -> const Eigen::Vector2d& { return id < n_nodes ? positions[id] : sample[id - n_nodes]; };
   std::vector<Segment> segs;
   std::vector<Box> boxes;
   segs.reserve(ends.size());
   boxes.reserve(ends.size());
   for (std::size_t i = 0; i < ends.size(); ++i) {
-    const Eigen::Vector2d& p = positions[ends[i].first];
-    const Eigen::Vector2d& q = positions[ends[i].second];
+    const Eigen::Vector2d& p = at(ends[i].first);
+    const Eigen::Vector2d& q = at(ends[i].second);
     segs.emplace_back(Point(p.x(), p.y()), Point(q.x(), q.y()));
     double lo[2] = {std::min(p.x(), q.x()), std::min(p.y(), q.y())};
     double hi[2] = {std::max(p.x(), q.x()), std::max(p.y(), q.y())};
@@ -51,13 +72,13 @@ SurfaceCrossings surface_crossings(const Mesh& mesh, const std::vector<Eigen::Ve
   // How far the ends of chord i lie behind chord j's line (chords keep their edge's orientation: the body on
   // their left, the outward normal (dz, -dr)).
   auto behind = [&](std::size_t i, std::size_t j) {
-    const Eigen::Vector2d q0 = positions[ends[j].first], q1 = positions[ends[j].second];
+    const Eigen::Vector2d q0 = at(ends[j].first), q1 = at(ends[j].second);
     const Eigen::Vector2d d = q1 - q0;
     const double L = d.norm();
     if (!(L > 0)) return 0.0;
     const Eigen::Vector2d n(d.y() / L, -d.x() / L);
     double depth = 0;
-    for (int end : {ends[i].first, ends[i].second}) depth = std::max(depth, -(positions[end] - q0).dot(n));
+    for (int end : {ends[i].first, ends[i].second}) depth = std::max(depth, -(at(end) - q0).dot(n));
     return depth;
   };
   auto report = [&](const Box& x, const Box& y) {
@@ -78,6 +99,7 @@ SurfaceCrossings surface_crossings(const Mesh& mesh, const std::vector<Eigen::Ve
   CGAL::box_self_intersection_d<CGAL::Sequential_tag>(boxes.begin(), boxes.end(), report, std::ptrdiff_t(10),
                                                       CGAL::Box_intersection_d::CLOSED);
   if (out.count > 0) {
+    out.first_edges = {edge_of[first.first], edge_of[first.second]};
     const auto hit = CGAL::intersection(segs[first.first], segs[first.second]);
     if (hit) {
       if (const Point* p = boost::get<Point>(&*hit))

@@ -69,7 +69,7 @@ TEST(SelfContactKinematics, GapDerivativesMatchFiniteDifferences) {
   std::mt19937 gen(3);
   std::uniform_real_distribution<double> d(-0.01, 0.01);
   for (auto& p : x) p += Eigen::Vector2d(d(gen), d(gen));
-  const auto pairs = g.find(x, 1.0, g.segmentation(x, 1.0));
+  const auto pairs = g.find(x, 1.0, g.segmentation(x, 1.0), nullptr, 0.0);
   ASSERT_FALSE(pairs.empty());
   for (const auto& pair : pairs) {
     const auto k = g.kinematics(pair, x, true);
