@@ -3,6 +3,7 @@
 #include "common/atomic_file.hpp"
 #include "common/format.hpp"
 #include "dynamics/effects.hpp"
+#include "fem/crease.hpp"
 #include "dynamics/parameter_file.hpp"
 
 #include <nlohmann/json.hpp>
@@ -25,16 +26,20 @@ std::string curve_csv(const calib::SweepResult& s, bool with_p, bool header = tr
          "max_at_singular_corner";
     for (const auto& n : s.part_names) o << ",contact_length_" << n << "_mm";
     o << ",max_penetration_mm,min_J,min_J_excl,newton_iterations,snaps_passed,surface_crossings,"
-         "self_contact_length_mm,self_penetration_mm,self_penetration_per_wall\n";
+         "self_contact_length_mm,self_penetration_mm,self_penetration_per_wall,crease_ratio,crease_lambda_t,"
+         "crease_lambda_theta,crease_r_mm,crease_z_mm,min_hoop_stretch,unstable_modes,beyond_crease_onset\n";
   }
   for (const auto& r : s.rows) {
     if (with_p) o << num(r.p_MPa) << ",";
     o << format("%.6f,%.9g,%.9g,%.6g,%.6g,%.6g,%.4f,%.4f,%d", r.x_mm, r.F_N, r.V_mm3, r.max_von_mises_MPa,
                 r.max_principal_MPa, r.max_von_mises_excl_MPa, r.max_r_mm, r.max_z_mm, r.max_at_singular_corner ? 1 : 0);
     for (double l : r.contact_length_mm) o << "," << format("%.4f", l);
-    o << format(",%.3e,%.4f,%.4f,%d,%d,%d,%.4f,%.3e,%.3e\n", r.max_penetration_mm, r.min_J, r.min_J_excl,
+    o << format(",%.3e,%.4f,%.4f,%d,%d,%d,%.4f,%.3e,%.3e", r.max_penetration_mm, r.min_J, r.min_J_excl,
                 r.newton_iterations, r.snaps_passed, r.surface_crossings, r.self_contact_length_mm,
                 r.self_penetration_mm, r.self_penetration_rel);
+    o << format(",%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%d\n", r.crease_ratio, r.crease_lambda_t, r.crease_lambda_theta,
+                r.crease_r_mm, r.crease_z_mm, r.min_hoop_stretch, r.unstable_modes,
+                calib::beyond_crease_onset(s, r) ? 1 : 0);
   }
   return o.str();
 }
@@ -84,6 +89,49 @@ nlohmann::ordered_json coefficients_json(const calib::DiaphragmCase& d, const ca
     st["limit_reached_across_jump"] = c.stress.limit_across_jump;
   }
   st["pass"] = c.stress.pass;
+  st["checked"] = "stable equilibria before the onset of a crease, every pressure";
+  st["max_at_p_MPa"] = c.stress.max_p_MPa;
+  st["max_outside_exclusion_at_p_MPa"] = c.stress.max_excl_p_MPa;
+  st["unstable_stations_left_out"] = c.stress.unstable_stations;
+  auto crease_json = [&](const calib::CreaseFinding& f) {
+    nlohmann::ordered_json cj;
+    cj[f.ramp ? "onset_p_MPa" : "onset_x_mm"] = f.onset;
+    cj[f.ramp ? "between_p_MPa" : "between_x_mm"] = {f.bracket.first, f.bracket.second};
+    cj["p_MPa"] = f.p_MPa;
+    cj["stretch_ratio"] = f.ratio;
+    cj["lambda_t"] = f.lambda_t;
+    cj["lambda_theta"] = f.lambda_theta;
+    cj["at_rz_mm"] = {f.r_mm, f.z_mm};
+    cj["face"] = f.face;
+    cj["surface_tags"] = f.tag;
+    if (f.biot) cj[f.ramp ? "biot_from_p_MPa" : "biot_from_x_mm"] = *f.biot;
+    return cj;
+  };
+  if (c.stress.crease) {
+    nlohmann::ordered_json cr = crease_json(*c.stress.crease);
+    cr["threshold_ratio"] = fem::kCreaseStretchRatio;
+    cr["biot_ratio"] = fem::kBiotStretchRatio;
+    cr["criterion"] = "lambda_n / lambda_t = 1 / (lambda_t^2 lambda_theta) of the free surface (Hong, Zhao & Suo 2009)";
+    st["crease"] = cr;
+    nlohmann::ordered_json all = nlohmann::ordered_json::array();
+    for (const auto& f : c.stress.creases) all.push_back(crease_json(f));
+    st["creases"] = all;
+    st["max_beyond_crease_outside_exclusion_MPa"] = c.stress.max_beyond_crease_MPa;
+    st["max_beyond_crease_patch_averaged_MPa"] = c.stress.max_beyond_crease_patch_MPa;
+    st["patch_radius_mm"] = 0.25 * d.setup.wall_thickness_mm;
+  }
+  if (c.load_case == LoadCase::stroke) {
+    st["usable_stroke_mm"] = {c.stress.usable_lo_mm, c.stress.usable_hi_mm};
+    st["usable_stroke_limited_by"] = {c.stress.usable_lo_by, c.stress.usable_hi_by};
+  }
+  st["min_hoop_stretch"] = c.stress.min_hoop_stretch;
+  st["wrinkling_warning"] = c.stress.wrinkling_warning;
+  nlohmann::ordered_json stops = nlohmann::ordered_json::array();
+  for (const auto& sw : c.sweeps)
+    for (const auto& b : sw.stops)
+      stops.push_back({{"p_MPa", sw.pressure}, {"phase", b.phase}, {"at", b.at}, {"target", b.target},
+                       {"stretch_ratio", b.crease_ratio}, {"why", b.why}});
+  if (!stops.empty()) st["stopped_at_crease"] = stops;
   st["max_outside_exclusion_at_fold"] = c.stress.max_excl_at_fold;
   if (c.stress.fold_from_x_mm) st["fold_from_x_mm"] = *c.stress.fold_from_x_mm;
   if (c.stress.self_penetration_from_x_mm) {
@@ -405,13 +453,31 @@ std::string characterisation_summary(const calib::Case& c, const calib::Result& 
     if (s.window_max_excl_MPa)
       o << " (in the fit window " << format("%.3g", *s.window_max_excl_MPa) << " MPa: " << (s.window_pass ? "PASS" : "FAIL")
         << ")";
-    if (s.fold_from_x_mm)
-      o << "; the mesh folds onto itself (a crease) from x = " << format("%.3g", *s.fold_from_x_mm) << " mm"
-        << (s.max_excl_at_fold ? ", where the maximum is: mesh-dependent" : "");
+    if (s.crease || s.unstable_stations > 0) o << " over the stable states before any crease";
+    if (co.load_case == LoadCase::stroke)
+      o << "; usable stroke " << format("%.3g", s.usable_lo_mm) << ".." << format("%.3g", s.usable_hi_mm) << " mm ("
+        << s.usable_lo_by << " / " << s.usable_hi_by << ")";
     if (s.self_penetration_from_x_mm)
       o << "; the surface passes through itself (no self-contact: not physical) from x = "
         << format("%.3g", *s.self_penetration_from_x_mm) << " mm";
     o << "\n";
+    if (s.crease) {
+      const auto& f = *s.crease;
+      o << "  " << d.name << " creases: the " << f.face << " " << f.tag << " face from "
+        << (f.ramp ? "p = " + format("%.3g", f.onset) + " MPa" : "x = " + format("%.3g", f.onset) + " mm") << " at p = "
+        << num(f.p_MPa) << " MPa (lambda_n/lambda_t " << format("%.3g", f.ratio) << " >= " << format("%.3g", fem::kCreaseStretchRatio)
+        << ", hoop " << format("%.3g", f.lambda_theta) << ", at (r, z) = (" << format("%.3g", f.r_mm) << ", "
+        << format("%.3g", f.z_mm) << ") mm); past it " << format("%.3g", s.max_beyond_crease_patch_MPa)
+        << " MPa averaged over a quarter wall (mesh-dependent at the tip)\n";
+    }
+    for (const auto& sw : co.sweeps)
+      for (const auto& b : sw.stops)
+        o << "  " << d.name << " " << b.phase << " at p = " << num(sw.pressure) << " MPa stopped at the crease, x = "
+          << format("%.3g", b.at) << " mm (of " << format("%.3g", b.target) << ")\n";
+    if (s.wrinkling_warning)
+      o << "  " << d.name << " warning: hoop stretch " << format("%.2f", s.min_hoop_stretch) << " at x = "
+        << format("%.3g", s.min_hoop_x_mm) << " mm on a thin wall: it may wrinkle round the circumference, which "
+           "an axisymmetric model cannot show\n";
     for (const auto& sw : co.sweeps)
       for (const auto& sn : sw.snaps)
         o << "  " << d.name << " snaps at p = " << num(sn.p_MPa) << " MPa: x " << format("%.3f", sn.x_before_mm) << " -> "

@@ -275,6 +275,9 @@ Case read_case(ConfigTable& root) {
     d.setup.solver = solver;
     d.setup.contact = contact;
     d.setup.exclusion_radius = exclusion_radius;
+    d.setup.wall_thickness_mm = g.rolling      ? g.rolling->wall_thickness
+                                : g.corrugated ? g.corrugated->thickness
+                                               : mesh::estimate_thickness(g.profile);
     // A section that cannot be clamped or driven is bad input, found before any solve.
     try {
       (void)diaphragm_model(d.setup, 1.0, 0.0);

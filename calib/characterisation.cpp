@@ -2,6 +2,7 @@
 
 #include "common/error.hpp"
 #include "common/format.hpp"
+#include "fem/crease.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -13,37 +14,122 @@ namespace diaphragm::calib {
 
 namespace {
 
-StressCheck check_stress(const SweepResult& s, const materials::Strength& strength) {
-  StressCheck c;
-  c.allowable_MPa = strength.known() ? strength.allowable() : 0.0;
-  for (const auto& r : s.rows) {
-    if (r.max_von_mises_MPa > c.max_MPa) {
-      c.max_MPa = r.max_von_mises_MPa;
-      c.max_x_mm = r.x_mm, c.max_r_mm = r.max_r_mm, c.max_z_mm = r.max_z_mm;
-      c.max_at_singular_corner = r.max_at_singular_corner;
+// The creases of one sweep: going out from its start on each side (a ramp: with the pressure), the first
+// station at or past the threshold and the station before it.
+void find_creases(const SweepResult& s, bool ramp, std::vector<CreaseFinding>& out) {
+  for (int side : {+1, -1}) {
+    std::vector<const SweepRow*> path;  // in order from the start
+    for (const auto& r : s.rows) {
+      const double key = ramp ? r.p_MPa : r.x_mm;
+      if (ramp ? side > 0 : (side > 0 ? key >= 0 : key <= 0)) path.push_back(&r);
     }
-    if (r.max_von_mises_excl_MPa > c.max_excl_MPa) {
-      c.max_excl_MPa = r.max_von_mises_excl_MPa;
-      c.max_excl_x_mm = r.x_mm, c.max_excl_r_mm = r.excl_r_mm, c.max_excl_z_mm = r.excl_z_mm;
-      c.max_excl_min_J = r.min_J_excl;
-    }
-    // The first station going outwards from x = 0, on either side: the smaller |x|.
-    auto nearer = [&](const std::optional<double>& from) { return !from || std::abs(r.x_mm) < std::abs(*from); };
-    if (r.min_J_excl < StressCheck::kFoldJ && nearer(c.fold_from_x_mm)) c.fold_from_x_mm = r.x_mm;
-    if (r.surface_crossings > 0 && nearer(c.self_penetration_from_x_mm)) {
-      c.self_penetration_from_x_mm = r.x_mm;
-      c.self_penetration_r_mm = r.crossing_r_mm, c.self_penetration_z_mm = r.crossing_z_mm;
+    if (ramp && side < 0) break;
+    std::sort(path.begin(), path.end(), [&](const SweepRow* a, const SweepRow* b) {
+      return ramp ? std::abs(a->p_MPa) < std::abs(b->p_MPa) : std::abs(a->x_mm) < std::abs(b->x_mm);
+    });
+    const SweepRow* prev = nullptr;
+    for (const SweepRow* r : path) {
+      if (r->crease_ratio >= fem::kCreaseStretchRatio) {
+        CreaseFinding c;
+        c.ramp = ramp;
+        const double at = ramp ? r->p_MPa : r->x_mm;
+        if (prev) {
+          const double a0 = ramp ? prev->p_MPa : prev->x_mm;
+          const double f = (fem::kCreaseStretchRatio - prev->crease_ratio) / (r->crease_ratio - prev->crease_ratio);
+          c.onset = a0 + std::clamp(f, 0.0, 1.0) * (at - a0);
+          c.bracket = {a0, at};
+        } else {
+          c.onset = at, c.bracket = {at, at};
+        }
+        c.p_MPa = s.pressure;
+        c.ratio = r->crease_ratio, c.lambda_t = r->crease_lambda_t, c.lambda_theta = r->crease_lambda_theta;
+        c.r_mm = r->crease_r_mm, c.z_mm = r->crease_z_mm;
+        c.face = r->crease_curvature < -1e-9 ? "concave" : r->crease_curvature > 1e-9 ? "convex" : "flat";
+        c.tag = r->crease_tag;
+        for (const SweepRow* q : path)
+          if (std::abs(ramp ? q->p_MPa : q->x_mm) >= std::abs(at) && q->crease_ratio >= fem::kBiotStretchRatio) {
+            c.biot = ramp ? q->p_MPa : q->x_mm;
+            break;
+          }
+        out.push_back(c);
+        break;
+      }
+      prev = r;
     }
   }
+}
+
+StressCheck check_stress(const std::vector<SweepResult>& sweeps, bool ramp, const materials::Strength& strength,
+                         double wall_thickness_mm) {
+  StressCheck c;
+  c.allowable_MPa = strength.known() ? strength.allowable() : 0.0;
+  for (const auto& s : sweeps) find_creases(s, ramp, c.creases);
+  for (const auto& f : c.creases)
+    if (!c.crease || std::abs(f.onset) < std::abs(c.crease->onset)) c.crease = f;
+  // The usable stroke: the sweeps' reach on each side, then cut by creases, stops and the stress limit.
+  for (const auto& s : sweeps)
+    for (const auto& r : s.rows) c.usable_lo_mm = std::min(c.usable_lo_mm, r.x_mm), c.usable_hi_mm = std::max(c.usable_hi_mm, r.x_mm);
+  for (const auto& s : sweeps) {
+    double lo = 0, hi = 0;
+    for (const auto& r : s.rows) lo = std::min(lo, r.x_mm), hi = std::max(hi, r.x_mm);
+    if (lo > c.usable_lo_mm) c.usable_lo_mm = lo, c.usable_lo_by = "sweep end";
+    if (hi < c.usable_hi_mm) c.usable_hi_mm = hi, c.usable_hi_by = "sweep end";
+  }
+  auto cut = [&](double at, const char* why) {
+    if (at >= 0 && at < c.usable_hi_mm) c.usable_hi_mm = at, c.usable_hi_by = why;
+    if (at <= 0 && at > c.usable_lo_mm) c.usable_lo_mm = at, c.usable_lo_by = why;
+  };
+  for (const auto& s : sweeps)
+    for (const auto& st : s.stops)
+      if (!ramp) cut(st.at, "crease stop");
+  if (!ramp)
+    for (const auto& f : c.creases) cut(f.onset, "crease");
+  auto checked = [&](const SweepResult& s, const SweepRow& r) { return r.unstable_modes <= 0 && !beyond_crease_onset(s, r); };
+  for (const auto& s : sweeps)
+    for (const auto& r : s.rows) {
+      // The first station going outwards from x = 0, on either side: the smaller |x|.
+      auto nearer = [&](const std::optional<double>& from) { return !from || std::abs(r.x_mm) < std::abs(*from); };
+      if (r.min_J_excl < StressCheck::kFoldJ && nearer(c.fold_from_x_mm)) c.fold_from_x_mm = r.x_mm;
+      if (r.surface_crossings > 0 && nearer(c.self_penetration_from_x_mm)) {
+        c.self_penetration_from_x_mm = r.x_mm;
+        c.self_penetration_r_mm = r.crossing_r_mm, c.self_penetration_z_mm = r.crossing_z_mm;
+      }
+      if (beyond_crease_onset(s, r)) {
+        c.max_beyond_crease_MPa = std::max(c.max_beyond_crease_MPa, r.max_von_mises_excl_MPa);
+        c.max_beyond_crease_patch_MPa = std::max(c.max_beyond_crease_patch_MPa, r.max_von_mises_patch_MPa);
+        continue;
+      }
+      if (r.unstable_modes > 0) {
+        ++c.unstable_stations;
+        continue;
+      }
+      if (r.max_von_mises_MPa > c.max_MPa) {
+        c.max_MPa = r.max_von_mises_MPa;
+        c.max_x_mm = r.x_mm, c.max_p_MPa = r.p_MPa, c.max_r_mm = r.max_r_mm, c.max_z_mm = r.max_z_mm;
+        c.max_at_singular_corner = r.max_at_singular_corner;
+      }
+      if (r.max_von_mises_excl_MPa > c.max_excl_MPa) {
+        c.max_excl_MPa = r.max_von_mises_excl_MPa;
+        c.max_excl_x_mm = r.x_mm, c.max_excl_p_MPa = r.p_MPa, c.max_excl_r_mm = r.excl_r_mm,
+        c.max_excl_z_mm = r.excl_z_mm;
+        c.max_excl_min_J = r.min_J_excl;
+      }
+      if (r.min_hoop_stretch < c.min_hoop_stretch) {
+        c.min_hoop_stretch = r.min_hoop_stretch, c.min_hoop_x_mm = r.x_mm;
+        c.wrinkling_warning = r.min_hoop_stretch < StressCheck::kWrinkleHoop && r.min_hoop_r_mm > 0 &&
+                              wall_thickness_mm < StressCheck::kThinWall * r.min_hoop_r_mm;
+      }
+    }
   c.max_excl_at_fold = c.max_excl_min_J < StressCheck::kFoldJ;
   if (c.allowable_MPa > 0) {
     c.pass = c.max_excl_MPa <= c.allowable_MPa;
-    // First crossing going outwards from x = 0 on either side (the smaller |x|), linear between stations
-    // unless the state jumps between them (a snap, or a crease that folds the mesh).
-    auto scan = [&](auto begin, auto end) {
+    // First crossing going outwards from x = 0 on either side (the smaller |x|), over every sweep, linear
+    // between checked stations unless the state jumps between them (a snap, or a crease that folds the mesh).
+    auto scan = [&](const SweepResult& s, auto begin, auto end) {
       const SweepRow* prev = nullptr;
       for (auto it = begin; it != end; ++it) {
         const SweepRow& r = *it;
+        if (!checked(s, r)) break;
         if (prev && prev->max_von_mises_excl_MPa < c.allowable_MPa && r.max_von_mises_excl_MPa >= c.allowable_MPa) {
           const bool jump = r.snaps_passed != prev->snaps_passed || r.min_J_excl < StressCheck::kFoldJ;
           const double f = (c.allowable_MPa - prev->max_von_mises_excl_MPa) /
@@ -59,9 +145,13 @@ StressCheck check_stress(const SweepResult& s, const materials::Strength& streng
         prev = &r;
       }
     };
-    const auto zero = std::find_if(s.rows.begin(), s.rows.end(), [](const SweepRow& r) { return r.x_mm >= 0; });
-    scan(zero, s.rows.end());
-    scan(std::make_reverse_iterator(zero + 1), s.rows.rend());
+    for (const auto& s : sweeps) {
+      const auto zero = std::find_if(s.rows.begin(), s.rows.end(), [](const SweepRow& r) { return r.x_mm >= 0; });
+      if (zero == s.rows.end()) continue;
+      scan(s, zero, s.rows.end());
+      scan(s, std::make_reverse_iterator(zero + 1), s.rows.rend());
+    }
+    if (c.limit_stroke_mm && !ramp) cut(*c.limit_stroke_mm, "stress");
   }
   return c;
 }
@@ -164,13 +254,19 @@ DiaphragmCoefficients fit_sweeps(const DiaphragmSetup& setup, const Characterisa
     c.ramp_volume_fit = fit_line(p, V, lo, hi);
     c.area_from_pressure_mm2 = c.ramp_force_fit.slope;
     c.compliance_mm3_per_MPa = -c.ramp_volume_fit.slope;
-    c.stress = check_stress(ramp, strength);
+    c.stress = check_stress(c.sweeps, true, strength, setup.wall_thickness_mm);
     c.stress.limit_stroke_mm.reset();  // no stroke in this load case
     c.stress.limit_bracket_mm.reset();
     c.stress.limit_across_jump = false;
     return c;
   }
   const SweepResult& ref = c.sweeps.front();
+  // A branch that stopped at a crease inside the fit window leaves the window without its stations.
+  for (const auto& st : ref.stops)
+    if (!o.sweep.force_control && st.at > o.fit_lo + 1e-9 && st.at < o.fit_hi - 1e-9)
+      throw FitError("the " + st.phase + " branch stopped at a crease at x = " + num(st.at, 4) +
+                     " mm, inside the fit window [" + num(o.fit_lo) + ", " + num(o.fit_hi) +
+                     "] mm; narrow the window to the stroke before the crease (characterise." + setup.name + ".fit)");
   std::vector<double> x, F, V;
   for (const auto& r : ref.rows) x.push_back(r.x_mm), F.push_back(r.F_N), V.push_back(r.V_mm3);
   try {
@@ -204,12 +300,13 @@ DiaphragmCoefficients fit_sweeps(const DiaphragmSetup& setup, const Characterisa
       }
     }
   }
-  c.stress = check_stress(ref, strength);
+  c.stress = check_stress(c.sweeps, false, strength, setup.wall_thickness_mm);
   // The same over the fit window (the operating stroke), beside the verdict (StressCheck::window_pass).
   double window_max = 0;
-  for (const auto& r : ref.rows)
-    if (r.x_mm >= o.fit_lo - 1e-9 && r.x_mm <= o.fit_hi + 1e-9)
-      window_max = std::max(window_max, r.max_von_mises_excl_MPa);
+  for (const auto& s : c.sweeps)
+    for (const auto& r : s.rows)
+      if (r.x_mm >= o.fit_lo - 1e-9 && r.x_mm <= o.fit_hi + 1e-9 && r.unstable_modes <= 0 && !beyond_crease_onset(s, r))
+        window_max = std::max(window_max, r.max_von_mises_excl_MPa);
   c.stress.window_max_excl_MPa = window_max;
   c.stress.window_pass = c.stress.allowable_MPa > 0 && window_max <= c.stress.allowable_MPa;
   return c;

@@ -14,13 +14,34 @@
 
 namespace diaphragm::calib {
 
+// A crease found on a sweep (fem/crease.hpp): where the free surface's stretch ratio lambda_n / lambda_t
+// first reaches the creasing threshold (Hong, Zhao & Suo 2009) going out from the start of the sweep.
+struct CreaseFinding {
+  double onset = 0;               // stroke (mm; a pressure ramp: MPa) at onset, linear in the ratio between...
+  std::pair<double, double> bracket{0, 0};  // ... the last station below and the first at or past the threshold
+  double p_MPa = 0;               // the sweep's liquid pressure
+  double ratio = 0, lambda_t = 1, lambda_theta = 1;  // at the first station past it
+  double r_mm = 0, z_mm = 0;      // where (reference)
+  std::string face;               // "concave", "convex" or "flat" (the deformed surface there)
+  std::string tag;                // the surface's tags ("wetted", ...)
+  std::optional<double> biot;     // the first station at or past Biot's ratio (3.38), where the smooth surface is
+                                  // linearly unstable
+  bool ramp = false;              // onset and bracket are pressures
+};
+
+// The stress check and the findings that bound the usable stroke. Over every sweep (every pressure), and
+// only over stations that are states to design to: stable equilibria (SweepRow::unstable_modes <= 0) before
+// the onset of a crease on their side (SweepRow beyond_crease_onset). Past the onset the smooth states are
+// metastable and the mesh creases at its own scale with a singular tip: those are reported as the crease
+// finding, with their stress averaged over a patch of a quarter wall (max_beyond_crease_patch_MPa), never as
+// the verdict.
 struct StressCheck {
   double allowable_MPa = 0;  // tensile strength / safety factor
-  double max_MPa = 0;        // raw maximum over the sweep (may sit at a singular corner)
-  double max_x_mm = 0, max_r_mm = 0, max_z_mm = 0;
+  double max_MPa = 0;        // raw maximum over the checked stations (may sit at a singular corner)
+  double max_x_mm = 0, max_p_MPa = 0, max_r_mm = 0, max_z_mm = 0;
   bool max_at_singular_corner = false;  // then it is mesh-dependent (grows under refinement)
-  double max_excl_MPa = 0;              // maximum outside the exclusion radius
-  double max_excl_x_mm = 0, max_excl_r_mm = 0, max_excl_z_mm = 0;
+  double max_excl_MPa = 0;              // maximum outside the exclusion radius: the verdict's measure
+  double max_excl_x_mm = 0, max_excl_p_MPa = 0, max_excl_r_mm = 0, max_excl_z_mm = 0;
   // First stroke (from 0) where max_excl reaches the allowable, linear between the two stations that bracket
   // it; and that bracket. Not interpolated when the state jumps between them (a snap passed, or the second
   // station's mesh folds, kFoldJ): the stress there rises with the jump, not along a line, so the limit is
@@ -28,27 +49,41 @@ struct StressCheck {
   std::optional<double> limit_stroke_mm;
   std::optional<std::pair<double, double>> limit_bracket_mm;
   bool limit_across_jump = false;
-  bool pass = false;  // max_excl <= allowable over the whole sweep
-  // Stroke load case: the same over the stations inside the fit window (the operating stroke the coefficients
-  // describe). Reported beside the verdict, never instead of it: a stress above the allowable anywhere in the
-  // sweep (e.g. at a crease on the branch after a bifurcation or snap) still fails `pass`.
+  bool pass = false;  // max_excl <= allowable over the checked stations
+  // Stroke load case: the same over the checked stations inside the fit window (the operating stroke the
+  // coefficients describe), beside the verdict.
   std::optional<double> window_max_excl_MPa;
   bool window_pass = false;
-  // Where the mesh folds onto itself: the rubber is nearly incompressible, so a station whose smallest
-  // volume ratio J (at an integration point outside the exclusion radius: a singular corner distorts J
-  // too) is below kFoldJ is not a physical state but elements
-  // crushed in a crease, which this model (no self-contact) cannot resolve; stresses there are
-  // mesh-dependent. The first such station going outwards from x = 0, and whether the maximum outside the
-  // exclusion radius sits at one.
+  // Where the mesh folds onto itself (smallest J outside the exclusion radius below kFoldJ in a nearly
+  // incompressible rubber: elements crushed, as at a crease's tip): the first such station going outwards from
+  // x = 0, over every sweep, and whether the verdict's maximum sits at one (it cannot: those are past a crease).
   static constexpr double kFoldJ = 0.5;
   std::optional<double> fold_from_x_mm;
   bool max_excl_at_fold = false;
   double max_excl_min_J = 1;  // smallest J (outside the exclusion radius) at the station of max_excl
-  // The first station going outwards from x = 0 where the deformed surface crosses itself
-  // (SweepRow::surface_crossings), and where (deformed r, z): the crease's flanks have met and passed through
-  // each other, so this and the stations beyond are not physical states (no self-contact in the model).
+  // The first station where the surface passes through itself (SweepRow::surface_crossings): never with
+  // self-contact (such a state is rejected); kept for a model without it.
   std::optional<double> self_penetration_from_x_mm;
   double self_penetration_r_mm = 0, self_penetration_z_mm = 0;
+  // Creases: per sweep and side, the first found; `crease` the one nearest the start.
+  std::vector<CreaseFinding> creases;
+  std::optional<CreaseFinding> crease;
+  double max_beyond_crease_MPa = 0, max_beyond_crease_patch_MPa = 0;  // outside the exclusion radius
+  // The usable stroke: from x = 0 out to where a crease begins or the allowable is reached, on each side, over
+  // every sweep (the nearer wins), and what limits it ("crease", "stress", "sweep end" when neither within the
+  // sweep, "crease stop" when a branch ended at a crease before its end). Stroke load case only.
+  double usable_lo_mm = 0, usable_hi_mm = 0;
+  std::string usable_lo_by = "sweep end", usable_hi_by = "sweep end";
+  // Stations left out of the check for an unstable tangent (plain stepping past a bifurcation).
+  int unstable_stations = 0;
+  // Hoop compression of a thin wall, which an axisymmetric model cannot show buckling into waves round the
+  // circumference (wrinkling, "bunching"): the smallest hoop stretch of the free surfaces over the checked
+  // stations, where (reference), and whether it calls for the warning (below kWrinkleHoop on a wall thinner
+  // than kThinWall of its radius).
+  static constexpr double kWrinkleHoop = 0.7, kThinWall = 0.15;
+  double min_hoop_stretch = 1;
+  double min_hoop_x_mm = 0;
+  bool wrinkling_warning = false;
   double margin() const { return allowable_MPa / max_excl_MPa - 1.0; }
 };
 

@@ -1,5 +1,6 @@
 #include "calib/diaphragm_sweep.hpp"
 
+#include "fem/crease.hpp"
 #include "mesh/surface_crossings.hpp"
 
 #include "common/error.hpp"
@@ -11,6 +12,7 @@
 #include <cmath>
 #include <ctime>
 #include <map>
+#include <optional>
 #include <set>
 
 namespace diaphragm::calib {
@@ -67,8 +69,36 @@ std::vector<Eigen::Vector2d> singular_corners(const mesh::Mesh& mesh) {
 
 namespace {
 
+// The largest mean of v over the points within `radius` of each point that `use` marks (a bucket grid of
+// that cell size; the points are reference positions).
+double max_patch_mean(const std::vector<Eigen::Vector2d>& X, const std::vector<double>& v, const std::vector<char>& use,
+                      double radius) {
+  if (!(radius > 0) || X.empty()) return 0;
+  std::map<std::pair<long, long>, std::vector<int>> grid;
+  auto cell = [&](const Eigen::Vector2d& p) {
+    return std::pair<long, long>{std::lround(std::floor(p.x() / radius)), std::lround(std::floor(p.y() / radius))};
+  };
+  for (std::size_t i = 0; i < X.size(); ++i) grid[cell(X[i])].push_back(static_cast<int>(i));
+  double best = 0;
+  for (std::size_t i = 0; i < X.size(); ++i) {
+    if (!use[i]) continue;
+    const auto [cx, cy] = cell(X[i]);
+    double sum = 0;
+    int n = 0;
+    for (long dx = -1; dx <= 1; ++dx)
+      for (long dy = -1; dy <= 1; ++dy) {
+        auto it = grid.find({cx + dx, cy + dy});
+        if (it == grid.end()) continue;
+        for (int j : it->second)
+          if ((X[j] - X[i]).squaredNorm() <= radius * radius) sum += v[j], ++n;
+      }
+    if (n > 0) best = std::max(best, sum / n);
+  }
+  return best;
+}
+
 SweepRow measure(fem::AxisymmetricSolid& solid, const fem::Vector& x, const std::vector<Eigen::Vector2d>& corners,
-                 double r_excl, int iterations, double pressure) {
+                 double r_excl, int iterations, double pressure, double patch_radius) {
   SweepRow row;
   row.p_MPa = pressure;
   row.x_mm = solid.shaft_displacement(x);
@@ -78,10 +108,14 @@ SweepRow measure(fem::AxisymmetricSolid& solid, const fem::Vector& x, const std:
   const auto qx = solid.quadrature_points();
   double best = -1, best_excl = -1, best_p = -1e300;
   row.min_J = 1e300;
+  std::vector<double> vms(qs.size());
+  std::vector<char> outside(qs.size(), 0);
   for (std::size_t i = 0; i < qs.size(); ++i) {
     double dmin = 1e300;
     for (const auto& c : corners) dmin = std::min(dmin, (qx[i] - c).norm());
     const double vm = qs[i].von_mises;
+    vms[i] = vm;
+    outside[i] = dmin > r_excl;
     if (vm > best) {
       best = vm;
       row.max_r_mm = qx[i].x(), row.max_z_mm = qx[i].y();
@@ -97,6 +131,7 @@ SweepRow measure(fem::AxisymmetricSolid& solid, const fem::Vector& x, const std:
   }
   row.max_von_mises_MPa = best;
   row.max_von_mises_excl_MPa = std::max(best_excl, 0.0);
+  row.max_von_mises_patch_MPa = max_patch_mean(qx, vms, outside, patch_radius);
   row.max_principal_MPa = best_p;
   const auto cs = solid.contact_state(x);
   row.contact_length_mm = cs.part_length;
@@ -111,6 +146,15 @@ SweepRow measure(fem::AxisymmetricSolid& solid, const fem::Vector& x, const std:
   row.self_penetration_mm = self.max_penetration_mm;
   row.self_penetration_rel = self.max_penetration_rel;
   row.self_contact_r_mm = self.where.x(), row.self_contact_z_mm = self.where.y();
+  const fem::SurfaceCompression sc2 = fem::surface_compression(solid, x);
+  if (sc2.found) {
+    row.crease_ratio = sc2.ratio, row.crease_lambda_t = sc2.lambda_t, row.crease_lambda_theta = sc2.lambda_theta;
+    row.crease_r_mm = sc2.X.x(), row.crease_z_mm = sc2.X.y(), row.crease_curvature = sc2.curvature;
+    const auto& m = solid.mesh();
+    for (std::size_t k = 0; k < m.tag_names.size(); ++k)
+      if (m.edge_has(m.edges[sc2.edge], static_cast<int>(k))) row.crease_tag += (row.crease_tag.empty() ? "" : "+") + m.tag_names[k];
+  }
+  row.min_hoop_stretch = sc2.min_lambda_theta, row.min_hoop_r_mm = sc2.min_hoop_X.x();
   return row;
 }
 
@@ -135,12 +179,25 @@ void account(SweepResult& res, const fem::LinearSolver& ls) {
   res.lu_fallbacks += ls.stats().fallbacks;
 }
 // The tangent's negative eigenvalues beyond the pressure block's (linear_solver.hpp, Inertia).
-void note_stability(SweepResult& res, const fem::AxisymmetricSolid& solid, const fem::LinearSolver& ls) {
+// Returns them (-1: unknown).
+int note_stability(SweepResult& res, const fem::AxisymmetricSolid& solid, const fem::LinearSolver& ls) {
   const fem::Inertia in = ls.inertia();
-  if (!in.known()) return;
+  if (!in.known()) return -1;
   int n_pressure = 0;
   for (bool p : solid.pressure_equations()) n_pressure += p;
   res.max_unstable_modes = std::max(res.max_unstable_modes, in.negative - n_pressure);
+  return in.negative - n_pressure;
+}
+// Past the onset of creasing a failed step ends the branch (BranchStop): asked with the last converged state.
+bool past_crease_onset(const fem::AxisymmetricSolid& solid, const fem::Vector& x) {
+  const fem::SurfaceCompression c = fem::surface_compression(solid, x);
+  return c.found && c.ratio >= fem::kCreaseStretchRatio;
+}
+// The solid's self-contact settings into the result.
+void note_self_contact(SweepResult& res, const fem::AxisymmetricSolid& solid) {
+  res.self_contact = solid.has_self_contact();
+  res.self_gap_tolerance_mm = solid.self_gap_tolerance();
+  res.penetration_tolerance_mm = solid.self_penetration_tolerance();
 }
 // The snap that led to step `r` (solid at the step's load, x after the snap); p_at(t): the liquid pressure
 // at load parameter t of this run.
@@ -235,7 +292,7 @@ SweepResult sweep_stroke_once(const DiaphragmSetup& setup, const StrokeSweepOpti
       solid.set_shaft_scale(0.0);
       solid.set_liquid_scale(1.0);
       solid.set_parameter(0.0);
-      SweepRow row = measure(solid, x0, corners, setup.exclusion_radius, 0, o.pressure);
+      SweepRow row = measure(solid, x0, corners, setup.exclusion_radius, 0, o.pressure, 0.25 * setup.wall_thickness_mm);
       res.rows.push_back(row);
       if (on_station) on_station(solid, x0, &res.rows.back());
       have_zero = true;
@@ -255,22 +312,25 @@ SweepResult sweep_stroke_once(const DiaphragmSetup& setup, const StrokeSweepOpti
     st.max_step = std::min(st.max_step, o.step / std::abs(x_end));
     st.initial_step = std::min(st.initial_step, st.max_step);
     st.min_step = std::min(st.min_step, st.initial_step);
+    st.stop_on_failure = [&](const fem::Vector& xs) { return past_crease_onset(solid, xs); };
+    note_self_contact(res, solid);
     fem::Vector x = x0;
-    int its = 0, snaps_here = 0;
+    int its = 0, snaps_here = 0, modes = -1;
     std::size_t next = 0;
     auto sum = fem::step_load(
         solid, *ls, x, setup.solver.newton, st,
         [&](const fem::StepRecord& r, const fem::Vector& xs) {
           its += r.iterations;
-          note_stability(res, solid, *ls);
+          modes = note_stability(res, solid, *ls);
           if (r.snapped) {
             res.snaps.push_back(record_snap(solid, r, xs, [&](double) { return o.pressure; }));
             ++snaps_here;
           }
           while (next < st.stations.size() && st.stations[next] < r.t - 1e-12) ++next;
           if (next < st.stations.size() && std::abs(st.stations[next] - r.t) <= 1e-12) {
-            SweepRow row = measure(solid, xs, corners, setup.exclusion_radius, its, o.pressure);
+            SweepRow row = measure(solid, xs, corners, setup.exclusion_radius, its, o.pressure, 0.25 * setup.wall_thickness_mm);
             row.snaps_passed = snaps_here;
+            row.unstable_modes = r.unstable_modes >= 0 ? r.unstable_modes : modes;
             res.rows.push_back(row);
             if (on_station) on_station(solid, xs, &res.rows.back());
             its = 0;
@@ -284,6 +344,13 @@ SweepResult sweep_stroke_once(const DiaphragmSetup& setup, const StrokeSweepOpti
     account(res, sum);
     account(res, *ls);
     workers_cpu += solid.worker_cpu_seconds();
+    res.pattern_changes += solid.pattern_changes();
+    if (sum.stopped) {
+      const fem::SurfaceCompression c = fem::surface_compression(solid, x);
+      res.stops.push_back({x_end >= 0 ? "stroke +" : "stroke -",
+                           o.force_control ? solid.shaft_force(x) : solid.shaft_displacement(x), x_end, c.ratio,
+                           sum.stop_reason});
+    }
     if (!sum.completed) {
       res.failure = branch + " (towards " + (o.force_control ? "F = " : "x = ") + num(x_end) +
                     (o.force_control ? " N): " : " mm): ") + sum.failure;
@@ -357,7 +424,7 @@ SweepResult ramp_pressure_once(const DiaphragmSetup& setup, const PressureRampOp
   solid.set_shaft_scale(1.0);
   solid.set_liquid_scale(0.0);
   solid.set_parameter(0.0);
-  res.rows.push_back(measure(solid, x, corners, setup.exclusion_radius, 0, 0.0));
+  res.rows.push_back(measure(solid, x, corners, setup.exclusion_radius, 0, 0.0, 0.25 * setup.wall_thickness_mm));
   if (on_station) on_station(solid, x, &res.rows.back());
   solid.set_liquid_scale(-1);
   fem::LoadSteppingOptions st = setup.solver.stepping;
@@ -368,21 +435,24 @@ SweepResult ramp_pressure_once(const DiaphragmSetup& setup, const PressureRampOp
   st.max_step = std::min(st.max_step, o.p_step / span);
   st.initial_step = std::min(st.initial_step, st.max_step);
   st.min_step = std::min(st.min_step, st.initial_step);
-  int its = 0, snaps_here = 0;
+  st.stop_on_failure = [&](const fem::Vector& xs) { return past_crease_onset(solid, xs); };
+  note_self_contact(res, solid);
+  int its = 0, snaps_here = 0, modes = -1;
   std::size_t next = 0;
   auto sum = fem::step_load(
       solid, *ls, x, setup.solver.newton, st,
       [&](const fem::StepRecord& r, const fem::Vector& xs) {
         its += r.iterations;
-        note_stability(res, solid, *ls);
+        modes = note_stability(res, solid, *ls);
         if (r.snapped) {
           res.snaps.push_back(record_snap(solid, r, xs, [&](double t) { return t * o.p_max; }));
           ++snaps_here;
         }
         while (next < st.stations.size() && st.stations[next] < r.t - 1e-12) ++next;
         if (next < st.stations.size() && std::abs(st.stations[next] - r.t) <= 1e-12) {
-          res.rows.push_back(measure(solid, xs, corners, setup.exclusion_radius, its, r.t * o.p_max));
+          res.rows.push_back(measure(solid, xs, corners, setup.exclusion_radius, its, r.t * o.p_max, 0.25 * setup.wall_thickness_mm));
           res.rows.back().snaps_passed = snaps_here;
+          res.rows.back().unstable_modes = r.unstable_modes >= 0 ? r.unstable_modes : modes;
           if (on_station) on_station(solid, xs, &res.rows.back());
           its = 0;
           ++next;
@@ -393,6 +463,10 @@ SweepResult ramp_pressure_once(const DiaphragmSetup& setup, const PressureRampOp
       },
       attempt(setup.name + " pressure ramp"));
   account(res, sum);
+  res.pattern_changes += solid.pattern_changes();
+  if (sum.stopped)
+    res.stops.push_back({"pressure ramp", sum.t_reached * o.p_max, o.p_max,
+                         fem::surface_compression(solid, x).ratio, sum.stop_reason});
   if (!sum.completed) {
     res.failure = setup.name + ": pressure ramp at x = " + num(o.hold_x_mm) + " mm (towards p = " + num(o.p_max) +
                   " MPa): " + sum.failure;
@@ -414,8 +488,19 @@ SweepResult rerun_stalled(const DiaphragmSetup& setup, const Run& run, const Swe
   const bool may_rerun = !setup.solver.stepping.stable_path && setup.solver.stable_path_on_stall;
   SweepResult first = run(setup, may_rerun ? FailedStateCallback{} : on_failed);
   first.stepping = setup.solver.stepping.stable_path ? "stable path" : "plain";
-  if (first.completed || setup.solver.stepping.stable_path || !setup.solver.stable_path_on_stall) return first;
-  const std::string where = first.failure.substr(0, first.failure.find('\n'));
+  // Plain stepping may also have landed on an unstable branch (past a bifurcation, the tangent has negative
+  // modes) before the onset of a crease, where the states still mean something: that is a stall too.
+  std::optional<double> unstable_x;
+  for (const auto& r : first.rows)
+    if (r.unstable_modes > 0 && r.crease_ratio < fem::kCreaseStretchRatio &&
+        (!unstable_x || std::abs(r.x_mm) < std::abs(*unstable_x)))
+      unstable_x = r.x_mm;
+  if ((first.completed && !unstable_x) || setup.solver.stepping.stable_path || !setup.solver.stable_path_on_stall)
+    return first;
+  const std::string where =
+      first.completed ? setup.name + ": plain stepping landed on an unstable equilibrium at x = " + num(*unstable_x) +
+                            " mm (before any crease)"
+                      : first.failure.substr(0, first.failure.find('\n'));
   if (progress) {
     fem::NewtonSummary note;
     note.progress_only = true;
@@ -443,6 +528,19 @@ SweepResult rerun_stalled(const DiaphragmSetup& setup, const Run& run, const Swe
   return res;
 }
 }  // namespace
+
+bool beyond_crease_onset(const SweepResult& s, const SweepRow& r) {
+  // A stroke sweep goes out from x = 0 on each side; a pressure ramp (every station at one x) from p = 0.
+  const bool ramp = !s.rows.empty() && std::all_of(s.rows.begin(), s.rows.end(), [&](const SweepRow& q) {
+    return q.x_mm == s.rows.front().x_mm;
+  }) && s.rows.size() > 1;
+  for (const auto& q : s.rows) {
+    const bool before = ramp ? std::abs(q.p_MPa) <= std::abs(r.p_MPa) + 1e-15
+                             : (q.x_mm >= 0) == (r.x_mm >= 0) && std::abs(q.x_mm) <= std::abs(r.x_mm) + 1e-12;
+    if (before && q.crease_ratio >= fem::kCreaseStretchRatio) return true;
+  }
+  return false;
+}
 
 SweepResult sweep_stroke(const DiaphragmSetup& setup, const StrokeSweepOptions& o, const StationCallback& on_station,
                          const SweepProgress& progress, const SweepRestart& on_restart,

@@ -25,6 +25,9 @@ struct DiaphragmSetup {
   // Stress maxima closer than this to a singular corner (where a bonded or clamped edge ends) are reported
   // separately: there the maximum grows without bound under refinement. mm.
   double exclusion_radius = 0.3;
+  // The wall's thickness (mm): a quarter of it is the radius of the patch the crease measure averages the
+  // stress over (SweepRow::max_von_mises_patch_MPa); 0: no averaging.
+  double wall_thickness_mm = 0;
 };
 
 // A stroke sweep: the shaft driven from 0 to each end of [x_min, x_max] at a held liquid pressure.
@@ -55,6 +58,10 @@ struct SweepRow {
   bool max_at_singular_corner = false;
   double max_von_mises_excl_MPa = 0;  // maximum farther than exclusion_radius from every singular corner
   double excl_r_mm = 0, excl_z_mm = 0;
+  // The largest von Mises stress averaged over a patch of radius wall_thickness / 4 (reference, the mean over
+  // the integration points in it), outside the exclusion radius: at a crease's tip, where the stress is
+  // singular and its maximum mesh-dependent, the measure to read (Sec. "Creases" of the docs).
+  double max_von_mises_patch_MPa = 0;
   std::vector<double> contact_length_mm;  // per rigid part, reference length of rubber in contact
   double max_penetration_mm = 0;
   int newton_iterations = 0;  // to reach this station from the previous one
@@ -70,6 +77,29 @@ struct SweepRow {
   // the deepest penetration, it over the local wall thickness, and where it is (deformed r, z).
   double self_contact_length_mm = 0, self_penetration_mm = 0, self_penetration_rel = 0;
   double self_contact_r_mm = 0, self_contact_z_mm = 0;
+  // The most compressed point of the free surfaces (fem/crease.hpp): lambda_n / lambda_t there (the crease
+  // criterion's ratio: 2.37 creases, 3.38 Biot), its meridional and hoop stretches, its reference (r, z), the
+  // reference surface's curvature there (< 0 concave), and the tag of its edge; the smallest hoop stretch of
+  // those surfaces.
+  double crease_ratio = 1, crease_lambda_t = 1, crease_lambda_theta = 1;
+  double crease_r_mm = 0, crease_z_mm = 0, crease_curvature = 0;
+  std::string crease_tag;
+  double min_hoop_stretch = 1, min_hoop_r_mm = 0;  // and its reference radius
+  // The tangent's negative eigenvalues beyond the pressure block's at the station (-1: unknown, an LU or no
+  // inertia read): > 0 is an unstable equilibrium (plain stepping past a bifurcation).
+  int unstable_modes = -1;
+};
+
+// Where a sweep branch ended before its end because it met a crease: past the onset of creasing
+// (SweepRow::crease_ratio >= fem::kCreaseStretchRatio at its last converged state), where the smooth states
+// are metastable and the mesh creases at its own scale, a step that fails ends the branch. A finding, not a
+// failure: the stations up to there are the branch's result.
+struct BranchStop {
+  std::string phase;       // "stroke +", "stroke -"
+  double at = 0;           // the last converged shaft stroke (mm) or force (N)
+  double target = 0;       // where the branch was going
+  double crease_ratio = 0; // at the last converged state
+  std::string why;         // the failed step's reason
 };
 
 // A snap-through passed on the way (fem/load_stepping.hpp, stable_path): the stable branch ended in a fold
@@ -123,6 +153,11 @@ struct SweepResult {
   std::string plain_stall;
   std::vector<std::string> part_names;
   double gap_tolerance_mm = 0;  // the contact's penetration tolerance (0 without contact)
+  std::vector<BranchStop> stops;  // branches that ended at a crease (completed is still true)
+  // Self-contact: on or off, its penetration tolerance and the gate's (fem::AxisymmetricSolid).
+  bool self_contact = false;
+  double self_gap_tolerance_mm = 0, penetration_tolerance_mm = 0;
+  int pattern_changes = 0;  // symbolic analyses the self-contact pattern asked for
 };
 
 // Called at every converged load step with the state (for field output); `row` is the recorded station, or
@@ -139,6 +174,11 @@ using SweepRestart = std::function<void()>;
 // stopped. Never a result.
 using FailedStateCallback =
     std::function<void(const fem::AxisymmetricSolid&, const fem::Vector& last_converged, const SweepResult&)>;
+
+// Whether row r of sweep s lies at or beyond the onset of creasing on its side of x = 0: its own or a station
+// nearer x = 0 on that side has crease_ratio >= fem::kCreaseStretchRatio. Such states are metastable and,
+// once the mesh creases at its own scale, mesh-dependent: kept out of fits' verdicts.
+bool beyond_crease_onset(const SweepResult& s, const SweepRow& r);
 
 SweepResult sweep_stroke(const DiaphragmSetup& setup, const StrokeSweepOptions& options,
                          const StationCallback& on_station = {}, const SweepProgress& progress = {},

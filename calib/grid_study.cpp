@@ -1,4 +1,5 @@
 #include "calib/grid_study.hpp"
+#include "fem/crease.hpp"
 
 #include "calib/case_config.hpp"
 #include "calib/characterisation.hpp"
@@ -248,6 +249,22 @@ JobResult run_job(const GridStudyPlan& plan, const GridJob& job) {
                                                 : "load below the first fold's");
   }
   if (!co.sweeps.empty()) r.unknowns = co.sweeps.front().equations;
+  // A one-station job whose branch stopped at a crease did not reach its load (SweepResult::stops): past the
+  // crease's onset the smooth states are metastable and the mesh creases at its own scale.
+  if (plan.load != GridLoad::sweep)
+    for (const auto& s : co.sweeps)
+      for (const auto& st : s.stops) {
+        double reached = 0;
+        for (const auto& row : s.rows) reached = std::abs(row.F_N) > std::abs(reached) ? row.F_N : reached;
+        const char* unit = plan.load == GridLoad::force ? " N" : plan.load == GridLoad::stroke ? " mm" : " MPa";
+        r.failure = d.name() + " did not reach " + num(plan.value) + unit + " on the " + job.id() +
+                    " mesh: its surface creases on the way (lambda_n/lambda_t " + format("%.3g", st.crease_ratio) +
+                    " past Hong, Zhao & Suo's " + format("%.3g", fem::kCreaseStretchRatio) + "), and the " + st.phase +
+                    " branch stopped there, at " + format("%.4g", st.at) + (plan.load == GridLoad::force ? " N" : " mm") +
+                    " (largest force reached " + format("%.4g", reached) +
+                    " N): study a load before the crease (characterise reports its onset)";
+        return r;
+      }
   for (const auto& s : co.sweeps)
     if (!s.completed) {
       if (plan.load == GridLoad::force) {

@@ -130,6 +130,9 @@ class AxisymmetricSolid final : public ParametrizedOperator {
   // A crossing of the boundary's chords deeper than this is a surface passing through itself, not a
   // contact's tolerated overlap: 5% of the mean boundary edge length (5 x the contact's default tolerance), mm.
   double self_penetration_tolerance() const { return penetration_tol_; }
+  // Per mesh boundary edge: a free surface (not held by a prescribed displacement, bonded to the shaft or on
+  // the axis), where the section may fold and crease.
+  const std::vector<char>& free_surface_edges() const { return surface_edges_; }
   // Symbolic analyses the self-contact's changing pattern asked for (pattern rebuilds), for the cost report.
   int pattern_changes() const;
 
@@ -254,7 +257,8 @@ class AxisymmetricSolid final : public ParametrizedOperator {
   // Self-contact: geometry, multipliers per slave point, penalty, tolerance, the gap within which pairs join
   // the pattern before they act, and the penetration gate's tolerance.
   std::unique_ptr<SelfContactGeometry> self_;
-  std::vector<char> self_edges_;  // per mesh edge: takes part
+  std::vector<char> surface_edges_;  // per mesh edge: a free surface (not held, bonded or on the axis)
+  std::vector<char> self_edges_;     // per mesh edge: self-contact acts on it
   std::vector<double> self_lambda_, self_lambda_committed_;  // per slave edge, at its two ends (linear field)
   double self_last_worst_ = -1;  // the deepest penetration at the last multiplier update of this step (-1: none)
   double self_eps_ = 0, self_gap_tol_ = 0, self_search_ = 0, penetration_tol_ = 0;

@@ -198,7 +198,13 @@ LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Ve
       }
       continue;
     }
-    // Failed: restore the last converged state and cut the step.
+    // Failed: stop here if asked to, else restore the last converged state and cut the step.
+    op.set_parameter(t);  // x's own load (the relaxation below sets its own)
+    if (o.stop_on_failure && o.stop_on_failure(x)) {
+      sum.completed = sum.stopped = true;
+      sum.stop_reason = ns.reason;
+      return sum;
+    }
     ++cuts;
     if (o.stable_path) have_factorization = false;  // the predictor's tangent at x, not at a failed iterate
     const double cut = h * o.cut_factor;

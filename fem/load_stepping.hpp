@@ -59,6 +59,10 @@ struct LoadSteppingOptions {
   double snap_step = 2e-3;
   double jump_factor = 20;
   RelaxationOptions relaxation;
+  // Asked when a step fails (before it is cut or relaxed), with the last converged state: true ends the
+  // stepping there as completed (LoadSteppingSummary::stopped), e.g. beyond a physical limit where the states
+  // no longer mean anything (a diaphragm past the onset of a crease). Empty: never.
+  std::function<bool(const Vector& x)> stop_on_failure;
   void validate() const;  // throws std::invalid_argument naming the field
 };
 
@@ -97,6 +101,10 @@ struct LoadSteppingSummary {
   std::vector<SnapRecord> snaps;
   int unstable_rejected = 0, jumps_rejected = 0, relaxations = 0;
   int defects_rejected = 0;  // converged attempts rejected by NonlinearOperator::state_defect
+  // Ended at a failed step because LoadSteppingOptions::stop_on_failure said so (completed is then true and
+  // t_reached the last converged load); stop_reason is the failed attempt's reason.
+  bool stopped = false;
+  std::string stop_reason;
 };
 
 // Called after every converged step with the step record and the converged x. Returning false stops the

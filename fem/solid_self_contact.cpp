@@ -19,24 +19,23 @@ void AxisymmetricSolid::build_self_contact() {
   double all = 0;
   for (const auto& e : m.edges) all += (m.nodes[e.nodes[1]] - m.nodes[e.nodes[0]]).norm();
   penetration_tol_ = m.edges.empty() ? 0 : 0.05 * all / static_cast<double>(m.edges.size());
-  if (!model_.contact.self.enabled) return;
   // Edges held by a prescribed displacement or bonded to the shaft move with their support, and edges on the
-  // axis are no surface: every other boundary edge takes part.
+  // axis are no surface: every other boundary edge is a free surface (self-contact acts on those).
   std::vector<int> held;
   for (const auto& d : model_.displacements) held.push_back(m.tag_index(d.tag));
   if (model_.shaft && !model_.shaft->tag.empty()) held.push_back(m.tag_index(model_.shaft->tag));
   double rmax = 0;
   for (const auto& X : m.nodes) rmax = std::max(rmax, std::abs(X.x()));
   std::vector<int> edges;
+  surface_edges_.assign(m.edges.size(), 0);
   for (std::size_t k = 0; k < m.edges.size(); ++k) {
     const auto& e = m.edges[k];
     bool skip = std::abs(m.nodes[e.nodes[0]].x()) <= 1e-12 * rmax && std::abs(m.nodes[e.nodes[1]].x()) <= 1e-12 * rmax;
     for (int tag : held) skip = skip || m.edge_has(e, tag);
-    if (!skip) edges.push_back(static_cast<int>(k));
+    if (!skip) edges.push_back(static_cast<int>(k)), surface_edges_[k] = 1;
   }
-  if (edges.empty()) return;
-  self_edges_.assign(m.edges.size(), 0);
-  for (int k : edges) self_edges_[k] = 1;
+  if (!model_.contact.self.enabled || edges.empty()) return;
+  self_edges_ = surface_edges_;
   self_ = std::make_unique<SelfContactGeometry>(m, std::move(edges), model_.element == ElementType::DisplacementP1,
                                                 model_.contact.self);
   const double h = self_->mean_edge_length();

@@ -133,32 +133,23 @@ TEST(GridStudyCli, StudiesThatCannotBeRunAreNamed) {
     EXPECT_EQ(std::count(r->err.begin(), r->err.end(), '\n'), 1) << r->err;
 }
 
-TEST(GridStudyCli, AForceBeyondTheLimitPointSaysTheLargestForceReached) {
-  // The example RD carries at most ~6.2 N before its limit point (its force peaks near 4.5 mm): 8.7 N, the
-  // paper's, is beyond it. Plain stepping stalls at the limit point; with on_stall = "stop" that is the job's
-  // failure, saying the largest force reached.
+TEST(GridStudyCli, AForceBeyondTheCreaseSaysWhereTheDiaphragmStopped) {
+  // The example RD carries at most ~6.2 N (its force peaks near 4.5 mm), and its concave face creases near
+  // 4.4 mm: 8.7 N, the paper's, lies beyond both. Force control rolls it into the crease, where the branch
+  // stops; the job fails saying the load was not reached, why, and the largest force reached, with either
+  // stepping (the stable path cannot go on past a crease either).
   const fs::path d = scratch_dir("grid_limit", true);
   const std::string cfg =
       "[rd]\n[mesh]\nsize = 0.3\nmin_elements_through_thickness = 2\n[grid_study]\ndiaphragm = \"rd\"\n"
       "load = \"force\"\nvalue = 8.7\nscales = [1.6, 1.3, 1.0]\n";
-  const ProgramRun r = run_program("grid-study " +
-                                   write(d, "g.toml", cfg + "[solver.stepping]\non_stall = \"stop\"\n").string() +
-                                   " --out " + (d / "out").string() + " -q --jobs 2");
-  EXPECT_EQ(r.code, 1) << r.err;
-  EXPECT_TRUE(has(r.err, "did not carry 8.7 N")) << r.err;
-  EXPECT_TRUE(has(r.err, "the largest force reached is")) << r.err;
-  EXPECT_TRUE(has(r.err, "limit point")) << r.err;
-  // By default the stalled job is run again on the stable path, which snaps past the limit point to a state
-  // that carries 8.7 N: the study completes, and warns, level by level, that its values lie past a snap.
-  const ProgramRun s = run_program("grid-study " + write(d, "h.toml", cfg).string() + " --out " +
-                                   (d / "snap").string() + " -q --jobs 2");
-  ASSERT_EQ(s.code, 0) << s.err;
-  const std::string report = slurp(d / "snap" / "report.md");
-  EXPECT_TRUE(has(report, "level 1 reached past")) << report;
-  EXPECT_TRUE(has(report, "snap-through")) << report;
-  EXPECT_TRUE(has(report, "on the stable path after plain stepping stalled")) << report;
-  EXPECT_TRUE(has(report, "post-snap branch")) << report;
-  EXPECT_TRUE(has(slurp(d / "snap" / "jobs" / "triangle_1" / "triangle_1.json"), "\"path_note\"")) << report;
+  for (const char* stepping : {"[solver.stepping]\non_stall = \"stop\"\n", ""}) {
+    const ProgramRun r = run_program("grid-study " + write(d, "g.toml", cfg + stepping).string() + " --out " +
+                                     (d / "out").string() + " -q --jobs 2");
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_TRUE(has(r.err, "did not reach 8.7 N")) << r.err;
+    EXPECT_TRUE(has(r.err, "creases on the way")) << r.err;
+    EXPECT_TRUE(has(r.err, "largest force reached")) << r.err;
+  }
 }
 
 TEST(GridStudyCli, BothElementFamiliesRunAndAreReportedApart) {

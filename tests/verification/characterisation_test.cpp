@@ -1,6 +1,7 @@
 // Issue 4 verification: the characterisation path (mesh -> sweep -> coefficients) against independent
 // references, and the rolling diaphragm rolling over its whole stroke.
 #include "calib/characterisation.hpp"
+#include "fem/crease.hpp"
 #include "fem/solve.hpp"
 #include "mesh/mesher.hpp"
 #include "mesh/rolling_diaphragm.hpp"
@@ -71,11 +72,15 @@ TEST(Characterisation, FlatAnnulusWithRigidCentreAgainstAFineStructuredMesh) {
   EXPECT_LT(-V, std::numbers::pi * 100 * 0.5);
 }
 
-TEST(Characterisation, RollingDiaphragmRollsOverTheWholeStroke) {
-  // The default RD (16 mm bore, 10 mm piston), -1..6 mm: every station converges, the convolution touches
-  // the piston and the bore at every station off zero, no node penetrates beyond the tolerance, and the
-  // displaced volume per stroke is the rolling diaphragm's effective area pi/4 ((D + d)/2)^2 = 132.7 mm^2
-  // within 3% (the classical mean-diameter rule; the FE gives 133.5 mm^2 on the default mesh).
+TEST(Characterisation, RollingDiaphragmRollsUntilItsConcaveFaceCreases) {
+  // The default RD (16 mm bore, 10 mm piston, 0.6 mm wall), -1..6 mm at p = 0: every station up to the crease
+  // converges, the convolution touches the piston and the bore at every station off zero, no node penetrates
+  // beyond the tolerance, and the displaced volume per stroke is the rolling diaphragm's effective area
+  // pi/4 ((D + d)/2)^2 = 132.7 mm^2 within 3% (the classical mean-diameter rule). Rolling bends the bore-side
+  // wall into the convolution, compressing its concave face: lambda_n / lambda_t reaches Hong, Zhao & Suo's
+  // 2.37 between 4 and 5 mm (2.01 at 4, 2.60 at 5 mm on this mesh), where the crease finding sits; past it
+  // the mesh creases at its own scale and the first step that fails ends the branch (a finding, not a failure:
+  // the sweep is complete), at 5 mm here.
   mesh::RollingDiaphragm rd;
   mesh::MeshOptions mo;  // default: 0.2 mm, three elements through the 0.6 mm wall
   calib::DiaphragmSetup setup;
@@ -83,6 +88,7 @@ TEST(Characterisation, RollingDiaphragmRollsOverTheWholeStroke) {
   setup.mesh = std::make_shared<mesh::Mesh>(mesh::generate_mesh(rd.profile(), mo).mesh);
   setup.rigid = rd.rigid_parts();
   setup.material = hnbr().make();
+  setup.wall_thickness_mm = rd.wall_thickness;
   calib::CharacterisationOptions o;
   o.sweep.x_min = -1, o.sweep.x_max = 6, o.sweep.step = 1.0;
   o.pressures = {0.0};
@@ -90,7 +96,10 @@ TEST(Characterisation, RollingDiaphragmRollsOverTheWholeStroke) {
   const calib::DiaphragmCoefficients c = calib::characterise_diaphragm(setup, o, hnbr().strength);
   const auto& s = c.sweeps.front();
   ASSERT_TRUE(s.completed) << s.failure;
-  ASSERT_EQ(s.rows.size(), 8u);
+  ASSERT_EQ(s.stops.size(), 1u);
+  EXPECT_EQ(s.stops[0].phase, "stroke +");
+  EXPECT_GE(s.stops[0].crease_ratio, fem::kCreaseStretchRatio);
+  EXPECT_GE(s.rows.back().x_mm, 4.0);
   int piston = -1, bore = -1;
   for (std::size_t k = 0; k < s.part_names.size(); ++k) {
     if (s.part_names[k] == "piston") piston = static_cast<int>(k);
@@ -100,12 +109,20 @@ TEST(Characterisation, RollingDiaphragmRollsOverTheWholeStroke) {
   ASSERT_GE(bore, 0);
   for (const auto& r : s.rows) {
     EXPECT_LE(r.max_penetration_mm, s.gap_tolerance_mm) << "x = " << r.x_mm;
+    EXPECT_EQ(r.surface_crossings, 0) << "x = " << r.x_mm;
     if (r.x_mm == 0) continue;
     EXPECT_GT(r.contact_length_mm[piston], 0.1) << "x = " << r.x_mm;
     EXPECT_GT(r.contact_length_mm[bore], 0.1) << "x = " << r.x_mm;
   }
   EXPECT_NEAR(c.volume_fit.slope / rd.effective_area(), 1.0, 0.03);
   EXPECT_GT(c.force_fit.slope, 0.5);  // a positive elastic slope (N/mm)
+  ASSERT_TRUE(c.stress.crease);
+  EXPECT_EQ(c.stress.crease->face, "concave");
+  EXPECT_GT(c.stress.crease->onset, 4.0);
+  EXPECT_LT(c.stress.crease->onset, 5.0);
+  EXPECT_NEAR(c.stress.crease->r_mm, rd.bore_diameter / 2 - rd.wall_thickness, 0.05);  // the bore-side wall's face
+  EXPECT_EQ(c.stress.usable_hi_by, "crease");
+  EXPECT_NEAR(c.stress.usable_hi_mm, c.stress.crease->onset, 1e-12);
 }
 
 TEST(Characterisation, ForceControlSweepTracesTheDisplacementControlCurve) {
