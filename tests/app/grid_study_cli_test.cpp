@@ -152,6 +152,24 @@ TEST(GridStudyCli, AForceBeyondTheCreaseSaysWhereTheDiaphragmStopped) {
   }
 }
 
+TEST(GridStudyCli, AForceBeyondAFoldIsReachedPastASnapAndSaysSo) {
+  // The snapping cap (tests/data/snapping_cap.toml) carries at most 0.031 N before its fold; at 0.05 N plain
+  // stepping stalls there, and the stalled job is run again on the stable path, which snaps to the far
+  // branch: the study completes and warns, for each level where that happened, that its value lies past a
+  // snap (plain stepping jumps across the fold on the coarser meshes here).
+  const fs::path d = scratch_dir("grid_snap", true);
+  std::string cfg = slurp(fs::path(DIAPHRAGM_SOURCE_DIR) / "tests" / "data" / "snapping_cap.toml");
+  cfg += "[grid_study]\ndiaphragm = \"cap\"\nload = \"force\"\nvalue = -0.05\nscales = [1.3, 1.15, 1.0]\n";
+  const ProgramRun s =
+      run_program("grid-study " + write(d, "g.toml", cfg).string() + " --out " + (d / "snap").string() + " -q --jobs 2");
+  ASSERT_EQ(s.code, 0) << s.err;
+  const std::string report = slurp(d / "snap" / "report.md");
+  EXPECT_TRUE(has(report, "reached past 1 snap-through")) << report;
+  EXPECT_TRUE(has(report, "snap-through")) << report;
+  EXPECT_TRUE(has(report, "on the stable path after plain stepping stalled")) << report;
+  EXPECT_TRUE(has(report, "post-snap branch")) << report;
+}
+
 TEST(GridStudyCli, BothElementFamiliesRunAndAreReportedApart) {
   // The ring as triangles (P2/P1) and as a mapped mesh of quadrilaterals (Q2/Q1): a row per level and family,
   // a GCI study per family, and the finest displacements of the two within 1% (the same physics, two
