@@ -60,4 +60,23 @@ inline std::vector<LinePoint> line_rule_gauss3() {
   return {{-a, 5.0 / 9.0}, {0.0, 8.0 / 9.0}, {a, 5.0 / 9.0}};
 }
 
+// 4-point Gauss-Lobatto, exact to degree 5, with points at both ends (-1, -1/sqrt 5, 1/sqrt 5, 1; weights
+// 1/6, 5/6, 5/6, 1/6: Abramowitz & Stegun 25.4.32): the self-contact's slave pieces, so that a corner of the
+// section (an edge's end) is an integration point of both its edges.
+inline std::vector<LinePoint> line_rule_lobatto4() {
+  const double a = 1.0 / std::sqrt(5.0);
+  return {{-1.0, 1.0 / 6.0}, {-a, 5.0 / 6.0}, {a, 5.0 / 6.0}, {1.0, 1.0 / 6.0}};
+}
+
+// 3-point Gauss-Radau with the left end (-1, (1 -+ sqrt 6) / 5; weights 2/9, (16 +- sqrt 6) / 18), exact to
+// degree 4; mirror it for the right end (Abramowitz & Stegun 25.4.31). An edge's first and last pieces of the
+// self-contact: a point on the edge's end (its corner), none on the cut between pieces.
+inline std::vector<LinePoint> line_rule_radau3(bool right_end) {
+  const double r6 = std::sqrt(6.0);
+  std::vector<LinePoint> r = {{-1.0, 2.0 / 9.0}, {(1.0 - r6) / 5.0, (16.0 + r6) / 18.0}, {(1.0 + r6) / 5.0, (16.0 - r6) / 18.0}};
+  if (right_end)
+    for (auto& p : r) p.s = -p.s;
+  return r;
+}
+
 }  // namespace diaphragm::fem

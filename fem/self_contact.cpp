@@ -287,31 +287,54 @@ std::vector<SelfContactGeometry::Pair> SelfContactGeometry::find(const std::vect
   for (const auto& c : cand) any = any || !c.empty();
   if (!any) return out;
   const Turning T = turning(x);
-  const auto line = line_rule_gauss3();
+  const auto lobatto = line_rule_lobatto4(), gauss = line_rule_gauss3(), radau_l = line_rule_radau3(false),
+             radau_r = line_rule_radau3(true);
   for (std::size_t k = 0; k < edges_.size(); ++k) {
     if (cand[k].empty()) continue;
     const int e = edges_[k];
     const auto& n = m.edges[e].nodes;
     const EdgeCurve cs = curve(m, x, e, linear_), cref{{m.nodes[n[0]], m.nodes[n[1]], m.nodes[n[2]]}, linear_};
     const std::vector<double>& c = cuts[k];
+    // The closest admissible master of the point at s (-1 if none); prefer: tried first, taken when admissible
+    // (a piece's master for its end points, which sit on a master vertex where two masters tie).
+    auto best_master = [&](double s, int prefer, double& xi_out, double& gap_out) {
+      const V2 xs = cs.at(s);
+      // An edge's end point lies on its neighbour: no pair with an edge that has the point's own node.
+      const int own = s <= -1 ? n[0] : s >= 1 ? n[1] : -1;
+      int best = -1;
+      double best_d = std::numeric_limits<double>::infinity();
+      auto consider = [&](int me) {
+        double xi, gap, dist;
+        if (own >= 0 && (m.edges[me].nodes[0] == own || m.edges[me].nodes[1] == own)) return false;
+        if (me == e || !project(x, me, xs, xi) || !admissible(x, e, s, thickness_[k], me, xi, gap, dist)) return false;
+        // A pair not yet approached must be approached now: at a gap no deeper than `approach` and across a
+        // concave turn if near along the boundary. Once approached it is not asked again: a tolerated
+        // overlap may close a small loop of the boundary, which turns it by a whole turn.
+        if (allow && !allowed(*allow, e, me) &&
+            (gap < -approach || !across_concave_turn(x, T, e, s, thickness_[k], me, xi)))
+          return false;
+        if (dist < best_d) best_d = dist, best = me, xi_out = xi, gap_out = gap;
+        return true;
+      };
+      if (prefer >= 0 && consider(prefer)) return best;
+      for (int me : cand[k]) consider(me);
+      return best;
+    };
     for (std::size_t piece = 0; piece + 1 < c.size(); ++piece) {
       const double s0 = c[piece], s1 = c[piece + 1], half = 0.5 * (s1 - s0);
+      // The piece's master: its middle's. The pieces end where masters' vertices project, so the whole piece
+      // lies on it (the held cuts: nearly), and its end points do not flip between the two masters that meet
+      // there from one evaluation to the next.
+      double xi_mid = 0, gap_mid = 0;
+      const int piece_master = best_master(0.5 * (s0 + s1), -1, xi_mid, gap_mid);
+      // Points on the edge's own ends (its corners), none on a cut: they move with the state, and the
+      // integrand kinks there.
+      const bool first = piece == 0, last = piece + 2 == c.size();
+      const auto& line = first && last ? lobatto : first ? radau_l : last ? radau_r : gauss;
       for (const auto& lp : line) {
         const double s = s0 + half * (lp.s + 1);
-        const V2 xs = cs.at(s);
         Pair best;
-        double best_d = std::numeric_limits<double>::infinity();
-        for (int me : cand[k]) {
-          double xi, gap, dist;
-          if (me == e || !project(x, me, xs, xi) || !admissible(x, e, s, thickness_[k], me, xi, gap, dist)) continue;
-          // A pair not yet approached must be approached now: at a gap no deeper than `approach` and across a
-          // concave turn if near along the boundary. Once approached it is not asked again: a tolerated
-          // overlap may close a small loop of the boundary, which turns it by a whole turn.
-          if (allow && !allowed(*allow, e, me) &&
-              (gap < -approach || !across_concave_turn(x, T, e, s, thickness_[k], me, xi)))
-            continue;
-          if (dist < best_d) best_d = dist, best.master = me, best.xi = xi, best.gap = gap;
-        }
+        best.master = best_master(s, piece_master, best.xi, best.gap);
         if (best.master < 0 || best.gap > search_gap) continue;
         const V2 X = cref.at(s);
         best.edge = e;

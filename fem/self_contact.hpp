@@ -32,7 +32,11 @@ struct SelfContactSettings {
   bool enabled = true;
   double near_factor = 2.0;   // arc lengths within near_factor x the wall thickness need a concave turn to pair
   double depth_factor = 0.4;  // deepest penetration taken as contact, x the local wall thickness
-  double opposing = 0.5;      // pairs need n_slave . n_master < -opposing (facing at more than 120 degrees)
+  // Pairs need n_slave . n_master < -opposing: facing at more than about 91 degrees, so that a convex corner
+  // pressed into a face pairs with it (its edge's normal at the corner, 90 degrees off the face's at first
+  // touch, turns past it), while two faces meeting at a right angle (the corners of blocks meshed in contact)
+  // do not.
+  double opposing = 0.02;
   int chatter_limit = 5;      // master changes of one point within a load step before its master is frozen
   void validate() const;      // throws InputError naming the key
 };
@@ -75,17 +79,19 @@ class SelfContactGeometry {
   double thickness(int k) const { return thickness_[k]; }
 
   // Where each participating edge is cut into pieces (parameters from -1 to 1): at the projections of the
-  // ends of the masters that face it. Segment to segment: each piece gets three Gauss points, so the pass
+  // ends of the masters that face it. Segment to segment: each piece gets Gauss points (below), so the pass
   // that takes a body as master integrates its shape functions exactly on a flat interface (the patch test)
-  // though its edges do not match the slave's.
+  // though its edges do not match the slave's. An edge's first and last pieces take Gauss-Radau points, an uncut
+  // edge Gauss-Lobatto's, the rest Gauss's (quadrature.hpp): an edge's ends, the section's corners among them,
+  // are integration points (a convex corner pressed into a face is held by its own point, not left between
+  // two Gauss points to penetrate), the cuts between pieces, which move with the state, never are.
   using Segmentation = std::vector<std::vector<double>>;
   Segmentation segmentation(const std::vector<Eigen::Vector2d>& x, double search_gap) const;
   // The integration points of the pieces `cuts` at the deformed node positions x (one per mesh node) that
   // pair with a master at a gap of at most search_gap: the active ones and those close enough to become
-  // active soon. The solid holds the cuts of the state a load step starts from through the step: the points
-  // then do not move with the state, so the energy the points integrate is a smooth function whose exact
-  // derivatives the residual and tangent are (cuts that moved with the state change the quadrature of the
-  // smoothed law: the finite-difference check then misses by 1e-5). restrict_to: per participating edge,
+  // active soon. The solid holds the pieces of the state a load step starts from through the step, so the
+  // points do not move with the iterates and the residual and tangent are the energy's exact derivatives.
+  // restrict_to: per participating edge,
   // the masters it may pair with (a frozen edge's, empty: any), or null.
   //
   // allow: the (slave edge, master edge) pairs that were approached from outside, or null for any. A pair
@@ -100,6 +106,8 @@ class SelfContactGeometry {
   std::vector<Pair> find(const std::vector<Eigen::Vector2d>& x, double search_gap, const Segmentation& cuts,
                          const PairSet* allow, double approach,
                          const std::vector<std::vector<int>>* restrict_to = nullptr) const;
+  // Whether (slave, master), or slave with a master within two edges of it along its boundary, is in set.
+  bool allowed(const PairSet& set, int slave, int master) const;
   // The same slave point and master at other positions: xi and gap anew; false when the projection leaves
   // the master.
   bool reproject(Pair& p, const std::vector<Eigen::Vector2d>& x) const;
@@ -119,13 +127,12 @@ class SelfContactGeometry {
     std::vector<double> total;     // per loop
   };
   Turning turning(const std::vector<Eigen::Vector2d>& x) const;
-  bool allowed(const PairSet& set, int slave, int master) const;
   // Per participating edge, the mesh edges whose boxes (grown by the reach) overlap its own; sorted.
   std::vector<std::vector<int>> candidates(const std::vector<Eigen::Vector2d>& x, double search_gap) const;
   double turning_at(const Turning& T, const std::vector<Eigen::Vector2d>& x, int edge, double s) const;
   // Closest point of y on edge e; false when it lies beyond the edge's ends (by more than `beyond`).
   bool project(const std::vector<Eigen::Vector2d>& x, int e, const Eigen::Vector2d& y, double& xi,
-               double beyond = 0.0) const;
+               double beyond = 1e-6) const;
   // Whether slave point (edge, s) may pair with (master, xi) (facing normals, not deeper than the wall); its gap
   // and distance.
   bool admissible(const std::vector<Eigen::Vector2d>& x, int edge, double s, double thickness, int master,

@@ -101,12 +101,16 @@ bool AxisymmetricSolid::augment(const Vector& x) {
     const auto pairs = self_pairs(pos, false);
     double worst = 0;
     for (const auto& p : pairs) worst = std::max(worst, -p.gap);
+    // A multiplier left on a point that has opened (the surfaces parting: unloading) pushes across the gap
+    // up to lambda / eps: a point pushed apart across more than the tolerance asks for an update too.
+    bool opened = false;
+    for (const auto& p : pairs) opened = opened || (p.gap > self_gap_tol_ && self_multiplier(p) > self_eps_ * p.gap);
     // A linear multiplier per edge cannot follow the pressure into a crease's tip, where the penetration
     // stays above the tolerance however often it is updated: the updates stop once they no longer lower the
     // deepest penetration by a tenth (what is left is reported, and the crossing gate bounds it).
     const bool progressing = self_last_worst_ < 0 || worst < 0.9 * self_last_worst_;
     self_last_worst_ = worst;
-    if (worst > self_gap_tol_ && progressing) {
+    if ((worst > self_gap_tol_ && progressing) || opened) {
       const double delta = model_.contact.smoothing * self_eps_ * self_gap_tol_;
       std::vector<double> num(self_lambda_.size(), 0.0), den(self_lambda_.size(), 0.0);
       double ds;
@@ -131,6 +135,8 @@ bool AxisymmetricSolid::augment(const Vector& x) {
     if (part.moves_with_shaft) y.y() -= d;
     gaps[i] = evaluate_gap(part, y).gap;
     worst = std::max(worst, -gaps[i]);
+    // An opened node keeping its multiplier pushes across the gap up to lambda / eps.
+    if (gaps[i] > gap_tol_ && lambda_[i] > eps_ * gaps[i]) worst = std::max(worst, gaps[i]);
   }
   if (worst <= gap_tol_) return again;
   // Uzawa update of the multipliers (Simo & Laursen 1992): lambda <- <lambda - eps g>.

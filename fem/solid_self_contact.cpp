@@ -11,6 +11,8 @@
 #include <algorithm>
 #include <cmath>
 #include <set>
+#include <cstdio>
+#include <cstdlib>
 
 namespace diaphragm::fem {
 
@@ -73,9 +75,18 @@ std::vector<Eigen::Vector2d> AxisymmetricSolid::positions(const Vector& u) const
 bool AxisymmetricSolid::passes_through_itself(const std::vector<Eigen::Vector2d>& x) const {
   // Among the edges the contact acts on: a crossing that involves a held edge (clamped, bonded), which no
   // contact force can undo, is left to the gate (state_defect), so that a solve fails there instead of being
-  // pinned against a barrier nothing pushes back from.
+  // pinned against a barrier nothing pushes back from. So is a crossing of two edges the contact already
+  // pairs (approached): that is the penalty's overlap, which the multiplier updates reduce to the contact's
+  // tolerance once Newton has converged (a pressure of a few MPa overlaps by more than the barrier allows).
   const auto sc = mesh::surface_crossings(mesh(), x, penetration_tol_, &self_edges_);
-  return sc.count > 0;
+  if (sc.count == 0) return false;
+  std::lock_guard<std::mutex> lock(self_mutex_);
+  for (const auto& [a, b] : sc.edge_pairs)
+    if (!self_->allowed(allowed_, a, b) && !self_->allowed(allowed_, b, a)) {
+      if (std::getenv("SC_X")) std::fprintf(stderr, "BLOCK edges %d %d depth %g at (%g %g)\n", a, b, sc.max_depth, sc.first->x(), sc.first->y());
+      return true;
+    }
+  return false;
 }
 
 std::vector<SelfContactGeometry::Pair> AxisymmetricSolid::self_pairs(const std::vector<Eigen::Vector2d>& x,
@@ -86,17 +97,25 @@ std::vector<SelfContactGeometry::Pair> AxisymmetricSolid::self_pairs(const std::
   std::lock_guard<std::mutex> lock(self_mutex_);
   // The pieces of the state a load step starts from (the first evaluation after the last accepted step: the
   // predictor's, at that state), held through the step.
-  // The pieces of the first state evaluated (until a load step starts: begin_step).
+  // The pieces of the state the load step started from (begin_step; before the first step, the first state
+  // evaluated), held through the step: the points do not move with the iterates, so the residual and tangent
+  // are the exact derivatives of the energy they integrate (pieces cut anew at every state change the
+  // quadrature of the smoothed law with the state: the tangent then misses by 1e-3, and Newton converges
+  // linearly).
   if (cuts_.empty()) cuts_ = self_->segmentation(x, reach);
-  auto pairs = self_->find(x, reach, cuts_, &allowed_, penetration_tol_, &frozen_);
-  // The pairs approached grow with every state evaluated (begin_step prunes them to those found).
-  SelfContactGeometry::PairSet found;
-  for (const auto& p : pairs) found.emplace_back(p.edge, p.master);
-  std::sort(found.begin(), found.end());
-  found.erase(std::unique(found.begin(), found.end()), found.end());
-  SelfContactGeometry::PairSet joined;
-  std::set_union(allowed_.begin(), allowed_.end(), found.begin(), found.end(), std::back_inserter(joined));
-  allowed_ = std::move(joined);
+  const auto& cuts = cuts_;
+  auto pairs = self_->find(x, reach, cuts, &allowed_, penetration_tol_, &frozen_);
+  // The pairs approached grow with every state linearised, a Newton iterate (begin_step prunes them to those
+  // found): not with the line search's trials, so that the residual a search compares is one function.
+  if (linearizing) {
+    SelfContactGeometry::PairSet found;
+    for (const auto& p : pairs) found.emplace_back(p.edge, p.master);
+    std::sort(found.begin(), found.end());
+    found.erase(std::unique(found.begin(), found.end()), found.end());
+    SelfContactGeometry::PairSet joined;
+    std::set_union(allowed_.begin(), allowed_.end(), found.begin(), found.end(), std::back_inserter(joined));
+    allowed_ = std::move(joined);
+  }
   if (linearizing) {
     // Chattering (an edge whose masters keep changing between Newton iterations, the ping-pong of
     // node-to-segment contact; MOOSE's RANFS freezes a node after 5 flips): after chatter_limit changes in one
@@ -215,8 +234,8 @@ int AxisymmetricSolid::pattern_changes() const {
 void AxisymmetricSolid::begin_step(const Vector& x) {
   if (!self_) return;
   self_last_worst_ = -1;
-  // The step's pieces and approached pairs from the state it starts from, held (pieces) and grown (pairs)
-  // through it: the points then do not move with the iterates (self_contact.hpp, find).
+  // The step's pieces, and the approached pairs pruned to those found at the state it starts from (the set
+  // stays small; a pair not found there acts nowhere near it).
   const auto pos = positions(full_state(x));
   double reach = self_search_;
   for (double l : self_lambda_) reach = std::max(reach, 2 * l / self_eps_);

@@ -93,11 +93,14 @@ SurfaceCrossings surface_crossings(const Mesh& mesh, const std::vector<Eigen::Ve
       return;
     }
     ++out.count;
+    out.edge_pairs.emplace_back(std::min(edge_of[i], edge_of[j]), std::max(edge_of[i], edge_of[j]));
     if (std::pair{i, j} < first) first = {i, j};
   };
   // Closed boxes: chords that only touch at a point count too (a fold's flanks meeting).
   CGAL::box_self_intersection_d<CGAL::Sequential_tag>(boxes.begin(), boxes.end(), report, std::ptrdiff_t(10),
                                                       CGAL::Box_intersection_d::CLOSED);
+  std::sort(out.edge_pairs.begin(), out.edge_pairs.end());
+  out.edge_pairs.erase(std::unique(out.edge_pairs.begin(), out.edge_pairs.end()), out.edge_pairs.end());
   if (out.count > 0) {
     out.first_edges = {edge_of[first.first], edge_of[first.second]};
     const auto hit = CGAL::intersection(segs[first.first], segs[first.second]);

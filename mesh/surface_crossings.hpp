@@ -18,6 +18,7 @@ struct SurfaceCrossings {
   int count = 0;                          // pairs of boundary segments that cross (or touch) deeper than min_depth
   std::optional<Eigen::Vector2d> first;   // (r, z), mm: where the pair of lowest segment indices crosses
   std::pair<int, int> first_edges{-1, -1};  // the mesh edges of that pair
+  std::vector<std::pair<int, int>> edge_pairs;  // the mesh edges of every crossing counted (lower index first)
   double max_depth = 0;                   // mm, of every crossing pair (the shallow ones included)
   int shallow = 0;                        // crossing pairs no deeper than min_depth (a contact's tolerated overlap)
 };
