@@ -283,6 +283,32 @@ std::vector<SelfContactGeometry::Pair> SelfContactGeometry::find(const std::vect
   if (restrict_to)
     for (std::size_t k = 0; k < edges_.size(); ++k)
       if (!(*restrict_to)[k].empty()) cand[k] = (*restrict_to)[k];
+  // Masters that cannot face the edge anywhere: the normals at the ends and middle of each (a quadratic
+  // edge's tangent turns monotonically, through at most the mesher's curvature limit) all too far from
+  // opposing. Dropped before any projection (most candidates are the same face's neighbours).
+  std::vector<std::array<V2, 3>> normals(m.edges.size());
+  std::vector<char> have(m.edges.size(), 0);
+  auto normals_of = [&](int e) -> const std::array<V2, 3>& {
+    if (!have[e]) {
+      const EdgeCurve c = curve(m, x, e, linear_);
+      normals[e] = {outward(c.tangent(-1)), outward(c.tangent(0)), outward(c.tangent(1))};
+      have[e] = 1;
+    }
+    return normals[e];
+  };
+  for (std::size_t k = 0; k < edges_.size(); ++k) {
+    auto& c = cand[k];
+    const auto& ns = normals_of(edges_[k]);
+    c.erase(std::remove_if(c.begin(), c.end(),
+                           [&](int me) {
+                             const auto& nm = normals_of(me);
+                             double least = 1;
+                             for (const V2& a : ns)
+                               for (const V2& b : nm) least = std::min(least, a.dot(b));
+                             return least >= -settings_.opposing + 0.4;
+                           }),
+            c.end());
+  }
   bool any = false;
   for (const auto& c : cand) any = any || !c.empty();
   if (!any) return out;
