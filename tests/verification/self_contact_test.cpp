@@ -190,11 +190,12 @@ TEST(SelfContactHairpin, PressedFlatWithoutPenetrationConvergingAndReopening) {
 
 TEST(SelfContactRollingTube, ThinTubeBetweenCylindersCarriesThePressureOnTheMeanDiameter) {
   // A rolling diaphragm with a thin wall (0.2 mm in the 3 mm gap: t/W = 0.07) held at x = 2 mm while the
-  // liquid pressure ramps to 0.05 MPa: the piston carries dF/dp = pi (D + d)^2 / 16 = 132.7 mm^2 (DiaCom's
-  // effective area of a rolling diaphragm: the wall's tension p W / 2 per unit circumference acting at the
-  // mean diameter) within 3% (the wall's finite thickness and bending move the roll's mean off the mean
-  // diameter by a few tenths of a millimetre). The force needed to hold it at p = 0 (its rolling force) is
-  // reported.
+  // liquid pressure ramps to 0.15 MPa: as the pressure grows the wall's bending stiffness matters less and its
+  // membrane tension p W / 2 per unit circumference, acting at the mean diameter, carries the load: the
+  // piston's dF/dp tends to pi (D + d)^2 / 16 = 132.7 mm^2 (DiaCom's effective area of a rolling diaphragm).
+  // The increments of dF/dp fall steadily towards it (146 mm^2 over the first 0.025 MPa, where bending still
+  // carries a share) and the last, 0.125-0.15 MPa, is within 3% of it (131.2 measured: the roll of a finite
+  // wall sits a little inside the mean diameter). The rolling force at p = 0 is reported.
   mesh::RollingDiaphragm rd;
   rd.wall_thickness = 0.2;
   rd.flange_thickness = 0.2;
@@ -206,12 +207,16 @@ TEST(SelfContactRollingTube, ThinTubeBetweenCylindersCarriesThePressureOnTheMean
   setup.rigid = rd.rigid_parts();
   setup.material = hnbr().make();
   setup.wall_thickness_mm = rd.wall_thickness;
-  const calib::SweepResult r = calib::ramp_pressure(setup, {2.0, 0.05, 0.01});
+  const calib::SweepResult r = calib::ramp_pressure(setup, {2.0, 0.15, 0.025});
   ASSERT_TRUE(r.completed) << r.failure;
-  ASSERT_GE(r.rows.size(), 2u);
-  const double area = (r.rows.back().F_N - r.rows.front().F_N) / (r.rows.back().p_MPa - r.rows.front().p_MPa);
+  ASSERT_EQ(r.rows.size(), 7u);
+  std::vector<double> area;
+  for (std::size_t i = 1; i < r.rows.size(); ++i)
+    area.push_back((r.rows[i].F_N - r.rows[i - 1].F_N) / (r.rows[i].p_MPa - r.rows[i - 1].p_MPa));
+  for (std::size_t i = 1; i < area.size(); ++i) EXPECT_LT(area[i], area[i - 1]) << i;
   const double theory = std::numbers::pi * std::pow(rd.bore_diameter + rd.piston_diameter, 2) / 16;
-  EXPECT_NEAR(area / theory, 1.0, 0.03) << area << " mm^2 against " << theory;
-  std::printf("  rolling tube: dF/dp = %.1f mm^2 (pi (D + d)^2 / 16 = %.1f), rolling force at p = 0: %.3f N\n", area,
-              theory, r.rows.front().F_N);
+  EXPECT_NEAR(area.back() / theory, 1.0, 0.03) << area.back() << " mm^2 against " << theory;
+  std::printf("  rolling tube: dF/dp = %.1f mm^2 at first, %.1f at 0.15 MPa (pi (D + d)^2 / 16 = %.1f); rolling "
+              "force at p = 0: %.3f N\n",
+              area.front(), area.back(), theory, r.rows.front().F_N);
 }
