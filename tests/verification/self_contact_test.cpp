@@ -220,3 +220,97 @@ TEST(SelfContactRollingTube, ThinTubeBetweenCylindersCarriesThePressureOnTheMean
               "force at p = 0: %.3f N\n",
               area.front(), area.back(), theory, r.rows.front().F_N);
 }
+
+namespace {
+
+// Two meshes as one section (disconnected bodies); b's tags get `suffix`.
+mesh::Mesh merged(const mesh::Mesh& a, const mesh::Mesh& b, const std::string& suffix) {
+  mesh::Mesh m = a;
+  const int off = static_cast<int>(a.nodes.size());
+  m.nodes.insert(m.nodes.end(), b.nodes.begin(), b.nodes.end());
+  for (auto t : b.triangles) {
+    for (int& n : t) n += off;
+    m.triangles.push_back(t);
+  }
+  for (auto e : b.edges) {
+    for (int& n : e.nodes) n += off;
+    std::uint32_t tags = 0;
+    for (std::size_t k = 0; k < b.tag_names.size(); ++k)
+      if ((e.tags >> k) & 1u) tags |= 1u << m.add_tag(b.tag_names[k] + suffix);
+    e.tags = tags;
+    m.edges.push_back(e);
+  }
+  return m;
+}
+
+// Two spheres of radius R touching at the origin on the axis, each cut to a dome of radius c and depth h
+// (mesh::structured_mesh, u along r, v along z): half the cells along r over its first 30% (the contact's
+// region), and the depth graded towards the contact surface. The lower dome's cut is tag "bottom", the
+// upper's "top_upper".
+struct HertzRun {
+  double force = 0, radius = 0, p0 = 0;
+};
+
+constexpr double kSphere = 10, kDome = 5, kDepth = 5;
+
+mesh::Mesh dome(bool upper, int nu, int nv) {
+  // r: slope 0.6 c per unit u over the first half (the contact's region: a ~ 1 mm), then growing to c.
+  auto r_of = [](double u) { return kDome * (u <= 0.5 ? 0.6 * u : 0.3 + 0.6 * (u - 0.5) + 1.6 * (u - 0.5) * (u - 0.5)); };
+  const double beta = 3;  // the depth graded towards the contact surface
+  auto towards_surface = [&](double w) { return (std::exp(beta * w) - 1) / (std::exp(beta) - 1); };  // 0 at the surface
+  return mesh::structured_mesh(nu, nv, [&](double u, double v) {
+    const double r = r_of(u);
+    const double zs = kSphere - std::sqrt(kSphere * kSphere - r * r);  // the sphere's height above its pole
+    if (upper) return Eigen::Vector2d(r, zs + (kDepth - zs) * towards_surface(v));          // v = 0 on the surface
+    return Eigen::Vector2d(r, -zs - (kDepth - zs) * towards_surface(1 - v));                // v = 1 on the surface
+  });
+}
+
+HertzRun hertz(int nu, int nv, double approach) {
+  Model m;
+  m.mesh = std::make_shared<mesh::Mesh>(merged(dome(false, nu, nv), dome(true, nu, nv), "_upper"));
+  m.material = hnbr().make();
+  m.displacements = {{"bottom", kZ, 0.5 * approach}, {"top_upper", kZ, -0.5 * approach}};
+  SolverSettings s;
+  s.newton.residual_rtol = 1e-10;
+  SolvedProblem sp = solve(std::move(m), s);
+  EXPECT_TRUE(sp.summary.completed) << sp.summary.failure;
+  HertzRun out;
+  out.force = std::abs(sp.solid->reaction(sp.x, "top_upper", kZ));
+  // The contact radius from the pressure's Hertzian shape p^2 = p0^2 (1 - r^2 / a^2): a least-squares line of
+  // p^2 against r^2 over the lower dome's points (the upper's pass is the same interface seen from above).
+  const auto st = sp.solid->self_contact_state(sp.x);
+  double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (const auto& p : st.points) {
+    if (p.at.y() > 0) continue;
+    const double X = p.at.x() * p.at.x(), Y = p.pressure * p.pressure;
+    n += 1, sx += X, sy += Y, sxx += X * X, sxy += X * Y;
+  }
+  const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx), icpt = (sy - slope * sx) / n;
+  out.p0 = std::sqrt(icpt);
+  out.radius = std::sqrt(-icpt / slope);
+  return out;
+}
+
+}  // namespace
+
+TEST(SelfContactHertz, TwoSpheresOfOneMeshTouchOverHertzsRadius) {
+  // Two rubber spheres (R = 10 mm) of one mesh pressed together on the axis, through the self-contact code
+  // path, a / R about 0.1. Hertz (Johnson, Contact Mechanics, Sec. 4.2): a = (3 F R* / (4 E*))^(1/3) with
+  // R* = R / 2 and E* = E / (2 (1 - nu^2)) = 2E/3 for the incompressible rubber (E = 3 mu = 6 (C10 + C01)).
+  // The radius comes from a fit of the pressure's elliptic profile (so it is not quantised by the points);
+  // under refinement (cells across the contact 6.7, 13, 27) it converges, and the finest is within 5% of
+  // Hertz's (the domes are five contact radii across and deep, not half-spaces, and the strains reach 10%).
+  const double mu = hnbr().make()->shear_modulus(), E = 3 * mu, Es = 2 * E / 3, Rs = kSphere / 2;
+  std::vector<HertzRun> runs;
+  for (int k : {1, 2, 4}) runs.push_back(hertz(10 * k, 6 * k, 0.2));
+  std::vector<double> err;
+  for (const auto& r : runs) {
+    const double a = std::cbrt(3 * r.force * Rs / (4 * Es));
+    err.push_back(r.radius / a - 1);
+    std::printf("  Hertz: F = %.4f N, a = %.4f mm (Hertz %.4f, %+.2f%%), p0 = %.3f MPa (Hertz %.3f)\n", r.force, r.radius,
+                a, 100 * err.back(), r.p0, 3 * r.force / (2 * std::numbers::pi * a * a));
+  }
+  EXPECT_LT(std::abs(err[2] - err[1]), std::abs(err[1] - err[0]));
+  EXPECT_LT(std::abs(err[2]), 0.05);
+}
