@@ -198,16 +198,19 @@ LoadSteppingSummary step_load(ParametrizedOperator& op, LinearSolver& solver, Ve
       }
       continue;
     }
-    // Failed: stop here if asked to, else restore the last converged state and cut the step.
-    op.set_parameter(t);  // x's own load (the relaxation below sets its own)
-    if (o.stop_on_failure && o.stop_on_failure(x)) {
-      sum.completed = sum.stopped = true;
-      sum.stop_reason = ns.reason;
-      return sum;
-    }
+    // Failed: restore the last converged state and cut the step; where it cannot be cut any more, stop there
+    // if asked to, before relaxing or failing.
     ++cuts;
     if (o.stable_path) have_factorization = false;  // the predictor's tangent at x, not at a failed iterate
     const double cut = h * o.cut_factor;
+    if (cuts >= o.stop_after_cuts || cut < o.min_step || (o.stable_path && h <= o.snap_step * (1 + 1e-12))) {
+      op.set_parameter(t);  // x's own load (the relaxation below sets its own)
+      if (o.stop_on_failure && o.stop_on_failure(x)) {
+        sum.completed = sum.stopped = true;
+        sum.stop_reason = ns.reason;
+        return sum;
+      }
+    }
     if (o.stable_path && (h <= o.snap_step * (1 + 1e-12) || cut < o.min_step)) {
       // The stable branch ends within (t, t_new]: relax at t_new from the last stable state, or, where moving
       // the prescribed values to t_new inverts an element there (a thin wall bonded to the shaft), from the

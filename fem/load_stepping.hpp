@@ -59,10 +59,13 @@ struct LoadSteppingOptions {
   double snap_step = 2e-3;
   double jump_factor = 20;
   RelaxationOptions relaxation;
-  // Asked when a step fails (before it is cut or relaxed), with the last converged state: true ends the
-  // stepping there as completed (LoadSteppingSummary::stopped), e.g. beyond a physical limit where the states
-  // no longer mean anything (a diaphragm past the onset of a crease). Empty: never.
+  // Asked when a step has failed stop_after_cuts times in a row or cannot be cut further (before the stable
+  // path relaxes), with the last converged state: true ends the stepping there as completed
+  // (LoadSteppingSummary::stopped), e.g. beyond a physical limit where the states no longer mean anything (a
+  // diaphragm past the onset of a crease, where cutting down to min_step costs seconds and buys nothing to
+  // design to). Empty: never.
   std::function<bool(const Vector& x)> stop_on_failure;
+  int stop_after_cuts = 3;
   void validate() const;  // throws std::invalid_argument naming the field
 };
 

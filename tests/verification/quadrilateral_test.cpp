@@ -1,5 +1,6 @@
 // The foundation's verification cases (analytic_test.cpp) with the 9-node quadrilaterals: the Taylor-Hood
 // Q2/Q1 element must pass them with the triangles' tolerances, whose reasons are restated beside each check.
+#include "calib/case_config.hpp"
 #include "fem/verification.hpp"
 #include "mesh/structured.hpp"
 #include "tests/verification/thick_cylinder_error.hpp"
@@ -8,6 +9,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 #include <numbers>
 #include <vector>
 
@@ -119,4 +122,33 @@ TEST(QuadVerification, ThickCylinderMeshConvergenceRate) {
     std::printf("  h = %.4f mm: L2 error of u_r %.3e, rate %.2f\n", h[k], e_l2[k], rate);
     EXPECT_GT(rate, 2.7) << "halving " << k;
   }
+}
+
+TEST(QuadVerification, TheExampleRollingDiaphragmRollsOnQuadrilateralsAsOnTriangles) {
+  // The shipped RD (the calibrated 0.7 mm wall) at p = 0 on a mapped mesh of quadrilaterals and on CGAL's
+  // triangles of the same size: both roll until their concave face creases, each completes its sweep (the
+  // branch stops past the crease, a finding), and over the stroke before the crease (-1..2 mm) their k and
+  // kv agree within 1% (0.2% and 0.0% measured): the same physics in two discretisations, well inside the
+  // grid studies' 2%. Their surface stretch ratios agree to 1% up to 2 mm (1.62 and 1.61), where the
+  // mapped mesh leaves the smooth branch for a crease of its own scale sooner (the ratio passes Hong, Zhao &
+  // Suo's 2.37 by 2.5 mm there, by 3 mm on the triangles): the onset lies between 2 and 3.5 mm on both.
+  std::ifstream in(std::string(DIAPHRAGM_SOURCE_DIR) + "/examples/hfam.toml");
+  std::stringstream text;
+  text << in.rdbuf();
+  std::vector<calib::DiaphragmCoefficients> fits;
+  for (const char* family : {"triangle", "quadrilateral"}) {
+    const calib::Case c = calib::build_case_from_text(
+        text.str(), "hfam.toml",
+        {{"mesh.family", family}, {"characterise.rd.fit", "[-1, 2]"}, {"characterise.rd.x_max", "3.5"},
+         {"characterise.rd.pressures", "[0]"}});
+    const calib::DiaphragmCase& d = *c.find("rd");
+    fits.push_back(calib::characterise_diaphragm(d.setup, d.options, c.material.strength));
+    const auto& s = fits.back().sweeps.front();
+    ASSERT_TRUE(s.completed) << family << ": " << s.failure;
+    ASSERT_TRUE(fits.back().stress.crease) << family;
+    EXPECT_GT(fits.back().stress.crease->onset, 2.0) << family;
+    EXPECT_LT(fits.back().stress.crease->onset, 3.5) << family;
+  }
+  EXPECT_NEAR(fits[1].force_fit.slope / fits[0].force_fit.slope, 1.0, 0.01);
+  EXPECT_NEAR(fits[1].volume_fit.slope / fits[0].volume_fit.slope, 1.0, 0.01);
 }
