@@ -52,7 +52,8 @@ calib::SweepResult expect_whole_stroke(const std::vector<Override>& overrides, c
     // A branch stops only past the onset of a crease, and its stations up to there are all there.
     EXPECT_GE(st.crease_ratio, fem::kCreaseStretchRatio) << what;
     const double reach = st.phase == "stroke +" ? o.x_max : o.x_min;
-    stations -= static_cast<int>(std::floor((std::abs(reach) - std::abs(st.at)) / o.step + 1e-9));
+    // The stations beyond the last state reached (a step that stopped between two stations leaves the next).
+    stations -= static_cast<int>(std::ceil((std::abs(reach) - std::abs(st.at)) / o.step - 1e-9));
   }
   EXPECT_EQ(static_cast<int>(r.rows.size()), stations) << what;
   EXPECT_NEAR(r.rows.front().x_mm, o.x_min, 1e-9) << what;
@@ -99,7 +100,7 @@ std::optional<double> crease_onset(const calib::SweepResult& r) {
 // path (LoadSteppingOptions::stable_path, switched on here). At p = 0 rolling compresses the concave face of
 // the convolution until it creases: lambda_n / lambda_t passes 2.37 between the 4.5 and 5 mm stations; past
 // it the smooth states are metastable and the mesh creases at its own scale, and the branch stops at the
-// first failed step (a finding: the sweep completes). With the liquid at 0.05 MPa pressing the wall onto
+// third cut of a failing step (a finding: the sweep completes). With the liquid at 0.05 MPa pressing the wall onto
 // piston and bore the face stays below the threshold: the whole stroke, no crease. Every recorded state is
 // a stable equilibrium, none with its surface through itself.
 TEST(SweepMatrix, RollingDiaphragmThinWallCreasesAtZeroPressureNotUnderPressure) {
