@@ -211,9 +211,10 @@ void AxisymmetricSolid::build_geometry() {
       const int nn = sh.n;
       // Isoparametric map: curved mid-side nodes bend the element onto the true boundary.
       Eigen::Matrix2d Jac = Eigen::Matrix2d::Zero();
-      double R = 0;
+      double R = 0, Z = 0;
       for (int a = 0; a < nn; ++a) {
         const Eigen::Vector2d& X = m.nodes[nodes[a]];
+        Z += X.y() * sh.N[a];
         Jac(0, 0) += X.x() * sh.dxi[a];
         Jac(0, 1) += X.x() * sh.deta[a];
         Jac(1, 0) += X.y() * sh.dxi[a];
@@ -234,6 +235,7 @@ void AxisymmetricSolid::build_geometry() {
       for (int k = 0; k < sh.np; ++k) Q.M[k] = sh.M[k];
       Q.R = R;
       Q.w = kTwoPi * R * det * rule[q].weight;
+      if (model_.natural_state) Q.pre = model_.natural_state(Eigen::Vector2d(R, Z));
     }
   }
   h_ = hsum / static_cast<double>(n_el_);
@@ -393,6 +395,7 @@ std::optional<double> AxisymmetricSolid::assemble(const Vector& x, Vector& r_ful
   // buffer; (2) every entry of r and K gathers its contributions from the buffer in element order. Each sum
   // is formed in the same order whatever the number of threads (bitwise identical results).
   std::vector<char> ok(team_->size(), 1);
+  const double a_pre = prestrain_factor();
   team_->run([&](int t) {
     const auto [begin, end] = ThreadTeam::share(n_el, t, team_->size());
     int dofs[kMaxElementDofs];
@@ -405,7 +408,7 @@ std::optional<double> AxisymmetricSolid::assemble(const Vector& x, Vector& r_ful
       re.setZero();
       if (tangent) ke.setZero();
       if (!add_element_response(mat, layout, &qp_[static_cast<std::size_t>(e) * nq_], nq_, ue, re,
-                                tangent ? &ke : nullptr)) {
+                                tangent ? &ke : nullptr, a_pre)) {
         ok[t] = 0;
         return;
       }

@@ -73,6 +73,16 @@ class AxisymmetricSolid final : public ParametrizedOperator {
   // CPU time of the assembly team's workers so far (s), beside the calling thread's (ThreadTeam).
   double worker_cpu_seconds() const { return team_->worker_cpu_seconds(); }
   void set_shaft_scale(double s) { shaft_scale_ = s; }
+  // The natural state's share a in [0, 1] (Model::natural_state: the material sees F P0^a); < 0: follows t (the
+  // installation step). Starts at 0: the mesh's shape is stress-free until the natural state is stepped on.
+  void set_prestrain_scale(double s) { prestrain_scale_ = s; }
+  double prestrain_factor() const {
+    if (!model_.natural_state) return 0;
+    return prestrain_scale_ >= 0 ? prestrain_scale_ : t_;
+  }
+  bool has_natural_state() const { return static_cast<bool>(model_.natural_state); }
+  // The natural state's stretch P0^a at a reference point (identity without one), a = prestrain_factor().
+  Mat3 natural_stretch(const Eigen::Vector2d& X) const;
   const Model& model() const { return model_; }
   const mesh::Mesh& mesh() const { return *model_.mesh; }
   int num_dofs() const { return static_cast<int>(eq_.size()); }
@@ -241,7 +251,7 @@ class AxisymmetricSolid final : public ParametrizedOperator {
     bool liquid;
   };
   std::vector<FollowerPressure> pressures_;
-  double liquid_scale_ = -1, shaft_scale_ = -1;
+  double liquid_scale_ = -1, shaft_scale_ = -1, prestrain_scale_ = 0;
   std::vector<bool> is_shaft_dof_;
   // Shaft
   int shaft_dof_ = -1;

@@ -12,6 +12,7 @@ SurfaceCompression surface_compression(const AxisymmetricSolid& solid, const Vec
   const auto& m = solid.mesh();
   const auto& free = solid.free_surface_edges();
   const std::vector<Eigen::Vector2d> pos = solid.deformed_nodes(x);
+  const bool natural = solid.has_natural_state() && solid.prestrain_factor() != 0;
   for (std::size_t k = 0; k < m.edges.size(); ++k) {
     if (!free[k]) continue;
     const auto& n = m.edges[k].nodes;
@@ -24,7 +25,13 @@ SurfaceCompression surface_compression(const AxisymmetricSolid& solid, const Vec
       }
       T2 = pos[n[0]] + pos[n[1]] - 2 * pos[n[2]];  // d2x/ds2, deformed
       if (!(X.x() > 1e-9)) continue;  // on the axis the hoop stretch is 0/0
-      const double lt = t.norm() / T.norm(), lth = p.x() / X.x();
+      double lt = t.norm() / T.norm(), lth = p.x() / X.x();
+      if (natural) {
+        // Stretches from the natural state: the reference tangent T is P0 T_natural, the hoop P0_thth.
+        const Mat3 P0 = solid.natural_stretch(X);
+        lt = t.norm() / (P0.topLeftCorner<2, 2>().inverse() * T).norm();
+        lth *= P0(2, 2);
+      }
       if (lth < out.min_lambda_theta) out.min_lambda_theta = lth, out.min_hoop_X = X;
       if (!(lt > 0 && lth > 0)) continue;
       const double ratio = 1.0 / (lt * lt * lth);

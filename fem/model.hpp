@@ -1,6 +1,7 @@
 #pragma once
 // The definition of an axisymmetric solid problem: mesh, material, element and loads. Loads and prescribed
 // values are given at load factor t = 1 and scale linearly with t. Units: mm, N, MPa.
+#include "fem/prestrain.hpp"
 #include "fem/self_contact.hpp"
 #include "materials/hyperelastic.hpp"
 #include "mesh/mesh.hpp"
@@ -109,6 +110,9 @@ struct Model {
   std::vector<ContactPair> contacts;
   ContactSettings contact;
   std::optional<LiquidPressure> liquid;
+  // A natural state other than the mesh's (fem/prestrain.hpp): empty, the mesh is stress-free. The solid then
+  // starts with it off (AxisymmetricSolid::set_prestrain_scale) so that it can be stepped on.
+  NaturalState natural_state;
   // Throws InputError naming the problem (unknown tag, bad component, incompressible law with a
   // displacement-only element, a mesh of both triangles and quadrilaterals, ...).
   void validate() const;

@@ -18,6 +18,23 @@ Mat3 point_F(const QuadraturePoint& Q, const ElementLayout& L, const double* ue)
   return axisymmetric_F(gu, ur / Q.R);
 }
 
+Mat3 prestrain_of(const Prestrain& p, double a) {
+  Mat3 P0 = Mat3::Identity();
+  if (!p.active || a == 0) return P0;
+  const double la = std::pow(p.along, a), ln = std::pow(p.normal, a);
+  // t t^T along + n n^T normal, t = (c, s), n = (-s, c).
+  P0(0, 0) = la * p.c * p.c + ln * p.s * p.s;
+  P0(0, 1) = P0(1, 0) = (la - ln) * p.c * p.s;
+  P0(1, 1) = la * p.s * p.s + ln * p.c * p.c;
+  P0(2, 2) = std::pow(p.hoop, a);
+  return P0;
+}
+
+Mat3 elastic_F(const QuadraturePoint& Q, const Mat3& F, double a) {
+  if (!Q.pre.active || a == 0) return F;
+  return F * prestrain_of(Q.pre, a);
+}
+
 double point_pressure(const QuadraturePoint& Q, const ElementLayout& L, const double* ue) {
   double p = 0;
   if (L.mixed)
@@ -26,7 +43,7 @@ double point_pressure(const QuadraturePoint& Q, const ElementLayout& L, const do
 }
 
 bool add_element_response(const materials::Hyperelastic& mat, const ElementLayout& L, const QuadraturePoint* Qs, int nq,
-                          const double* ue, ElementVector& re, ElementMatrix* ke) {
+                          const double* ue, ElementVector& re, ElementMatrix* ke, double prestrain) {
   // B (the five active components of dF per local displacement dof) is sparse: u_r of node a moves
   // F_rR (dN/dR), F_rZ (dN/dZ) and F_thth (N/R); u_z moves F_zR and F_zZ. The products below use only
   // those entries: re = w B^T P, ke += w B^T A B, K_up = w (B^T cof) M^T, K_pp = -w J'(p) M M^T.
@@ -43,11 +60,25 @@ bool add_element_response(const materials::Hyperelastic& mat, const ElementLayou
     double hoop[kMaxElementNodes];
     for (int a = 0; a < nn; ++a) hoop[a] = Q.N[a] / Q.R;
     const double p = point_pressure(Q, L, ue);
+    const bool pre = Q.pre.active && prestrain != 0;
+    const Mat3 Fe = pre ? elastic_F(Q, F, prestrain) : F;
     if (mixed) {
-      mat.iso().evaluate_axisymmetric(F, resp, tangent);
-      materials::add_pressure_axisymmetric(F, p, resp, tangent);
+      mat.iso().evaluate_axisymmetric(Fe, resp, tangent);
+      materials::add_pressure_axisymmetric(Fe, p, resp, tangent);
     } else {
-      mat.evaluate_axisymmetric(F, resp, tangent);
+      mat.evaluate_axisymmetric(Fe, resp, tangent);
+    }
+    if (pre) {
+      // W(F P0): P = L^T P_e, A = L^T A_e L with L the map dF -> dF P0 on the five components (rR, rZ, zR, zZ,
+      // thth): (dF P0)_iK = dF_iJ P0_JK in the plane, dF_thth P0_thth round.
+      const Mat3 P0 = prestrain_of(Q.pre, prestrain);
+      materials::Mat5 Lm = materials::Mat5::Zero();
+      for (int i = 0; i < 2; ++i)
+        for (int K = 0; K < 2; ++K)
+          for (int Jc = 0; Jc < 2; ++Jc) Lm(2 * i + K, 2 * i + Jc) = P0(Jc, K);
+      Lm(4, 4) = P0(2, 2);
+      resp.P = Lm.transpose() * resp.P;
+      if (tangent) resp.A = Lm.transpose() * resp.A * Lm;
     }
     const double w = Q.w;
     const materials::Vec5 P = w * resp.P;

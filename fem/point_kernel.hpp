@@ -4,6 +4,7 @@
 // point's contributions to the element vector and matrix. Pure functions of their arguments (no state),
 // so elements may be evaluated from several threads at once.
 #include "fem/kinematics.hpp"
+#include "fem/prestrain.hpp"
 #include "materials/hyperelastic.hpp"
 
 #include <Eigen/Core>
@@ -22,7 +23,13 @@ struct QuadraturePoint {
                                                                                // their reference gradients
   double M[kMaxPressureNodes];    // pressure shape functions (corner nodes)
   double R, w;                    // radius (mm), weight 2 pi R det(J) w_q (mm^3)
+  Prestrain pre;                  // the natural state's stretch (inactive: the reference is stress-free)
 };
+
+// P0^a of the point (identity when inactive or a = 0), as a full 3x3.
+Mat3 prestrain_of(const Prestrain& p, double a);
+// F_e = F P0^a: what the material sees.
+Mat3 elastic_F(const QuadraturePoint& Q, const Mat3& F, double a);
 
 // The element's local dof values: (u_r, u_z) of node a at 2a, 2a + 1 (nn nodes), then the np nodal
 // pressures at 2 nn (mixed element).
@@ -41,7 +48,8 @@ double point_pressure(const QuadraturePoint& Q, const ElementLayout& L, const do
 //   displacement rows  int P : dF dV0,
 //   pressure rows      int (J - J(p)) M dV0  (mixed; the weak volumetric law, axisymmetric_solid.hpp),
 // re and ke must be zeroed by the caller. Returns false if J <= 0 (or not finite) at some point.
+// prestrain: the scale a of the points' natural-state stretch (Prestrain), 0 for none.
 bool add_element_response(const materials::Hyperelastic& material, const ElementLayout& L, const QuadraturePoint* Q,
-                          int nq, const double* ue, ElementVector& re, ElementMatrix* ke);
+                          int nq, const double* ue, ElementVector& re, ElementMatrix* ke, double prestrain = 0);
 
 }  // namespace diaphragm::fem

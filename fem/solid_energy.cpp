@@ -24,14 +24,16 @@ std::optional<double> AxisymmetricSolid::potential_energy(const Vector& x) const
   int dofs[kMaxElementDofs];
   double ue[kMaxElementDofs];
   materials::AxisymmetricResponse resp;
+  const double a_pre = prestrain_factor();
   for (int e = 0; e < n_el_; ++e) {
     const int n = element_dofs(e, dofs);
     for (int i = 0; i < n; ++i) ue[i] = u[dofs[i]];
     for (int q = 0; q < nq_; ++q) {
       const QuadraturePoint& Q = qp_[static_cast<std::size_t>(e) * nq_ + q];
-      const Mat3 F = point_F(Q, layout, ue);
-      const double J = F.determinant();
+      const Mat3 F0 = point_F(Q, layout, ue);
+      const double J = F0.determinant();
       if (!(J > 0) || !std::isfinite(J)) return std::nullopt;
+      const Mat3 F = elastic_F(Q, F0, a_pre);  // W(F P0), det equal (fem/prestrain.hpp)
       if (layout.mixed) {
         mat.iso().evaluate_axisymmetric(F, resp, false);
         const double p = point_pressure(Q, layout, ue);

@@ -22,6 +22,11 @@ PointStress AxisymmetricSolid::stress_at(const Mat3& F, double p) const {
   return ps;
 }
 
+Mat3 AxisymmetricSolid::natural_stretch(const Eigen::Vector2d& X) const {
+  if (!model_.natural_state) return Mat3::Identity();
+  return prestrain_of(model_.natural_state(X), prestrain_factor());
+}
+
 std::vector<PointStress> AxisymmetricSolid::quadrature_stresses(const Vector& x) const {
   const Vector u = full_state(x);
   const ElementLayout layout = element_layout();
@@ -33,7 +38,7 @@ std::vector<PointStress> AxisymmetricSolid::quadrature_stresses(const Vector& x)
     for (int i = 0; i < n; ++i) ue[i] = u[dofs[i]];
     for (int q = 0; q < nq_; ++q) {
       const std::size_t i = static_cast<std::size_t>(e) * nq_ + q;
-      const Mat3 F = point_F(qp_[i], layout, ue);
+      const Mat3 F = elastic_F(qp_[i], point_F(qp_[i], layout, ue), prestrain_factor());
       const double p = layout.mixed ? point_pressure(qp_[i], layout, ue) : model_.material->pressure(F);
       out[i] = stress_at(F, p);
     }
@@ -73,8 +78,9 @@ std::vector<PointStress> AxisymmetricSolid::nodal_stresses(const Vector& x) cons
       const Eigen::Matrix2d gu = Gu * Jac.inverse();
       // On the axis u_r / R -> du_r/dR (u_r = 0 there).
       const double hoop = R > 1e-12 * (Jac.norm() + 1e-300) ? ur / R : gu(0, 0);
-      const Mat3 F = axisymmetric_F(gu, hoop);
+      Mat3 F = axisymmetric_F(gu, hoop);
       if (!(F.determinant() > 0)) continue;
+      if (model_.natural_state) F = F * natural_stretch(m.nodes[nodes[node]]);
       double p = 0;
       if (layout.mixed) {
         for (int k = 0; k < layout.np; ++k) p += sh.M[k] * u[dofs[2 * nn + k]];

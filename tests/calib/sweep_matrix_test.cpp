@@ -57,7 +57,9 @@ calib::SweepResult expect_whole_stroke(const std::vector<Override>& overrides, c
   }
   EXPECT_EQ(static_cast<int>(r.rows.size()), stations) << what;
   EXPECT_NEAR(r.rows.front().x_mm, o.x_min, 1e-9) << what;
-  if (r.stops.empty()) EXPECT_NEAR(r.rows.back().x_mm, o.x_max, 1e-9) << what;
+  if (r.stops.empty()) {
+    EXPECT_NEAR(r.rows.back().x_mm, o.x_max, 1e-9) << what;
+  }
   // Only stable states recorded (the LDL^T inertia is known for the mixed system); no surface through itself.
   EXPECT_EQ(r.max_unstable_modes, 0) << what;
   for (const auto& row : r.rows) EXPECT_EQ(row.surface_crossings, 0) << what << ", x = " << row.x_mm;

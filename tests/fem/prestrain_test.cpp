@@ -1,0 +1,178 @@
+// The natural state (fem/prestrain.hpp): the material sees F_e = F P0^a. Tangent and residual against central
+// differences of the residual and of the energy with a prestrain that varies and rotates from point to point;
+// a ring moulded at one radius and held at another against the closed-form hoop stress (issue 25, test 6).
+#include "fem/axisymmetric_solid.hpp"
+#include "materials/rubber.hpp"
+#include "mesh/structured.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+using namespace diaphragm;
+using namespace diaphragm::fem;
+
+namespace {
+
+materials::RubberSpec hnbr() { return materials::rubber_from_shore("HNBR70", 70, 0.25); }
+
+// A smooth field of isochoric stretches with axes turning with position (none of its entries special).
+Prestrain varying(const Eigen::Vector2d& X) {
+  Prestrain p;
+  p.active = true;
+  p.along = 1.0 + 0.15 * std::sin(X.y());
+  p.hoop = 1.0 - 0.1 * std::cos(0.7 * X.x());
+  p.normal = 1.0 / (p.along * p.hoop);
+  const double phi = 0.3 * X.x() + 0.2 * X.y();
+  p.c = std::cos(phi), p.s = std::sin(phi);
+  return p;
+}
+
+Model block(ElementType el) {
+  auto r = hnbr();
+  Model m;
+  m.mesh = std::make_shared<mesh::Mesh>(mesh::rectangle_mesh(2, 5, 0, 4, 2, 3));
+  m.material = r.make();
+  m.element = el;
+  m.displacements = {{"bottom", kZ, 0.0}, {"top", kZ, 0.5}};
+  m.pressures = {{"right", 0.1}};
+  m.natural_state = varying;
+  return m;
+}
+
+// An off-equilibrium state with O(0.05) displacement gradients.
+Vector random_state(const AxisymmetricSolid& solid) {
+  std::mt19937 gen(11);
+  std::uniform_real_distribution<double> d(-1, 1);
+  Vector x(solid.size());
+  const auto pres = solid.pressure_equations();
+  for (Eigen::Index i = 0; i < x.size(); ++i) x[i] = pres[i] ? 0.3 * d(gen) : 0.05 * d(gen);
+  return x;
+}
+
+}  // namespace
+
+// Central differences with h = cbrt(eps) scale: truncation and round-off ~1e-11 relative; a wrong or missing
+// term of L^T A L is O(1) relative, so 1e-6 catches it.
+TEST(Prestrain, TangentMatchesFiniteDifferences) {
+  for (ElementType el : {ElementType::TaylorHoodP2P1, ElementType::DisplacementP2}) {
+    AxisymmetricSolid solid(block(el));
+    solid.set_prestrain_scale(0.7);
+    solid.set_parameter(0.6);
+    const Vector x = random_state(solid);
+    const auto pres = solid.pressure_equations();
+    const double mu = solid.model().material->shear_modulus();
+    Vector r, rp, rm;
+    SparseMatrix J;
+    ASSERT_TRUE(solid.linearize(x, r, J));
+    const Eigen::MatrixXd Jd(J);
+    Eigen::MatrixXd Jfd(J.rows(), J.cols());
+    const double h0 = std::cbrt(std::numeric_limits<double>::epsilon());
+    for (Eigen::Index j = 0; j < x.size(); ++j) {
+      const double h = h0 * (pres[j] ? mu : 1.0);
+      Vector xp = x, xm = x;
+      xp[j] += h, xm[j] -= h;
+      ASSERT_TRUE(solid.residual(xp, rp));
+      ASSERT_TRUE(solid.residual(xm, rm));
+      Jfd.col(j) = (rp - rm) / (2 * h);
+    }
+    EXPECT_LT((Jd - Jfd).cwiseAbs().maxCoeff() / Jd.cwiseAbs().maxCoeff(), 1e-6) << to_string(el);
+  }
+}
+
+// The residual is the gradient of the energy with the same prestrain (W at F P0^a): the stress and the
+// energy see the same natural state. Relative 1e-6 for the same reason as above.
+TEST(Prestrain, ResidualIsTheEnergysGradient) {
+  auto m = block(ElementType::DisplacementP2);
+  m.pressures.clear();  // the follower pressure has no potential on an open face
+  AxisymmetricSolid solid(m);
+  solid.set_prestrain_scale(1.0);
+  solid.set_parameter(0.6);
+  const Vector x = random_state(solid);
+  Vector r;
+  ASSERT_TRUE(solid.residual(x, r));
+  ASSERT_TRUE(solid.potential_energy(x));
+  const double h = 1e-6;
+  double err = 0;
+  for (Eigen::Index j = 0; j < x.size(); ++j) {
+    Vector xp = x, xm = x;
+    xp[j] += h, xm[j] -= h;
+    err = std::max(err, std::abs((*solid.potential_energy(xp) - *solid.potential_energy(xm)) / (2 * h) - r[j]));
+  }
+  EXPECT_LT(err / r.lpNorm<Eigen::Infinity>(), 1e-6);
+}
+
+// Without a natural state, or at scale 0, nothing changes: bit for bit the residual of the plain solid.
+TEST(Prestrain, ScaleZeroIsTheStressFreeMesh) {
+  auto with = block(ElementType::TaylorHoodP2P1);
+  auto without = with;
+  without.natural_state = nullptr;
+  AxisymmetricSolid a(with), b(without);
+  a.set_prestrain_scale(0.0);
+  a.set_parameter(0.4), b.set_parameter(0.4);
+  const Vector x = random_state(a);
+  Vector ra, rb;
+  ASSERT_TRUE(a.residual(x, ra));
+  ASSERT_TRUE(b.residual(x, rb));
+  EXPECT_EQ((ra - rb).cwiseAbs().maxCoeff(), 0.0);
+}
+
+// A thin ring (mean radius R = 10 mm, 0.2 mm wide, 1 mm high) moulded at R_m = R / 1.1 and held at R: the
+// prestrain is the moulded-to-mounted stretch, P0 = diag(lambda^-1/2, lambda^-1/2, lambda) with lambda = 1.1
+// (radial, axial, hoop), the faces r = R -+ 0.1 held radially (a ring on a mandrel in a sleeve), the bottom
+// axially, the top free. The stress is uniaxial hoop tension, the closed form of the incompressible
+// Mooney-Rivlin law
+//   sigma_thth = 2 (lambda^2 - 1/lambda) (C10 + C01 / lambda)      (Holzapfel 2000, sec. 6.5)
+// = 0.5457 MPa for HNBR 70. Tolerance 1 %: the ring's finite width (the prestrain is uniform, but R varies by
+// 1 % across it, so the held faces carry +-1 % of radial reaction) and K / mu = 1000 (0.1 %).
+TEST(Prestrain, RingMouldedAtOneRadiusAndHeldAtAnother) {
+  const double R = 10, lam = 1.1;
+  auto spec = hnbr();
+  Model m;
+  m.mesh = std::make_shared<mesh::Mesh>(mesh::rectangle_mesh(R - 0.1, R + 0.1, 0, 1, 2, 6));
+  m.material = spec.make();
+  m.element = ElementType::TaylorHoodP2P1;
+  m.displacements = {{"left", kR, 0.0}, {"right", kR, 0.0}, {"bottom", kZ, 0.0}};
+  m.natural_state = [lam](const Eigen::Vector2d&) {
+    Prestrain p;
+    p.active = true;
+    p.along = p.normal = 1 / std::sqrt(lam);
+    p.hoop = lam;
+    return p;
+  };
+  AxisymmetricSolid solid(m);
+  solid.set_prestrain_scale(-1);  // installed by stepping the natural state on with t
+  auto ls = make_umfpack();
+  Vector x = Vector::Zero(solid.size());
+  LoadSteppingOptions o;
+  o.predictor = false;
+  const auto sum = step_load(solid, *ls, x, NewtonOptions{}, o);
+  ASSERT_TRUE(sum.completed) << sum.failure;
+  const double closed = 2 * (lam * lam - 1 / lam) * (spec.C10 + spec.C01 / lam);
+  EXPECT_NEAR(closed, 0.5457, 5e-4);
+  double mean = 0, side = 0;
+  const auto s = solid.quadrature_stresses(x);
+  for (const auto& q : s) mean += q.stt / static_cast<double>(s.size()), side = std::max(side, std::abs(q.szz));
+  EXPECT_NEAR(mean, closed, 0.01 * closed);
+  EXPECT_LT(side, 0.02 * closed);  // no axial stress: the top is free
+  // The same ring meshed in its natural state (at R_m) and stretched onto R by displacement: the same stress
+  // from a mesh that is stress-free where it starts (an independent route to the closed form).
+  Model n = m;
+  n.natural_state = nullptr;
+  const double Rm = R / lam, wn = 0.2 * std::sqrt(lam), hn = std::sqrt(lam);
+  n.mesh = std::make_shared<mesh::Mesh>(mesh::rectangle_mesh(Rm - wn / 2, Rm + wn / 2, 0, hn, 2, 6));
+  n.displacements = {{"left", kR, R - 0.1 - (Rm - wn / 2)}, {"right", kR, R + 0.1 - (Rm + wn / 2)}, {"bottom", kZ, 0.0}};
+  AxisymmetricSolid stretched(n);
+  Vector y = Vector::Zero(stretched.size());
+  const auto sum2 = step_load(stretched, *ls, y, NewtonOptions{}, LoadSteppingOptions{});
+  ASSERT_TRUE(sum2.completed) << sum2.failure;
+  double mean2 = 0;
+  const auto s2 = stretched.quadrature_stresses(y);
+  for (const auto& q : s2) mean2 += q.stt / static_cast<double>(s2.size());
+  EXPECT_NEAR(mean2, mean, 0.01 * closed);
+  std::printf("  ring hoop stress: closed form %.4f, prestrained %.4f, stretched mesh %.4f MPa (max axial %.2g)\n", closed,
+              mean, mean2, side);
+}
