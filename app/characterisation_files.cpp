@@ -132,6 +132,19 @@ nlohmann::ordered_json coefficients_json(const calib::DiaphragmCase& d, const ca
       stops.push_back({{"p_MPa", sw.pressure}, {"phase", b.phase}, {"at", b.at}, {"target", b.target},
                        {"stretch_ratio", b.crease_ratio}, {"why", b.why}});
   if (!stops.empty()) st["stopped_at_crease"] = stops;
+  for (const auto& sw : c.sweeps)
+    if (sw.installed) {
+      const auto& in = *sw.installed;
+      st["installation"] = {{"natural_state", "moulded"},
+                            {"shaft_force_N", in.F_N},
+                            {"max_von_mises_MPa", in.max_von_mises_MPa},
+                            {"max_at_rz_mm", {in.max_r_mm, in.max_z_mm}},
+                            {"max_principal_MPa", in.max_principal_MPa},
+                            {"crease_ratio", in.crease_ratio},
+                            {"min_hoop_stretch", in.min_hoop_stretch},
+                            {"self_contact_length_mm", in.self_contact_length_mm}};
+      break;
+    }
   st["max_outside_exclusion_at_fold"] = c.stress.max_excl_at_fold;
   if (c.stress.fold_from_x_mm) st["fold_from_x_mm"] = *c.stress.fold_from_x_mm;
   if (c.stress.self_penetration_from_x_mm) {
@@ -474,6 +487,15 @@ std::string characterisation_summary(const calib::Case& c, const calib::Result& 
       for (const auto& b : sw.stops)
         o << "  " << d.name << " " << b.phase << " at p = " << num(sw.pressure) << " MPa stopped at the crease, x = "
           << format("%.3g", b.at) << " mm (of " << format("%.3g", b.target) << ")\n";
+    for (const auto& sw : co.sweeps)
+      if (sw.installed) {
+        const auto& in = *sw.installed;
+        o << "  " << d.name << " installed from its moulded shape (x = 0, p = 0): shaft force " << format("%.3g", in.F_N)
+          << " N, max von Mises " << format("%.3g", in.max_von_mises_MPa) << " MPa at (r, z) = ("
+          << format("%.3g", in.max_r_mm) << ", " << format("%.3g", in.max_z_mm) << ") mm, lambda_n/lambda_t "
+          << format("%.3g", in.crease_ratio) << ", hoop stretch from " << format("%.3g", in.min_hoop_stretch) << "\n";
+        break;
+      }
     if (s.wrinkling_warning)
       o << "  " << d.name << " warning: hoop stretch " << format("%.2f", s.min_hoop_stretch) << " at x = "
         << format("%.3g", s.min_hoop_x_mm) << " mm on a thin wall: it may wrinkle round the circumference, which "

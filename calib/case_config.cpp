@@ -1,4 +1,5 @@
 #include "calib/case_config.hpp"
+#include "calib/moulded_state.hpp"
 
 #include "dynamics/effects.hpp"
 #include "dynamics/parameter_config.hpp"
@@ -278,6 +279,7 @@ Case read_case(ConfigTable& root) {
     d.setup.wall_thickness_mm = g.rolling      ? g.rolling->wall_thickness
                                 : g.corrugated ? g.corrugated->thickness
                                                : mesh::estimate_thickness(g.profile);
+    if (g.rolling && g.rolling->moulded) d.setup.natural_state = moulded_state(*g.rolling);
     // A section that cannot be clamped or driven is bad input, found before any solve.
     try {
       (void)diaphragm_model(d.setup, 1.0, 0.0);

@@ -41,6 +41,7 @@ fem::Model diaphragm_model(const DiaphragmSetup& setup, double shaft_value, doub
     for (const auto& part : setup.rigid) m.contacts.push_back({"contact", part});
   m.contact = setup.contact;
   m.liquid = fem::LiquidPressure{"wetted", pressure};
+  m.natural_state = setup.natural_state;
   return m;
 }
 
@@ -224,6 +225,46 @@ SweepSnap record_snap(fem::AxisymmetricSolid& solid, const fem::StepRecord& r, c
   s.relaxation_method = rs.method;
   return s;
 }
+// The installation (a natural state other than the mesh's): the prestrain stepped on with the shaft held at
+// x = 0 and no liquid pressure; then left on for what follows. The installed state goes into res.installed.
+// Returns the failure (empty on success). No predictor: dR/dt of a prestrain is not assembled.
+std::string install(fem::AxisymmetricSolid& solid, fem::LinearSolver& ls, fem::Vector& x, const DiaphragmSetup& setup,
+                    const std::vector<Eigen::Vector2d>& corners, SweepResult& res,
+                    const fem::AttemptCallback& on_attempt) {
+  if (!solid.has_natural_state()) return {};
+  solid.set_shaft_scale(0.0);
+  solid.set_liquid_scale(0.0);
+  solid.set_prestrain_scale(-1);
+  solid.set_parameter(0.0);
+  fem::LoadSteppingOptions st = setup.solver.stepping;
+  st.predictor = false;
+  st.stations.clear();
+  st.stop_on_failure = [&](const fem::Vector& xs) { return past_crease_onset(solid, xs); };
+  auto sum = fem::step_load(solid, ls, x, setup.solver.newton, st, {}, on_attempt);
+  account(res, sum);
+  if (sum.stopped) {
+    // Creased before it was on: a finding about the design, but nothing to stroke from.
+    const fem::SurfaceCompression c = fem::surface_compression(solid, x);
+    res.failed_phase = "install", res.failed_target = 1, res.failed_t_reached = sum.t_reached;
+    res.failed_steps = static_cast<int>(sum.steps.size());
+    return setup.name + ": the moulded part creases on installation: at " + num(100 * sum.t_reached, 3) +
+           " % of its natural state stepped on, lambda_n / lambda_t = " + num(c.ratio, 3) + " >= " +
+           num(fem::kCreaseStretchRatio, 3) + " at (r, z) = (" + num(c.X.x(), 3) + ", " + num(c.X.y(), 3) +
+           ") mm (meridional stretch " + num(c.lambda_t, 3) + ", hoop " + num(c.lambda_theta, 3) +
+           " from the moulded shape); try a thinner wall, a wider gap, a moulded diameter nearer the walls, or "
+           "natural_state = \"mounted\"";
+  }
+  solid.set_prestrain_scale(1.0);
+  if (!sum.completed) {
+    res.failed_phase = "install", res.failed_target = 1, res.failed_t_reached = sum.t_reached;
+    res.failed_steps = static_cast<int>(sum.steps.size());
+    return setup.name + ": installing the moulded part (its natural state stepped on at x = 0): " + sum.failure;
+  }
+  solid.set_parameter(0.0);
+  res.installed = measure(solid, x, corners, setup.exclusion_radius, sum.total_iterations(), 0.0,
+                          0.25 * setup.wall_thickness_mm);
+  return {};
+}
 // CPU time of the calling thread (sweeps run concurrently: the process's would count the others'); the
 // assembly workers' time is added per solid (AxisymmetricSolid::worker_cpu_seconds).
 double cpu_now() {
@@ -271,8 +312,17 @@ SweepResult sweep_stroke_once(const DiaphragmSetup& setup, const StrokeSweepOpti
         if (progress) progress(what, step, t, dt, s);
       };
     };
+    if (have_zero) solid.set_prestrain_scale(1.0);  // x0 is installed
     if (!have_zero) {
       x0 = fem::Vector::Zero(solid.size());
+      if (const std::string why = install(solid, *ls, x0, setup, corners, res, attempt(setup.name + " install"));
+          !why.empty()) {
+        account(res, *ls);
+        res.failure = why;
+        res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (on_failed) on_failed(solid, x0, res);
+        return res;
+      }
       if (o.pressure != 0) {
         // Pressurise with the shaft held at 0 (force control: with no force on it).
         solid.set_shaft_scale(0.0);
@@ -404,6 +454,13 @@ SweepResult ramp_pressure_once(const DiaphragmSetup& setup, const PressureRampOp
     return res;
   };
   fem::Vector x = fem::Vector::Zero(solid.size());
+  // 0. Install a moulded part.
+  if (const std::string why = install(solid, *ls, x, setup, corners, res, attempt(setup.name + " install"));
+      !why.empty()) {
+    res.failure = why;
+    if (on_failed) on_failed(solid, x, res);
+    return finish();
+  }
   // 1. Move the shaft to hold_x with no pressure.
   if (o.hold_x_mm != 0) {
     solid.set_liquid_scale(0.0);

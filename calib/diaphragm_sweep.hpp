@@ -10,6 +10,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,9 @@ struct DiaphragmSetup {
   // The wall's thickness (mm): a quarter of it is the radius of the patch the crease measure averages the
   // stress over (SweepRow::max_von_mises_patch_MPa); 0: no averaging.
   double wall_thickness_mm = 0;
+  // The natural state (fem/prestrain.hpp; calib/moulded_state.hpp): empty, the mesh's shape is stress-free;
+  // otherwise every sweep starts with the installation solve that steps it on at x = 0.
+  fem::NaturalState natural_state;
 };
 
 // A stroke sweep: the shaft driven from 0 to each end of [x_min, x_max] at a held liquid pressure.
@@ -154,6 +158,9 @@ struct SweepResult {
   std::vector<std::string> part_names;
   double gap_tolerance_mm = 0;  // the contact's penetration tolerance (0 without contact)
   std::vector<BranchStop> stops;  // branches that ended at a crease (completed is still true)
+  // The installed state at x = 0 and p = 0 (a natural state other than the mesh's): its stresses, its shaft
+  // force (what holds the piston where it was mounted), its crease ratio. Empty for a stress-free mesh.
+  std::optional<SweepRow> installed;
   // Self-contact: on or off, its penetration tolerance and the gate's (fem::AxisymmetricSolid).
   bool self_contact = false;
   double self_gap_tolerance_mm = 0, penetration_tolerance_mm = 0;

@@ -205,6 +205,10 @@ GeometryConfig read_rd(ConfigTable& t, const MeshSettings& global) {
   rd.flange_thickness = t.get_number("flange_thickness", rd.flange_thickness, "axial thickness of the flange, mm");
   rd.fillet_radius = t.get_number("fillet_radius", rd.fillet_radius, "piston, bore and sleeve edge radius, mm");
   rd.skirt_bonded = t.get_bool("skirt_bonded", rd.skirt_bonded, "inner wall bonded to the piston side");
+  rd.moulded = t.get_string("natural_state", "mounted", "the stress-free shape: as mounted, or moulded as a top hat",
+                            {"mounted", "moulded"}) == "moulded";
+  rd.moulded_diameter = t.get_number("moulded_diameter", 0.0,
+                                     "mid-surface diameter of the moulded skirt, mm (0: mean of bore and piston)");
   try {
     rd.validate();
     g.profile = mesh::normalized(rd.profile());

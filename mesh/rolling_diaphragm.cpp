@@ -66,6 +66,12 @@ void RollingDiaphragm::validate() const {
   if (!(flange_diameter / 2 > rb + rf))
     throw InputError("flange_diameter", "must exceed bore_diameter + 2 fillet_radius (" + num(bore_diameter + 2 * rf) +
                                             " mm), got " + num(flange_diameter) + " mm");
+  if (moulded_diameter != 0) {
+    require_positive(moulded_diameter, "moulded_diameter");
+    if (!(moulded_diameter >= piston_diameter + t && moulded_diameter <= bore_diameter - t))
+      throw InputError("moulded_diameter", "must lie between the walls' mid-surfaces, " + num(piston_diameter + t) +
+                                               " to " + num(bore_diameter - t) + " mm, got " + num(moulded_diameter));
+  }
   // The crown (up to z = piston_offset + t) must not run into the sleeve's bore edge, which is at r = rb.
   // Nothing else to check: crown and walls stay inside r < rb by construction.
 }
@@ -165,6 +171,9 @@ std::vector<FieldInfo> RollingDiaphragm::describe() const {
       {"flange_thickness", num(flange_thickness), "mm", "axial thickness of the flange"},
       {"fillet_radius", num(fillet_radius), "mm", "piston head, bore and sleeve edge radius (0 = sharp)"},
       {"skirt_bonded", skirt_bonded ? "true" : "false", "", "inner wall bonded to the piston side"},
+      {"natural_state", moulded ? "moulded" : "mounted", "", "the stress-free shape"},
+      {"moulded_diameter", moulded ? num(moulded_mid_diameter()) : "-", "mm",
+       "mid-surface diameter of the moulded skirt"},
   };
 }
 

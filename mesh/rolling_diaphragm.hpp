@@ -31,6 +31,14 @@ struct RollingDiaphragm {
   double fillet_radius = 0.3;     // mm, radius of the piston head edge and of the bore and sleeve edges; the
                                   // diaphragm follows them (concentric outer fillets); 0 = sharp corners
   bool skirt_bonded = false;      // inner wall bonded to the piston side (tag shaft) instead of in contact
+  // The natural state: false, the mounted shape is stress-free; true, the part was moulded as a top hat whose
+  // skirt is a straight cylinder of mid-surface diameter moulded_diameter (0: the mean of bore and piston),
+  // and mounting bent it into the U and stretched it round (calib/moulded_state.hpp builds the prestrain).
+  bool moulded = false;
+  double moulded_diameter = 0;  // mm, in [piston_diameter + wall_thickness, bore_diameter - wall_thickness]
+  double moulded_mid_diameter() const {
+    return moulded_diameter > 0 ? moulded_diameter : 0.5 * (bore_diameter + piston_diameter);
+  }
 
   // Throws InputError keyed by the field name (e.g. "wall_thickness") when a value is out of range or the
   // parts do not fit together.
