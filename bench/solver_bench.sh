@@ -91,13 +91,14 @@ for part in "${parts[@]}"; do
         case $w in 0.4) cdt=0.3 depth=0.5 ;; 0.6) cdt=0.63 depth=0.5 ;; *) cdt=1.0 depth=0.35 ;; esac
         read -r wall cpu peak status < <(run_once "$tmp/m" "$tmp/merr" --no-fields --set mesh.level_scale="$s" \
           --set rd.wall_thickness="$w" --set cd.thickness="$cdt" --set cd.corrugation_depth="$depth" \
-          --set 'characterise.rd.pressures=[0.0, 0.05]' --set 'characterise.cd.pressures=[0.0, 0.05]' "${stable[@]}")
+          --set 'characterise.rd.pressures=[0.0, 0.05]' --set 'characterise.cd.pressures=[0.0, 0.05]' \
+          --set 'characterise.rd.fit=[-1.0, 1.0]' "${stable[@]}")
         n_bad=$(grep -ac 'DID NOT COMPLETE' "$tmp/merr" || true)
-        if [ "$status" = 0 ] && [ "$n_bad" = 0 ]; then ok=$((ok + 1)); verdict="every sweep over its whole stroke"
+        if [ "$status" = 0 ] && [ "$n_bad" = 0 ]; then ok=$((ok + 1)); verdict="every sweep over its whole stroke or to where it stopped past a crease"
         else bad=$((bad + 1)); verdict="FAILED ($n_bad sweeps stalled; $(grep -a -m1 -o 'towards [^:]*' "$tmp/merr" || grep -a -m1 'diaphragm:' "$tmp/merr"))"; fi
         echo "  level $lv, RD wall $w, CD $cdt: $verdict (wall $wall s)"
         sweeps "$tmp/merr" | sed 's/; per iteration.*//'
-        grep -a ' snaps at ' "$tmp/merr.out" | sed 's/^ */    /' || true
+        grep -a ' snaps at \| stopped at the crease\| creases: ' "$tmp/merr.out" | sed 's/^ */    /' || true
       done
     done
     echo "  $ok combinations converged, $bad failed"

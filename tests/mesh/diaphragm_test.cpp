@@ -58,7 +58,7 @@ TEST(RollingDiaphragm, DefaultsMirrorTheReferenceDesign) {
   EXPECT_NEAR(tag_length(p, Role::shaft), rd.piston_diameter / 2 - rd.fillet_radius, 1e-14);
   EXPECT_NEAR(tag_length(p, Role::clamp), 2 * (rd.flange_diameter - rd.bore_diameter) / 2 - 2 * rd.fillet_radius,
               1e-13);
-  EXPECT_EQ(rd.describe().size(), 9u);
+  EXPECT_EQ(rd.describe().size(), 11u);
 }
 
 TEST(RollingDiaphragm, UniformThicknessGivesTheBandArea) {
