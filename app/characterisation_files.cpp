@@ -15,6 +15,63 @@ namespace diaphragm::app {
 
 namespace {
 
+// report.md: creases (onset, face, stretches), branches stopped past them, the self-contact reached, and the
+// installation of a moulded part.
+void write_crease_section(std::ostream& rep, const std::string& name, const calib::DiaphragmCoefficients& co,
+                          double patch_mm) {
+  const auto& s = co.stress;
+  if (s.crease) {
+    const auto& f = *s.crease;
+    rep << "**Crease** (Hong, Zhao & Suo 2009: the free surface creases where lambda_n / lambda_t = 1 / (lambda_t^2 "
+           "lambda_theta) reaches " << format("%.3g", fem::kCreaseStretchRatio) << "; Biot's smooth-surface "
+           "instability at " << format("%.3g", fem::kBiotStretchRatio) << "): the " << f.face << " " << f.tag
+        << " face from " << (f.ramp ? "p = " + format("%.3g", f.onset) + " MPa" : "x = " + format("%.3g", f.onset) + " mm")
+        << " at p = " << num(f.p_MPa) << " MPa, at (r, z) = (" << format("%.3g", f.r_mm) << ", "
+        << format("%.3g", f.z_mm) << ") mm (meridional stretch " << format("%.3g", f.lambda_t) << ", hoop "
+        << format("%.3g", f.lambda_theta) << ")";
+    if (f.biot) rep << "; Biot's threshold from " << format("%.3g", *f.biot) << (f.ramp ? " MPa" : " mm");
+    rep << ". Past the onset the smooth states are metastable and the mesh creases at its own scale: the stress "
+           "there is read averaged over a patch of radius " << format("%.3g", patch_mm) << " mm (a quarter wall), "
+        << format("%.3g", s.max_beyond_crease_patch_MPa) << " MPa (the raw maximum, "
+        << format("%.3g", s.max_beyond_crease_MPa) << " MPa, depends on the mesh).";
+    if (s.creases.size() > 1) {
+      rep << " Onsets per sweep:";
+      for (const auto& c : s.creases)
+        rep << " p = " << num(c.p_MPa) << " MPa " << (c.ramp ? "at " : "x = ") << format("%.3g", c.onset)
+            << (c.ramp ? " MPa" : " mm") << ";";
+    }
+    rep << "\n\n";
+  }
+  for (const auto& sw : co.sweeps)
+    for (const auto& b : sw.stops)
+      rep << "- the " << b.phase << " branch at p = " << num(sw.pressure) << " MPa stopped past the crease at "
+          << format("%.3g", b.at) << " mm (of " << format("%.3g", b.target) << "; lambda_n / lambda_t "
+          << format("%.3g", b.crease_ratio) << "): " << b.why << "\n\n";
+  double len = 0, pen = 0, rel = 0, pr = 0, pz = 0, px = 0, pp = 0;
+  for (const auto& sw : co.sweeps)
+    for (const auto& r : sw.rows) {
+      len = std::max(len, r.self_contact_length_mm);
+      if (r.self_penetration_rel > rel)
+        rel = r.self_penetration_rel, pen = r.self_penetration_mm, pr = r.self_contact_r_mm, pz = r.self_contact_z_mm,
+        px = r.x_mm, pp = r.p_MPa;
+    }
+  if (len > 0)
+    rep << "\n**Self-contact**: the rubber touches itself over up to " << format("%.3g", len)
+        << " mm of its section; the deepest penetration " << format("%.2g", pen) << " mm ("
+        << format("%.2g", 100 * rel) << " % of the wall) at (r, z) = (" << format("%.3g", pr) << ", "
+        << format("%.3g", pz) << ") mm, x = " << format("%.3g", px) << " mm, p = " << num(pp) << " MPa.\n";
+  for (const auto& sw : co.sweeps)
+    if (sw.installed) {
+      const auto& in = *sw.installed;
+      rep << "\n**Installation** (moulded natural state stepped on at x = 0, p = 0): the held piston carries "
+          << format("%.3g", in.F_N) << " N; von Mises up to " << format("%.3g", in.max_von_mises_MPa) << " MPa at (r, z) = ("
+          << format("%.3g", in.max_r_mm) << ", " << format("%.3g", in.max_z_mm) << ") mm; lambda_n / lambda_t "
+          << format("%.3g", in.crease_ratio) << "; hoop stretch from " << format("%.3g", in.min_hoop_stretch)
+          << ". The x = 0 fields show the installed state.\n";
+      break;
+    }
+}
+
 using calib::LoadCase;
 
 // The stations of a sweep; with_p puts the pressure first (scans and ramps).
@@ -297,7 +354,9 @@ std::string report(const calib::Case& c, const calib::Result& r) {
                 : "at " + format("%.3g", *s.limit_stroke_mm) + " mm")
         << ": **" << (s.pass ? "PASS" : "FAIL") << "**";
     if (s.window_max_excl_MPa)
-      rep << " over the whole sweep; within the fit window (the operating stroke the coefficients come from) "
+      rep << (s.crease || s.unstable_stations > 0 ? " over the stable states before any crease"
+                                                   : " over the whole sweep")
+          << "; within the fit window (the operating stroke the coefficients come from) "
           << format("%.3g", *s.window_max_excl_MPa) << " MPa: " << (s.window_pass ? "PASS" : "FAIL");
     rep << ".";
     if (s.fold_from_x_mm)
@@ -319,7 +378,11 @@ std::string report(const calib::Case& c, const calib::Result& r) {
     if (!std::isnan(rv.max_von_mises))
       rep << " " << L << ": " << format("%.3g", rv.max_von_mises) << " MPa"
           << (std::isnan(rv.max_at_x) ? "" : " at " + format("%.3g", rv.max_at_x) + " mm") << ".";
+    if (co.load_case == LoadCase::stroke)
+      rep << " Usable stroke " << format("%.3g", s.usable_lo_mm) << ".." << format("%.3g", s.usable_hi_mm) << " mm ("
+          << s.usable_lo_by << " / " << s.usable_hi_by << ").";
     rep << "\n\n";
+    write_crease_section(rep, d.name, co, 0.25 * dc.setup.wall_thickness_mm);
     int steps = 0, its = 0;
     for (const auto& sw : co.sweeps) steps += sw.load_steps, its += sw.newton_iterations;
     int n_snaps = 0;

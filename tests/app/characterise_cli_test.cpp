@@ -362,3 +362,22 @@ TEST(CharacteriseCli, AFailedReferenceSweepAlsoLeavesItsPathToTheFailure) {
   // depends on the threads: the folder keeps the result's failure only, so that it does not.
   EXPECT_FALSE(fs::exists(failed / "annulus_p0.01MPa_last_converged.vtu")) << txt;
 }
+
+// The shipped example's RD creases inside its stroke (calibrated wall, stress-free mounted shape): the report
+// says where and from which stroke, which stroke is usable and where the branch stopped, in report.md and in
+// characterisation.json, beside a stress verdict that says which states it covers.
+TEST(CharacteriseCli, TheShippedExampleReportsItsCreaseAndUsableStroke) {
+  const fs::path out = scratch_dir("shipped", true) / "out";
+  const ProgramRun r =
+      run_program("characterise " + kSource + "/examples/hfam.toml --out " + out.string() + " -q --no-fields");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string rep = slurp(out / "report.md"), js = slurp(out / "characterisation.json");
+  EXPECT_TRUE(has(rep, "**Crease**")) << rep;
+  EXPECT_TRUE(has(rep, "the concave wetted face from x = ")) << rep;
+  EXPECT_TRUE(has(rep, "over the stable states before any crease")) << rep;
+  EXPECT_TRUE(has(rep, "Usable stroke -1..")) << rep;
+  EXPECT_TRUE(has(rep, "branch at p = 0 MPa stopped past the crease")) << rep;
+  EXPECT_TRUE(has(js, "\"usable_stroke_mm\"")) << js;
+  EXPECT_TRUE(has(js, "\"threshold_ratio\"")) << js;
+  EXPECT_TRUE(has(r.out, "rd creases: the concave wetted face")) << r.out;
+}
