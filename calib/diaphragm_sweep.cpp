@@ -147,7 +147,7 @@ SweepRow measure(fem::AxisymmetricSolid& solid, const fem::Vector& x, const std:
   row.self_penetration_mm = self.max_penetration_mm;
   row.self_penetration_rel = self.max_penetration_rel;
   row.self_contact_r_mm = self.where.x(), row.self_contact_z_mm = self.where.y();
-  const fem::SurfaceCompression sc2 = fem::surface_compression(solid, x);
+  const fem::SurfaceCompression sc2 = fem::surface_compression(solid, x, corners, r_excl);
   if (sc2.found) {
     row.crease_ratio = sc2.ratio, row.crease_lambda_t = sc2.lambda_t, row.crease_lambda_theta = sc2.lambda_theta;
     row.crease_r_mm = sc2.X.x(), row.crease_z_mm = sc2.X.y(), row.crease_curvature = sc2.curvature;
@@ -190,8 +190,9 @@ int note_stability(SweepResult& res, const fem::AxisymmetricSolid& solid, const 
   return in.negative - n_pressure;
 }
 // Past the onset of creasing a failed step ends the branch (BranchStop): asked with the last converged state.
-bool past_crease_onset(const fem::AxisymmetricSolid& solid, const fem::Vector& x) {
-  const fem::SurfaceCompression c = fem::surface_compression(solid, x);
+bool past_crease_onset(const fem::AxisymmetricSolid& solid, const fem::Vector& x,
+                       const std::vector<Eigen::Vector2d>& corners, double radius) {
+  const fem::SurfaceCompression c = fem::surface_compression(solid, x, corners, radius);
   return c.found && c.ratio >= fem::kCreaseStretchRatio;
 }
 // The solid's self-contact settings into the result.
@@ -239,12 +240,12 @@ std::string install(fem::AxisymmetricSolid& solid, fem::LinearSolver& ls, fem::V
   fem::LoadSteppingOptions st = setup.solver.stepping;
   st.predictor = false;
   st.stations.clear();
-  st.stop_on_failure = [&](const fem::Vector& xs) { return past_crease_onset(solid, xs); };
+  st.stop_on_failure = [&](const fem::Vector& xs) { return past_crease_onset(solid, xs, corners, setup.exclusion_radius); };
   auto sum = fem::step_load(solid, ls, x, setup.solver.newton, st, {}, on_attempt);
   account(res, sum);
   if (sum.stopped) {
     // Creased before it was on: a finding about the design, but nothing to stroke from.
-    const fem::SurfaceCompression c = fem::surface_compression(solid, x);
+    const fem::SurfaceCompression c = fem::surface_compression(solid, x, corners, setup.exclusion_radius);
     res.failed_phase = "install", res.failed_target = 1, res.failed_t_reached = sum.t_reached;
     res.failed_steps = static_cast<int>(sum.steps.size());
     return setup.name + ": the moulded part creases on installation: at " + num(100 * sum.t_reached, 3) +
@@ -362,7 +363,7 @@ SweepResult sweep_stroke_once(const DiaphragmSetup& setup, const StrokeSweepOpti
     st.max_step = std::min(st.max_step, o.step / std::abs(x_end));
     st.initial_step = std::min(st.initial_step, st.max_step);
     st.min_step = std::min(st.min_step, st.initial_step);
-    st.stop_on_failure = [&](const fem::Vector& xs) { return past_crease_onset(solid, xs); };
+    st.stop_on_failure = [&](const fem::Vector& xs) { return past_crease_onset(solid, xs, corners, setup.exclusion_radius); };
     note_self_contact(res, solid);
     fem::Vector x = x0;
     int its = 0, snaps_here = 0, modes = -1;
@@ -396,7 +397,7 @@ SweepResult sweep_stroke_once(const DiaphragmSetup& setup, const StrokeSweepOpti
     workers_cpu += solid.worker_cpu_seconds();
     res.pattern_changes += solid.pattern_changes();
     if (sum.stopped) {
-      const fem::SurfaceCompression c = fem::surface_compression(solid, x);
+      const fem::SurfaceCompression c = fem::surface_compression(solid, x, corners, setup.exclusion_radius);
       res.stops.push_back({x_end >= 0 ? "stroke +" : "stroke -",
                            o.force_control ? solid.shaft_force(x) : solid.shaft_displacement(x), x_end, c.ratio,
                            sum.stop_reason});
@@ -492,7 +493,7 @@ SweepResult ramp_pressure_once(const DiaphragmSetup& setup, const PressureRampOp
   st.max_step = std::min(st.max_step, o.p_step / span);
   st.initial_step = std::min(st.initial_step, st.max_step);
   st.min_step = std::min(st.min_step, st.initial_step);
-  st.stop_on_failure = [&](const fem::Vector& xs) { return past_crease_onset(solid, xs); };
+  st.stop_on_failure = [&](const fem::Vector& xs) { return past_crease_onset(solid, xs, corners, setup.exclusion_radius); };
   note_self_contact(res, solid);
   int its = 0, snaps_here = 0, modes = -1;
   std::size_t next = 0;
@@ -523,7 +524,7 @@ SweepResult ramp_pressure_once(const DiaphragmSetup& setup, const PressureRampOp
   res.pattern_changes += solid.pattern_changes();
   if (sum.stopped)
     res.stops.push_back({"pressure ramp", sum.t_reached * o.p_max, o.p_max,
-                         fem::surface_compression(solid, x).ratio, sum.stop_reason});
+                         fem::surface_compression(solid, x, corners, setup.exclusion_radius).ratio, sum.stop_reason});
   if (!sum.completed) {
     res.failure = setup.name + ": pressure ramp at x = " + num(o.hold_x_mm) + " mm (towards p = " + num(o.p_max) +
                   " MPa): " + sum.failure;

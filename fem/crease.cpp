@@ -7,7 +7,8 @@
 
 namespace diaphragm::fem {
 
-SurfaceCompression surface_compression(const AxisymmetricSolid& solid, const Vector& x) {
+SurfaceCompression surface_compression(const AxisymmetricSolid& solid, const Vector& x,
+                                       const std::vector<Eigen::Vector2d>& exclude, double radius) {
   SurfaceCompression out;
   const auto& m = solid.mesh();
   const auto& free = solid.free_surface_edges();
@@ -25,6 +26,9 @@ SurfaceCompression surface_compression(const AxisymmetricSolid& solid, const Vec
       }
       T2 = pos[n[0]] + pos[n[1]] - 2 * pos[n[2]];  // d2x/ds2, deformed
       if (!(X.x() > 1e-9)) continue;  // on the axis the hoop stretch is 0/0
+      bool near_corner = false;
+      for (const auto& c : exclude) near_corner = near_corner || (X - c).norm() < radius;
+      if (near_corner) continue;
       double lt = t.norm() / T.norm(), lth = p.x() / X.x();
       if (natural) {
         // Stretches from the natural state: the reference tangent T is P0 T_natural, the hoop P0_thth.

@@ -16,6 +16,7 @@
 #include "fem/axisymmetric_solid.hpp"
 
 #include <Eigen/Core>
+#include <vector>
 
 namespace diaphragm::fem {
 
@@ -37,6 +38,9 @@ struct SurfaceCompression {
   double min_lambda_theta = 1;  // the smallest hoop stretch of those surfaces (for the wrinkling warning)
   Eigen::Vector2d min_hoop_X = Eigen::Vector2d::Zero();
 };
-SurfaceCompression surface_compression(const AxisymmetricSolid& solid, const Vector& x);
+// Points closer than `radius` (reference, mm) to one of `exclude` are left out: where a clamped or bonded edge
+// ends the surface's strain is singular, and a ratio there says nothing about creasing.
+SurfaceCompression surface_compression(const AxisymmetricSolid& solid, const Vector& x,
+                                       const std::vector<Eigen::Vector2d>& exclude = {}, double radius = 0);
 
 }  // namespace diaphragm::fem

@@ -154,9 +154,14 @@ TEST(SweepMatrix, TheStablePathIsBitIdenticalWithOneAndTwoThreads) {
 TEST(SweepMatrix, CorrugatedDiaphragmThicknessesPressuresAndLevels) {
   for (const char* level : {"1", "0.7"})
     for (double p : {0.0, 0.05}) {
-      expect_whole_stroke({{"mesh.level_scale", level}, {"cd.thickness", "0.3"}}, "cd", p);
-      expect_whole_stroke(
-          {{"mesh.level_scale", level}, {"cd.thickness", "1.0"}, {"cd.corrugation_depth", "0.35"}}, "cd", p);
+      // No crease: the surface next to the clamp's edge is compressed without bound (a singular corner), and
+      // the crease measure leaves out the exclusion radius there as the stress check does (it found a
+      // "crease" at (16.3, 0) at 0.05 MPa before).
+      for (const auto& r : {expect_whole_stroke({{"mesh.level_scale", level}, {"cd.thickness", "0.3"}}, "cd", p),
+                            expect_whole_stroke({{"mesh.level_scale", level}, {"cd.thickness", "1.0"},
+                                                 {"cd.corrugation_depth", "0.35"}},
+                                                "cd", p)})
+        for (const auto& row : r.rows) EXPECT_LT(row.crease_ratio, fem::kCreaseStretchRatio) << level << ", " << p;
     }
 }
 
