@@ -103,8 +103,8 @@ ContactSettings read_contact(ConfigTable& root) {
                                  "wall's other face)",
                                  Range::open(0, 1));
   s.opposing = t->get_number("self_opposing", s.opposing,
-                             "two boundary points pair only where n_slave . n_master < -self_opposing (0.5: facing "
-                             "at more than 120 degrees)",
+                             "two boundary points pair only where n_slave . n_master < -self_opposing (the default "
+                             "0.02: facing at more than about 91 degrees, so a corner pressed into a face pairs)",
                              Range{-1, 1, false, true});
   s.chatter_limit = static_cast<int>(t->get_int("self_chatter_limit", s.chatter_limit,
                                                 "master changes of a point within a step before it is frozen",
