@@ -11,8 +11,6 @@
 #include <algorithm>
 #include <cmath>
 #include <set>
-#include <cstdio>
-#include <cstdlib>
 
 namespace diaphragm::fem {
 
@@ -83,7 +81,6 @@ bool AxisymmetricSolid::passes_through_itself(const std::vector<Eigen::Vector2d>
   std::lock_guard<std::mutex> lock(self_mutex_);
   for (const auto& [a, b] : sc.edge_pairs)
     if (!self_->allowed(allowed_, a, b) && !self_->allowed(allowed_, b, a)) {
-      if (std::getenv("SC_X")) std::fprintf(stderr, "BLOCK edges %d %d depth %g at (%g %g)\n", a, b, sc.max_depth, sc.first->x(), sc.first->y());
       return true;
     }
   return false;

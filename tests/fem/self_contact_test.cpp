@@ -105,7 +105,6 @@ Model stacked_blocks(double press, mesh::CellShape shape = mesh::CellShape::tria
   m.mesh = std::make_shared<mesh::Mesh>(merged(lower, upper, "_upper"));
   m.material = hnbr().make();
   m.displacements = {{"bottom", kZ, 0.0}, {"top_upper", kZ, -press}};
-  if (std::getenv("SC_OPP")) m.contact.self.opposing = std::atof(std::getenv("SC_OPP"));
   return m;
 }
 
