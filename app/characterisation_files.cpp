@@ -500,6 +500,21 @@ void write_characterisation_files(const OutputFolder& out, const calib::Case& c,
   write_text_atomically(out.path("provenance.json"), c.provenance.to_json().dump(2) + "\n");
 }
 
+std::vector<std::string> failed_design_checks(const calib::Result& r) {
+  std::vector<std::string> out;
+  for (const auto& d : r.diaphragms) {
+    const auto& s = d.coefficients.stress;
+    if (!s.pass)
+      out.push_back(d.name + " stress check FAIL: " + format("%.3g", s.max_excl_MPa) + " MPa outside the exclusion radius " +
+                    "against the allowable " + format("%.3g", s.allowable_MPa) + " MPa");
+    if (s.crease)
+      out.push_back(d.name + " creases inside its " + (s.crease->ramp ? "pressure ramp, from p = " : "stroke, from x = ") +
+                    format("%.3g", s.crease->onset) + (s.crease->ramp ? " MPa" : " mm") + " (usable stroke " +
+                    format("%.3g", s.usable_lo_mm) + ".." + format("%.3g", s.usable_hi_mm) + " mm)");
+  }
+  return out;
+}
+
 std::string characterisation_summary(const calib::Case& c, const calib::Result& r, const std::string& out_dir,
                                      bool fields) {
   const auto& R = c.reference;
@@ -507,7 +522,9 @@ std::string characterisation_summary(const calib::Case& c, const calib::Result& 
     return std::isnan(v) ? std::string() : " (" + R.label + " " + format(f, v) + ")";
   };
   std::ostringstream o;
-  o << "diaphragm characterise " << std::filesystem::path(c.provenance.input_path).filename().string() << "\n";
+  o << "diaphragm characterise " << std::filesystem::path(c.provenance.input_path).filename().string();
+  for (const auto& ov : c.provenance.overrides) o << " --set " << ov;
+  o << "\n";
   for (const auto& d : r.diaphragms) {
     const auto& co = d.coefficients;
     const auto* rv = R.find(d.name);

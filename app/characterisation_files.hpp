@@ -7,6 +7,7 @@
 #include "common/output_folder.hpp"
 
 #include <string>
+#include <vector>
 
 namespace diaphragm::app {
 
@@ -16,5 +17,8 @@ void write_characterisation_files(const OutputFolder& out, const calib::Case& c,
 // in parentheses where the case gives them).
 std::string characterisation_summary(const calib::Case& c, const calib::Result& r, const std::string& out_dir,
                                      bool fields);
+// The design checks that failed, one line each ("rd stress check FAIL: ...", "rd creases from x = ..."): what
+// --strict turns into exit code 3.
+std::vector<std::string> failed_design_checks(const calib::Result& r);
 
 }  // namespace diaphragm::app

@@ -25,7 +25,7 @@ namespace {
 struct Args {
   std::string config, out;
   std::vector<std::string> set;
-  bool quiet = false, no_fields = false, check = false;
+  bool quiet = false, no_fields = false, check = false, strict = false;
   int threads = -1;  // -1: as configured ([solver] threads)
 };
 
@@ -97,6 +97,11 @@ int characterise(const Args& args) {
   std::error_code ec;
   std::filesystem::remove_all(failed_dir, ec);
   std::fputs(characterisation_summary(c, r, args.out, !args.no_fields).c_str(), stdout);
+  if (args.strict) {
+    const std::vector<std::string> failed = failed_design_checks(r);
+    for (const auto& f : failed) std::fprintf(stderr, "diaphragm: --strict: %s\n", f.c_str());
+    if (!failed.empty()) return kExitDesignCheck;
+  }
   return 0;
 }
 
@@ -114,7 +119,9 @@ Command add_characterise_command(CLI::App& app) {
                    "TOML file ([rd], [cd], [[profile]], [mesh], [material], [characterise.NAME], [amplifier], ...)")
       ->required()
       ->check(CLI::ExistingFile);
-  auto* out = c.sub->add_option("--out", args->out, "output directory (replaced as a whole when the run succeeds)");
+  auto* out = c.sub->add_option("--out", args->out,
+                                "output directory, required unless --check (replaced as a whole when the run "
+                                "succeeds)");
   auto* check = c.sub->add_flag("--check", args->check,
                                 "read, check and mesh the configuration, then stop: no solve, nothing written");
   out->excludes(check);
@@ -127,11 +134,14 @@ Command add_characterise_command(CLI::App& app) {
       ->allow_extra_args(false);
   c.sub->add_flag("--quiet,-q", args->quiet, "no progress on stderr");
   c.sub->add_flag("--no-fields", args->no_fields, "skip the VTU field files");
+  c.sub->add_flag("--strict", args->strict,
+                  "exit 3 when a design check fails (a stress check FAIL or a crease inside the stroke); the "
+                  "results are written all the same");
   c.sub->add_option("--threads", args->threads, "threads for assembly (0: one per core; default [solver] threads)")
       ->check(CLI::Range(0, 256));
   c.run = [args] {
     if (!args->check && args->out.empty())
-      throw InputError("--out", "is required (or --check to only check the input)");
+      throw ConfigError("--out DIR is required (or --check to only check the input)");
     return characterise(*args);
   };
   return c;

@@ -9,6 +9,12 @@
 
 namespace diaphragm::app {
 
+// The exit-code contract (README "Exit codes"): every command returns one of these.
+inline constexpr int kExitCompleted = 0;    // completed; failed design checks are reported, not fatal
+inline constexpr int kExitNoResult = 1;     // a result could not be computed (a solver failure)
+inline constexpr int kExitBadInput = 2;     // bad input: one line naming the file, key and problem
+inline constexpr int kExitDesignCheck = 3;  // --strict: completed, but a design check failed
+
 struct Command {
   CLI::App* sub = nullptr;
   std::function<int()> run;  // returns the exit code; may throw (bad input -> exit 2, see commands.cpp)

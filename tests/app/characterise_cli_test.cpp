@@ -381,3 +381,28 @@ TEST(CharacteriseCli, TheShippedExampleReportsItsCreaseAndUsableStroke) {
   EXPECT_TRUE(has(js, "\"threshold_ratio\"")) << js;
   EXPECT_TRUE(has(r.out, "rd creases: the concave wetted face")) << r.out;
 }
+
+// The exit-code contract (README "Exit codes"): a failed design check is reported and exits 0; --strict turns
+// it into 3 and still writes the results; a missing --out is bad input (2), said as a plain sentence.
+TEST(CharacteriseCli, ExitCodesZeroForAFailedCheckThreeWithStrictTwoForBadInput) {
+  const fs::path dir = scratch_dir("strict", true);
+  const std::string base = "characterise " + kSource + "/tests/data/characterise_small.toml -q --no-fields";
+  // A safety factor of 1000 makes the allowable 0.018 MPa: the stress check fails.
+  const ProgramRun plain = run_program(base + " --out " + (dir / "a").string() + " --set material.safety_factor=1000");
+  EXPECT_EQ(plain.code, 0) << plain.err;
+  EXPECT_TRUE(has(plain.out, "FAIL")) << plain.out;
+  const ProgramRun strict =
+      run_program(base + " --out " + (dir / "b").string() + " --set material.safety_factor=1000 --strict");
+  EXPECT_EQ(strict.code, 3) << strict.err;
+  EXPECT_TRUE(has(strict.err, "--strict: ")) << strict.err;
+  EXPECT_TRUE(has(strict.err, "stress check FAIL")) << strict.err;
+  EXPECT_TRUE(fs::exists(dir / "b" / "report.md"));
+  const ProgramRun passing = run_program(base + " --out " + (dir / "c").string() + " --strict");
+  EXPECT_EQ(passing.code, 0) << passing.err;
+  const ProgramRun no_out = run_program(base);
+  EXPECT_EQ(no_out.code, 2);
+  EXPECT_TRUE(has(no_out.err, "--out DIR is required")) << no_out.err;
+  EXPECT_FALSE(has(no_out.err, "key '--out'")) << no_out.err;
+  // The summary's header names the overrides.
+  EXPECT_TRUE(has(plain.out, "--set material.safety_factor=1000")) << plain.out;
+}
