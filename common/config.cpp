@@ -512,12 +512,39 @@ std::vector<ConfigTable> ConfigTable::array_of_tables(std::string_view key) {
   return out;
 }
 
+namespace {
+// Levenshtein distance (insertions, deletions, substitutions), for "did you mean".
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+}  // namespace
+
 void ConfigTable::finish() const {
   if (!table_) return;
   for (const auto& [k, v] : *table_) {
-    if (!used_->count(std::string(k.str()))) {
-      throw ConfigError(location(&v) + ": key '" + full_key(k.str()) + "': unknown key");
+    const std::string key(k.str());
+    if (used_->count(key)) continue;
+    // The nearest declared key of this table, if it is near enough to be the one meant.
+    std::string best;
+    std::size_t best_d = std::max<std::size_t>(2, key.size() / 3) + 1;
+    for (const auto& [declared, read] : *used_) {
+      (void)read;
+      const std::size_t d = edit_distance(key, declared);
+      if (d < best_d) best_d = d, best = declared;
     }
+    throw ConfigError(location(&v) + ": key '" + full_key(key) + "': unknown key" +
+                      (best.empty() ? std::string() : " (did you mean '" + full_key(best) + "'?)"));
   }
 }
 

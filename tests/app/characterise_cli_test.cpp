@@ -406,3 +406,18 @@ TEST(CharacteriseCli, ExitCodesZeroForAFailedCheckThreeWithStrictTwoForBadInput)
   // The summary's header names the overrides.
   EXPECT_TRUE(has(plain.out, "--set material.safety_factor=1000")) << plain.out;
 }
+
+// A misspelt key is named with the declared key it most likely meant (edit distance within a third of its
+// length); a key like no other gets no guess.
+TEST(CharacteriseCli, AMisspeltKeySuggestsTheRightOne) {
+  const ProgramRun a = run_with(kTinyRd, "--set rd.wal_thickness=0.7");
+  EXPECT_EQ(a.code, 2);
+  EXPECT_TRUE(has(a.err, "unknown key (did you mean 'rd.wall_thickness'?)")) << a.err;
+  const ProgramRun b = run_with(std::string(kTinyRd) + "\n[solver]\nelemnt = \"p2p1\"\n");
+  EXPECT_EQ(b.code, 2);
+  EXPECT_TRUE(has(b.err, "did you mean 'solver.element'?")) << b.err;
+  const ProgramRun c = run_with(kTinyRd, "--set rd.colour=3");
+  EXPECT_EQ(c.code, 2);
+  EXPECT_TRUE(has(c.err, "unknown key")) << c.err;
+  EXPECT_FALSE(has(c.err, "did you mean")) << c.err;
+}

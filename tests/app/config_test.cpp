@@ -155,7 +155,7 @@ TEST(ConfigOverride, ErrorsNameTheOverride) {
   ConfigTable c = with("[rd]\nwall_thickness = 0.6\n", {"rd.wal_thickness=0.7"});
   auto rd = c.require_subtable("rd");
   rd.get_number("wall_thickness", 0, "");
-  EXPECT_EQ(config_error([&] { rd.finish(); }), "--set rd.wal_thickness=0.7: key 'rd.wal_thickness': unknown key");
+  EXPECT_EQ(config_error([&] { rd.finish(); }), "--set rd.wal_thickness=0.7: key 'rd.wal_thickness': unknown key (did you mean 'rd.wall_thickness'?)");
   // Values the file sets keep their line.
   ConfigTable d = with("[rd]\nwall_thickness = -0.6\n", {"rd.skirt_length=5"});
   EXPECT_TRUE(contains(config_error([&] { d.require_subtable("rd").get_number("wall_thickness", 0, "", Range::positive()); }),
