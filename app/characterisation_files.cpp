@@ -305,6 +305,8 @@ std::string report(const calib::Case& c, const calib::Result& r) {
       << ", C01 = " << format("%.4f", c.material.C01) << " MPa, K/mu = " << num(c.material.bulk_ratio) << ".\n\n";
   for (const auto& [k, v] : c.provenance.notes) rep << "- " << k << ": " << v << "\n";
   if (has_ref && !R.source.empty()) rep << "\nReference values (" << L << "): " << R.source << ".\n";
+  for (const auto& n : c.reference_notes) rep << "\nNote: " << n << ".\n";
+  for (const auto& w : c.warnings) rep << "\n**Warning**: " << w << ".\n";
   for (const auto& d : r.diaphragms) {
     const calib::DiaphragmCase& dc = *c.find(d.name);
     const auto& co = d.coefficients;
@@ -312,6 +314,8 @@ std::string report(const calib::Case& c, const calib::Result& r) {
     const calib::ReferenceValues::Diaphragm none{};
     const auto& rv = rd ? *rd : none;
     rep << "\n## " << d.name << " (" << dc.kind << ", " << to_string(co.load_case) << " load case)\n\n";
+    rep << "Design hash " << dc.design_hash << " (geometry and material: what `[reference." << d.name
+        << "] design_hash` binds reference values to).\n\n";
     rep << "| quantity | value | unit | how |" << (has_ref ? " " + L + " |" : "") << "\n|---|---|---|---|"
         << (has_ref ? "---|" : "") << "\n";
     auto row = [&](const std::string& q, const std::string& v, const char* unit, const std::string& how,
@@ -446,8 +450,17 @@ std::string report(const calib::Case& c, const calib::Result& r) {
         std::string(a.kp2_used == calib::Kp2Source::fe ? "FE effective areas" : "nominal (d1/d2)^2") + "; nominal " +
             format("%.4g", a.kp2_nominal) + ", FE " + format("%.4g", a.kp2_fe),
         R.kp2);
-    rep << "\nThe other parameters of `params.json` (Kf, R, L, m1, m2, Ff1, Ff2, cv1, cv2, ks) are passed through "
-           "from `[dynamic_model]`.\n";
+    // The values the FE does not produce, each with where it came from.
+    for (const auto& [name, src] : c.amplifier->sources) {
+      std::string unit = "-";
+      for (const auto& spec : dynamics::parameter_catalogue())
+        if (spec.name == name) unit = spec.unit;
+      rep << "| " << name << " | " << format("%.4g", a.dynamic.get(name)) << " | " << unit << " | " << src << " |"
+          << (has_ref ? " |" : "") << "\n";
+    }
+    if (c.amplifier->all_defaults())
+      rep << "\n**The motor, masses and friction are the built-in defaults** (Yang et al. 2025, Table 6): the file "
+             "has no `[dynamic_model]`. Give your amplifier's values there.\n";
   }
   return rep.str();
 }
@@ -491,7 +504,15 @@ void write_characterisation_files(const OutputFolder& out, const calib::Case& c,
     pv["case_hash"] = c.provenance.case_hash;
     pv["details"] = "provenance.json";
     for (const auto& [k, v] : c.provenance.notes) pv[k] = v;
-    pv["passed_through_from_config"] = {"Kf", "R", "L", "m1", "m2", "Ff1", "Ff2", "cv1", "cv2", "ks"};
+    nlohmann::ordered_json src;
+    const auto& f1 = r.find(a.driver)->coefficients.force_fit;
+    const auto& f2 = r.find(a.driven)->coefficients.force_fit;
+    src["k1"] = "FE: " + a.driver + " force fit on [" + num(f1.x_lo) + ", " + num(f1.x_hi) + "] mm";
+    src["k2"] = "FE: " + a.driven + " force fit on [" + num(f2.x_lo) + ", " + num(f2.x_hi) + "] mm";
+    src["kp1"] = "FE: kv2 / kv1";
+    src["kp2"] = a.kp2_used == calib::Kp2Source::fe ? "FE: effective areas" : "nominal (d1/d2)^2";
+    for (const auto& [name, from] : c.amplifier->sources) src[name] = from;
+    pv["sources"] = src;
     pj["provenance"] = pv;
     write_text_atomically(out.path("params.json"), pj.dump(2) + "\n");
     write_text_atomically(out.path("params.m"), params_m(c, a));
@@ -525,6 +546,8 @@ std::string characterisation_summary(const calib::Case& c, const calib::Result& 
   o << "diaphragm characterise " << std::filesystem::path(c.provenance.input_path).filename().string();
   for (const auto& ov : c.provenance.overrides) o << " --set " << ov;
   o << "\n";
+  for (const auto& n : c.reference_notes) o << "  note: " << n << "\n";
+  for (const auto& w : c.warnings) o << "  warning: " << w << "\n";
   for (const auto& d : r.diaphragms) {
     const auto& co = d.coefficients;
     const auto* rv = R.find(d.name);
@@ -590,6 +613,9 @@ std::string characterisation_summary(const calib::Case& c, const calib::Result& 
     const auto& a = *r.amplifier;
     const auto* r1 = R.find(a.driver);
     const auto* r2 = R.find(a.driven);
+    if (c.amplifier && c.amplifier->all_defaults())
+      o << "  note: the motor, masses and friction in params.json are the built-in defaults (Yang et al. 2025, "
+           "Table 6): the file has no [dynamic_model]\n";
     o << "  amplifier " << a.driver << " -> " << a.driven << ": k1 = " << format("%.4g", a.dynamic.get("k1")) << " N/mm"
       << paren(r1 ? r1->k : NAN) << "   k2 = " << format("%.4g", a.dynamic.get("k2")) << " N/mm" << paren(r2 ? r2->k : NAN)
       << "\n";

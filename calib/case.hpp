@@ -37,6 +37,7 @@ struct DiaphragmCase {
   // For studies that vary the mesh: the configuration key of this diaphragm's mesh table ("rd.mesh",
   // "profile[0].mesh"), its level_scale and named size levels as configured, and the section's area (mm^2).
   std::string mesh_key;
+  std::string design_hash;  // of its geometry and material (calib::design_hash): what a reference binds to
   double level_scale = 1;
   std::vector<mesh::SizeLevel> levels;
   double section_area_mm2 = 0;
@@ -58,6 +59,14 @@ struct AmplifierPair {
   std::string driver = "rd", driven = "cd";  // names in Case::diaphragms
   Kp2Source kp2 = Kp2Source::nominal;
   dynamics::ParameterSet dynamic;  // the values the FE does not produce, passed through (k1, k2, kp1, kp2 are filled)
+  // Where each passed-through value came from: "the configuration file", "--set", or "built-in default (Yang
+  // et al. 2025, Table 6)"; by parameter name.
+  std::map<std::string, std::string> sources;
+  bool all_defaults() const {
+    for (const auto& [k, v] : sources)
+      if (v.rfind("built-in", 0) != 0) return false;
+    return !sources.empty();
+  }
 };
 
 // Published values to compare with: data from the configuration's [reference] table, never code. NaN where
@@ -85,6 +94,10 @@ struct Case {
   materials::RubberSpec material;  // what setup.material was made from (names, constants, strength)
   std::optional<AmplifierPair> amplifier;
   ReferenceValues reference;
+  // Why reference values were not compared (a changed design, reference.compare = false), one line each.
+  std::vector<std::string> reference_notes;
+  // What the input allows but probably did not mean (a fit reference that is not the lowest pressure, ...).
+  std::vector<std::string> warnings;
   Provenance provenance;
   bool stop_on_failure = false;  // stop at the first diaphragm that fails (studies) instead of trying each
   const DiaphragmCase* find(std::string_view name) const {

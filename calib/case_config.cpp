@@ -165,26 +165,50 @@ AmplifierPair read_amplifier(ConfigTable& root, const std::vector<mesh::Geometry
   }
   // Table 6 values the FE does not produce, passed through to the parameter file.
   p.dynamic = dynamics::paper_parameters();
+  const auto fe = dynamics::fe_parameter_names();
+  for (const auto& name : p.dynamic.names())
+    if (std::find(fe.begin(), fe.end(), name) == fe.end())
+      p.sources[name] = "built-in default (Yang et al. 2025, Table 6)";
   if (auto t = root.subtable("dynamic_model")) {
     if (!declared)
       t->fail("Kf", "the dynamic model's parameters need an amplifier pair ([amplifier] driver, driven)");
-    dynamics::read_parameter_table(*t, p.dynamic, dynamics::fe_parameter_names());
+    for (auto& [name, src] : p.sources)
+      if (t->has(name)) {
+        src = "the configuration file";
+        for (const auto& ov : root.overrides())
+          if (ov.key == "dynamic_model." + name) src = "--set " + ov.text();
+      }
+    dynamics::read_parameter_table(*t, p.dynamic, fe);
     t->finish();
   }
   return p;
 }
 
-ReferenceValues read_reference(ConfigTable& root, const std::vector<mesh::GeometryConfig>& geos, bool paired) {
+}  // namespace
+
+std::string design_hash(const mesh::GeometryConfig& g, const materials::RubberSpec& m) {
+  std::string text;
+  for (const auto& f : g.described) text += f.name + "=" + f.value + "\n";
+  text += "material C10=" + num(m.C10, 17) + " C01=" + num(m.C01, 17) + " K/mu=" + num(m.bulk_ratio, 17) + " " +
+          m.volumetric + "\n";
+  return "fnv1a64:" + hash_hex(text);
+}
+
+namespace {
+
+ReferenceValues read_reference(ConfigTable& root, const std::vector<mesh::GeometryConfig>& geos, bool paired,
+                               const materials::RubberSpec& material, std::vector<std::string>& notes) {
   ReferenceValues ref;
   auto t = root.subtable("reference");
   if (!t) return ref;
   ref.label = t->get_string("label", "reference", "how reports name these values (e.g. paper)");
   ref.source = t->get_string("source", "", "citation");
+  const bool compare = t->get_bool("compare", true, "compare the results with these values (false: drop them)");
   const double none = ReferenceValues::none;
   std::vector<std::string> names;
   for (const auto& g : geos) names.push_back(g.name);
   for (const std::string& k : t->keys()) {
-    if (k == "label" || k == "source") continue;
+    if (k == "label" || k == "source" || k == "compare") continue;
     if (k == "amplifier") {
       auto a = t->subtable(k);
       if (!paired) a->fail("kp1", "the diaphragms form no amplifier pair");
@@ -207,11 +231,37 @@ ReferenceValues read_reference(ConfigTable& root, const std::vector<mesh::Geomet
     opt("volume_rmse", r.volume_rmse, "RMSE of the volume fit (mm3)");
     opt("max_von_mises", r.max_von_mises, "largest stress (MPa)");
     opt("max_at_x", r.max_at_x, "stroke of the largest stress (mm)");
+    const std::string hash = d->get_string("design_hash", "",
+                                           "the design (geometry and material) the values belong to: a changed one "
+                                           "is not compared (empty: compared with any design, e.g. as targets)");
     (void)none;
     d->finish();
+    // The values belong to one design: a different one is not compared with them.
+    const mesh::GeometryConfig& g = *std::find_if(geos.begin(), geos.end(), [&](const auto& x) { return x.name == k; });
+    const std::string here = design_hash(g, material);
+    std::string changed;
+    if (!hash.empty() && hash != here) changed = "its design hash is " + here + ", theirs " + hash;
+    if (!changed.empty()) {
+      notes.push_back(k + ": not compared with the " + ref.label + "'s values, which belong to another design (" +
+                      changed + ")");
+      continue;
+    }
     ref.diaphragms[k] = r;
   }
   t->finish();
+  if (!compare) {
+    notes.push_back("not compared with the " + ref.label + "'s values (reference.compare = false)");
+    return ReferenceValues{};
+  }
+  // The pair's values belong to both diaphragms' designs.
+  if (paired && (!std::isnan(ref.kp1) || !std::isnan(ref.kp2)))
+    for (const auto& g : geos)
+      if (!ref.find(g.name) && t->has(g.name)) {
+        ref.kp1 = ref.kp2 = ReferenceValues::none;
+        notes.push_back("amplifier: kp1, kp2 not compared with the " + ref.label + "'s (" + g.name +
+                        "'s design differs from theirs)");
+        break;
+      }
   return ref;
 }
 
@@ -257,6 +307,13 @@ Case read_case(ConfigTable& root) {
     if (ch) table = ch->subtable(g.name);
     try {
       d.options = read_options(table, g, exclusion_radius, d.limit);
+      const auto& ps = d.options.pressures;
+      if (d.options.load_case == LoadCase::stroke && ps.size() > 1 &&
+          std::abs(ps.front()) > std::abs(*std::min_element(ps.begin(), ps.end(), [](double a, double b) {
+            return std::abs(a) < std::abs(b);
+          })))
+        c.warnings.push_back("characterise." + g.name + ".pressures: the fits' reference is the first pressure, " +
+                             num(ps.front()) + " MPa, not the lowest (list it first to fit at it)");
     } catch (const ConfigError& e) {
       if (!table) root.fail("characterise", e.what());
       throw;
@@ -293,13 +350,14 @@ Case read_case(ConfigTable& root) {
     d.level_scale = g.mesh.level_scale;
     d.levels = g.levels;
     d.section_area_mm2 = mesh::area(g.profile);
+    d.design_hash = design_hash(g, c.material);
     c.diaphragms.push_back(std::move(d));
   }
   if (ch) ch->finish();
   bool paired = false;
   AmplifierPair pair = read_amplifier(root, geos, paired);
   if (paired) c.amplifier = pair;
-  c.reference = read_reference(root, geos, paired);
+  c.reference = read_reference(root, geos, paired, c.material, c.reference_notes);
   (void)root.subtable("grid_study");  // a study's plan: read by calib/grid_study.hpp, not part of the case
   (void)root.subtable("calibrate");   // a calibration's problem: read by calib/calibration.hpp
   root.finish();

@@ -10,6 +10,7 @@
 // build_case the base file and a list of overrides, exactly as `--set` does on the command line.
 #include "calib/case.hpp"
 #include "common/config.hpp"
+#include "mesh/geometry_config.hpp"
 
 #include <string>
 #include <string_view>
@@ -32,5 +33,9 @@ Case read_case(ConfigTable& root);
 Case build_case(const std::string& config_path, const std::vector<Override>& overrides = {});
 Case build_case_from_text(std::string_view text, const std::string& source_name,
                           const std::vector<Override>& overrides = {});
+
+// The hash a [reference.NAME] design_hash names: of the geometry's described dimensions and the material's
+// constants ("fnv1a64:<16 hex>"). The report prints each diaphragm's, so a reference can be bound to it.
+std::string design_hash(const mesh::GeometryConfig& g, const materials::RubberSpec& material);
 
 }  // namespace diaphragm::calib

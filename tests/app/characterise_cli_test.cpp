@@ -421,3 +421,63 @@ TEST(CharacteriseCli, AMisspeltKeySuggestsTheRightOne) {
   EXPECT_TRUE(has(c.err, "unknown key")) << c.err;
   EXPECT_FALSE(has(c.err, "did you mean")) << c.err;
 }
+
+// Reference values bound to a design (design_hash) are compared only with that design: the shipped example
+// against the paper, but not after --set rd.bore_diameter=18 (a one-line note says why, and kp1, kp2 go too);
+// reference.compare = false drops them; a mesh change keeps them (the design is the same).
+TEST(CharacteriseCli, AChangedDesignIsNotComparedWithTheReference) {
+  const fs::path dir = scratch_dir("reference", true);
+  const std::string base = "characterise " + kSource + "/examples/hfam.toml -q --no-fields --set characterise.rd.x_max=1 "
+                           "--set characterise.rd.fit=[-1.0,1.0] --set characterise.cd.x_max=0.24 "
+                           "--set characterise.cd.fit=[-0.12,0.24]";
+  const ProgramRun same = run_program(base + " --out " + (dir / "a").string());
+  ASSERT_EQ(same.code, 0) << same.err;
+  EXPECT_TRUE(has(same.out, "(paper 2.182)")) << same.out;
+  const ProgramRun wider = run_program(base + " --out " + (dir / "b").string() + " --set rd.bore_diameter=18");
+  ASSERT_EQ(wider.code, 0) << wider.err;
+  EXPECT_FALSE(has(wider.out, "(paper 2.182)")) << wider.out;
+  EXPECT_TRUE(has(wider.out, "(paper 1.13)")) << wider.out;  // the CD is the paper's still
+  EXPECT_FALSE(has(wider.out, "(paper 4.2829)")) << wider.out;
+  EXPECT_TRUE(has(wider.out, "note: rd: not compared with the paper's values, which belong to another design"))
+      << wider.out;
+  EXPECT_TRUE(has(slurp(dir / "b" / "report.md"), "Note: rd: not compared")) << slurp(dir / "b" / "report.md");
+  const ProgramRun off = run_program(base + " --out " + (dir / "c").string() + " --set reference.compare=false");
+  ASSERT_EQ(off.code, 0) << off.err;
+  EXPECT_FALSE(has(off.out, "(paper ")) << off.out;
+  const ProgramRun finer = run_program(base + " --out " + (dir / "d").string() + " --set mesh.level_scale=0.9");
+  ASSERT_EQ(finer.code, 0) << finer.err;
+  EXPECT_TRUE(has(finer.out, "(paper 2.182)")) << finer.out;
+}
+
+// pressures = [0.01, 0]: the first is the fits' reference; it is not the lowest, so the run says so.
+TEST(CharacteriseCli, AReferencePressureThatIsNotTheLowestIsSaid) {
+  std::string toml = kTinyRd;
+  toml.replace(toml.find("pressures = [0.0]"), 17, "pressures = [0.01, 0.0]");
+  const ProgramRun r = run_with(toml);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(has(r.out, "warning: characterise.rd.pressures: the fits' reference is the first pressure, 0.01 MPa"))
+      << r.out;
+}
+
+// A file without [dynamic_model]: the motor, masses and friction are the paper's, and every value of the
+// parameter file says where it came from (params.json "sources", a row each in the report, a note in the
+// summary); a value from --set says so.
+TEST(CharacteriseCli, EveryParameterSaysWhereItCameFrom) {
+  const fs::path dir = scratch_dir("sources", true);
+  const std::string base = "characterise " + kSource + "/tests/data/characterise_small.toml -q --no-fields";
+  const ProgramRun r = run_program(base + " --out " + (dir / "a").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string pj = slurp(dir / "a" / "params.json"), rep = slurp(dir / "a" / "report.md");
+  EXPECT_TRUE(has(pj, "\"sources\"")) << pj;
+  EXPECT_TRUE(has(pj, "\"Kf\": \"built-in default (Yang et al. 2025, Table 6)\"")) << pj;
+  EXPECT_TRUE(has(pj, "\"k1\": \"FE: rd force fit on")) << pj;
+  EXPECT_TRUE(has(rep, "| Kf | 24.55 | N/A | built-in default (Yang et al. 2025, Table 6) |")) << rep;
+  EXPECT_TRUE(has(rep, "The motor, masses and friction are the built-in defaults")) << rep;
+  EXPECT_TRUE(has(r.out, "note: the motor, masses and friction in params.json are the built-in defaults")) << r.out;
+  const ProgramRun s = run_program(base + " --out " + (dir / "b").string() + " --set dynamic_model.Kf=20");
+  ASSERT_EQ(s.code, 0) << s.err;
+  const std::string pj2 = slurp(dir / "b" / "params.json");
+  EXPECT_TRUE(has(pj2, "\"Kf\": \"--set dynamic_model.Kf=20\"")) << pj2;
+  EXPECT_TRUE(has(pj2, "\"m1\": \"built-in default")) << pj2;
+  EXPECT_FALSE(has(s.out, "note: the motor, masses and friction")) << s.out;
+}
