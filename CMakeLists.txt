@@ -17,6 +17,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
 find_package(SuiteSparseLibs REQUIRED)   # cmake/FindSuiteSparseLibs.cmake
 find_package(CGAL REQUIRED)
+find_package(ZLIB REQUIRED)                # compressed binary VTU fields
 find_package(tomlplusplus QUIET)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)

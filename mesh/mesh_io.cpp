@@ -6,7 +6,12 @@
 #include <cairo-svg.h>
 #include <cairo.h>
 
+#include <zlib.h>
+
 #include <algorithm>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
 #include <array>
 #include <cctype>
 #include <charconv>
@@ -123,6 +128,7 @@ VtuWriter& VtuWriter::add_cell_scalar(std::string name, std::vector<double> valu
 }
 
 std::string VtuWriter::to_string() const {
+  if (encoding_ == Encoding::zlib) return to_zlib_string();
   const Mesh& m = mesh_;
   const auto& pts = points_.empty() ? m.nodes : points_;
   // Cells: triangles, quadrilaterals, then the boundary edges; nt counts the domain elements of both kinds.
@@ -234,6 +240,197 @@ std::string VtuWriter::to_string() const {
                                            : kQuadraticEdge; }, ncell);
   o += "</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n";
   return o;
+}
+
+
+namespace {
+
+// One array of the appended section: its bytes as VTK's zlib compressor writes them (header of UInt64: block
+// count, block size, last block's size, each block's compressed size; then the blocks).
+void append_compressed(std::string& data, const void* bytes, std::size_t n) {
+  constexpr std::size_t kBlock = 32768;
+  const std::size_t blocks = n == 0 ? 0 : (n + kBlock - 1) / kBlock;
+  std::vector<std::uint64_t> header{blocks, kBlock, blocks == 0 ? 0 : n - (blocks - 1) * kBlock};
+  std::string body;
+  const auto* in = static_cast<const Bytef*>(bytes);
+  for (std::size_t b = 0; b < blocks; ++b) {
+    const std::size_t len = std::min(kBlock, n - b * kBlock);
+    uLongf out_len = compressBound(static_cast<uLong>(len));
+    std::string buf(out_len, '\0');
+    if (compress2(reinterpret_cast<Bytef*>(buf.data()), &out_len, in + b * kBlock, static_cast<uLong>(len), 6) != Z_OK)
+      throw std::runtime_error("VtuWriter: zlib compression failed");
+    buf.resize(out_len);
+    header.push_back(out_len);
+    body += buf;
+  }
+  data.append(reinterpret_cast<const char*>(header.data()), header.size() * sizeof(std::uint64_t));
+  data += body;
+}
+
+}  // namespace
+
+std::string VtuWriter::to_zlib_string() const {
+  const Mesh& m = mesh_;
+  const auto& pts = points_.empty() ? m.nodes : points_;
+  const std::size_t n3 = m.triangles.size(), nt = m.element_count(), ne = edges_ ? m.edges.size() : 0, ncell = nt + ne;
+  std::string head, data;
+  head += "<?xml version=\"1.0\"?>\n<!-- diaphragm mesh: ";
+  head += m.quads.empty() ? "6-node triangles" : m.triangles.empty() ? "9-node quadrilaterals"
+                                                                     : "6-node triangles and 9-node quadrilaterals";
+  head += " (r, z, 0) in mm; tags = bit set over";
+  for (std::size_t i = 0; i < m.tag_names.size(); ++i) head += " " + std::to_string(i) + ":" + xml_escape(m.tag_names[i]);
+  head += " -->\n";
+  head += "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\" "
+          "compressor=\"vtkZLibDataCompressor\">\n";
+  head += "<UnstructuredGrid>\n<Piece NumberOfPoints=\"" + std::to_string(pts.size()) + "\" NumberOfCells=\"" +
+          std::to_string(ncell) + "\">\n";
+  auto array = [&](const char* type, const std::string& name, int comps, const void* bytes, std::size_t n) {
+    head += "<DataArray type=\"";
+    head += type;
+    head += "\" Name=\"" + xml_escape(name) + "\"";
+    if (comps > 1) head += " NumberOfComponents=\"" + std::to_string(comps) + "\"";
+    head += " format=\"appended\" offset=\"" + std::to_string(data.size()) + "\"/>\n";
+    append_compressed(data, bytes, n);
+  };
+  auto doubles = [&](const std::string& name, int comps, const std::vector<double>& v) {
+    array("Float64", name, comps, v.data(), v.size() * sizeof(double));
+  };
+  // Fields in single precision (7 digits: what a picture or a probe needs; the CSVs carry the results), the
+  // points in double.
+  auto floats = [&](const std::string& name, int comps, const std::vector<double>& v) {
+    std::vector<float> f(v.begin(), v.end());
+    array("Float32", name, comps, f.data(), f.size() * sizeof(float));
+  };
+  auto int32s = [&](const std::string& name, const std::vector<std::int32_t>& v) {
+    array("Int32", name, 1, v.data(), v.size() * sizeof(std::int32_t));
+  };
+  if (!point_arrays_.empty()) {
+    head += "<PointData>\n";
+    for (const Array& a : point_arrays_) floats(a.name, a.components, a.values);
+    head += "</PointData>\n";
+  }
+  head += "<CellData>\n";
+  std::vector<std::int32_t> kind(ncell), tags(ncell);
+  for (std::size_t i = 0; i < ncell; ++i) {
+    kind[i] = i < n3 ? 0 : i < nt ? 2 : 1;
+    tags[i] = i < nt ? 0 : static_cast<std::int32_t>(m.edges[i - nt].tags);
+  }
+  int32s("cell_kind", kind);
+  int32s("tags", tags);
+  for (std::size_t k = 0; k < m.tag_names.size(); ++k) {
+    std::vector<std::int32_t> v(ncell);
+    for (std::size_t i = nt; i < ncell; ++i) v[i] = static_cast<std::int32_t>((m.edges[i - nt].tags >> k) & 1u);
+    int32s("tag_" + m.tag_names[k], v);
+  }
+  for (const Array& a : cell_arrays_) {
+    std::vector<double> v(ncell * a.components, 0.0);
+    std::copy(a.values.begin(), a.values.end(), v.begin());
+    floats(a.name, a.components, v);
+  }
+  head += "</CellData>\n<Points>\n";
+  std::vector<double> xyz(3 * pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) xyz[3 * i] = pts[i].x(), xyz[3 * i + 1] = pts[i].y(), xyz[3 * i + 2] = 0;
+  doubles("Points", 3, xyz);
+  head += "</Points>\n<Cells>\n";
+  std::vector<std::int64_t> conn, offsets;
+  std::vector<std::uint8_t> types;
+  for (const auto& t : m.triangles) {
+    conn.insert(conn.end(), t.begin(), t.begin() + 6);
+    offsets.push_back(static_cast<std::int64_t>(conn.size()));
+    types.push_back(kQuadraticTriangle);
+  }
+  for (const auto& q : m.quads) {
+    conn.insert(conn.end(), q.begin(), q.begin() + 9);
+    offsets.push_back(static_cast<std::int64_t>(conn.size()));
+    types.push_back(kBiquadraticQuad);
+  }
+  for (std::size_t i = 0; i < ne; ++i) {
+    const auto& e = m.edges[i].nodes;
+    conn.insert(conn.end(), {e[0], e[1], e[2]});
+    offsets.push_back(static_cast<std::int64_t>(conn.size()));
+    types.push_back(kQuadraticEdge);
+  }
+  array("Int64", "connectivity", 1, conn.data(), conn.size() * sizeof(std::int64_t));
+  array("Int64", "offsets", 1, offsets.data(), offsets.size() * sizeof(std::int64_t));
+  array("UInt8", "types", 1, types.data(), types.size());
+  head += "</Cells>\n</Piece>\n</UnstructuredGrid>\n<AppendedData encoding=\"raw\">\n_";
+  head += data;
+  head += "\n</AppendedData>\n</VTKFile>\n";
+  return head;
+}
+
+namespace {
+
+std::string attribute(const std::string& tag, const std::string& name) {
+  const std::string key = " " + name + "=\"";
+  const auto a = tag.find(key);
+  if (a == std::string::npos) return {};
+  const auto b = tag.find('"', a + key.size());
+  return tag.substr(a + key.size(), b - a - key.size());
+}
+
+template <class T>
+void convert(const std::string& bytes, std::vector<double>& out) {
+  const std::size_t n = bytes.size() / sizeof(T);
+  for (std::size_t i = 0; i < n; ++i) {
+    T v;
+    std::memcpy(&v, bytes.data() + i * sizeof(T), sizeof(T));
+    out.push_back(static_cast<double>(v));
+  }
+}
+
+}  // namespace
+
+std::map<std::string, std::vector<double>> read_vtu_arrays(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path.string() + ": cannot be read");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string s = ss.str();
+  auto fail = [&](const std::string& why) { throw std::runtime_error(path.string() + ": " + why); };
+  const auto app = s.find("<AppendedData");
+  const std::size_t data0 = app == std::string::npos ? std::string::npos : s.find('_', app) + 1;
+  std::map<std::string, std::vector<double>> out;
+  for (std::size_t at = s.find("<DataArray"); at != std::string::npos && at < app; at = s.find("<DataArray", at + 1)) {
+    const std::size_t close = s.find('>', at);
+    const std::string tag = s.substr(at, close - at + 1);
+    const std::string name = attribute(tag, "Name"), type = attribute(tag, "type"), format = attribute(tag, "format");
+    std::vector<double>& v = out[name];
+    if (format == "ascii") {
+      std::istringstream nums(s.substr(close + 1, s.find("</DataArray>", close) - close - 1));
+      double x;
+      while (nums >> x) v.push_back(x);
+      continue;
+    }
+    if (format != "appended" || data0 == std::string::npos) fail("array '" + name + "' is neither ascii nor appended");
+    std::size_t p = data0 + std::stoull(attribute(tag, "offset"));
+    auto u64 = [&](std::size_t at64) {
+      std::uint64_t x;
+      if (at64 + 8 > s.size()) fail("array '" + name + "' runs past the end of the file");
+      std::memcpy(&x, s.data() + at64, 8);
+      return x;
+    };
+    const std::uint64_t blocks = u64(p), block = u64(p + 8), last = u64(p + 16);
+    std::size_t q = p + 24 + 8 * blocks;
+    std::string raw;
+    for (std::uint64_t b = 0; b < blocks; ++b) {
+      const std::uint64_t clen = u64(p + 24 + 8 * b);
+      uLongf len = static_cast<uLongf>(b + 1 == blocks ? last : block);
+      std::string buf(len, '\0');
+      if (q + clen > s.size() ||
+          uncompress(reinterpret_cast<Bytef*>(buf.data()), &len, reinterpret_cast<const Bytef*>(s.data() + q), clen) != Z_OK)
+        fail("array '" + name + "': a block does not decompress");
+      raw.append(buf.data(), len);
+      q += clen;
+    }
+    if (type == "Float64") convert<double>(raw, v);
+    else if (type == "Float32") convert<float>(raw, v);
+    else if (type == "Int32") convert<std::int32_t>(raw, v);
+    else if (type == "Int64") convert<std::int64_t>(raw, v);
+    else if (type == "UInt8") convert<std::uint8_t>(raw, v);
+    else fail("array '" + name + "' has type " + type);
+  }
+  return out;
 }
 
 void VtuWriter::write(const std::filesystem::path& path) const { write_text_atomically(path, to_string()); }

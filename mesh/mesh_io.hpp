@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <map>
 #include <vector>
 
 #include "mesh/mesh.hpp"
@@ -40,6 +41,15 @@ class VtuWriter {
   VtuWriter& add_cell_scalar(std::string name, std::vector<double> values);
   VtuWriter& add_cell_array(std::string name, int components, std::vector<double> values);
 
+  // The encoding: ascii (readable, the default), or appended raw binary compressed with zlib (VTK's
+  // vtkZLibDataCompressor, 32 KiB blocks, UInt64 headers; fields in single precision, points in double):
+  // what ParaView opens fastest, at a fifth of the size.
+  enum class Encoding { ascii, zlib };
+  VtuWriter& set_encoding(Encoding e) {
+    encoding_ = e;
+    return *this;
+  }
+
   std::string to_string() const;
   void write(const std::filesystem::path& path) const;  // throws std::runtime_error on I/O failure
 
@@ -54,8 +64,14 @@ class VtuWriter {
   const Mesh& mesh_;
   std::vector<Eigen::Vector2d> points_;  // empty: the mesh's nodes
   bool edges_ = true;
+  Encoding encoding_ = Encoding::ascii;
   std::vector<Array> point_arrays_, cell_arrays_;
+  std::string to_zlib_string() const;
 };
+
+// The data arrays of a VTU file this writer wrote (ascii or zlib-appended), by name, as doubles: for tests
+// and tools that read our fields back. Throws std::runtime_error naming the file and what is wrong.
+std::map<std::string, std::vector<double>> read_vtu_arrays(const std::filesystem::path& path);
 
 struct PictureOptions {
   int width = 1600;           // px for PNG, pt for SVG

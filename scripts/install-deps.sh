@@ -15,6 +15,7 @@ PACKAGES=(
   nlohmann-json3-dev       # JSON output (parameter files)
   libsundials-dev          # CVODE stiff ODE integration (dynamic model)
   libcairo2-dev            # PNG/SVG plots and pictures
+  zlib1g-dev               # compressed binary VTU fields
   libplplot-dev            # plotting library (common/plot.hpp): axes, log scales, legends, no code of our own
   plplot-driver-cairo      # PLplot's headless pngcairo/svgcairo output devices (loaded at run time)
 )

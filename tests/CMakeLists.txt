@@ -59,3 +59,8 @@ set_tests_properties(dynamics_link_check_sees_fe PROPERTIES WILL_FAIL TRUE)
 
 # Fuzz harnesses replayed over their corpus (and built for libFuzzer by scripts/fuzz.sh).
 add_subdirectory(fuzz)
+
+# ParaView's reader (VTK's Python module) opens our compressed binary fields; skipped where it is absent.
+add_test(NAME vtu_opens_in_vtk
+  COMMAND sh -c "command -v python3 >/dev/null || exit 77; python3 -c 'import vtk' 2>/dev/null || { echo 'vtk Python module not available: skipped'; exit 77; }; d=$(mktemp -d) && $<TARGET_FILE:diaphragm> characterise ${CMAKE_SOURCE_DIR}/tests/data/characterise_small.toml --out $d/out -q >/dev/null && python3 ${CMAKE_SOURCE_DIR}/tests/scripts/vtu_paraview_smoke.py $(ls $d/out/fields/*.vtu | head -1); s=$?; rm -rf $d; exit $s")
+set_tests_properties(vtu_opens_in_vtk PROPERTIES SKIP_RETURN_CODE 77)

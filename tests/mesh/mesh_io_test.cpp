@@ -144,3 +144,43 @@ TEST(Output, FilesForTheMeshCommand) {
 
 }  // namespace
 }  // namespace diaphragm::mesh
+
+namespace diaphragm::mesh {
+namespace {
+
+// The compressed binary encoding round-trips through our reader: every array of the ascii file, the same
+// numbers (fields in single precision: relative 1e-7; points, connectivity, types exactly), at a third of
+// the size or less (a mesh with a noisy field; smooth fields compress better).
+TEST(Vtu, CompressedBinaryRoundTripsThroughTheReader) {
+  const MeshResult r = generate_mesh(RollingDiaphragm{}.profile(), MeshOptions{});
+  const Mesh& m = r.mesh;
+  std::vector<double> s(m.nodes.size()), c(m.element_count());
+  for (std::size_t a = 0; a < s.size(); ++a) s[a] = std::sin(0.37 * a) * 3.14159 + m.nodes[a].x();
+  for (std::size_t e = 0; e < c.size(); ++e) c[e] = 1.0 / (1.0 + e);
+  TempDir t;
+  VtuWriter w(m);
+  w.add_point_scalar("field_MPa", s).add_cell_scalar("cell_MPa", c);
+  w.write(t.path / "a.vtu");
+  w.set_encoding(VtuWriter::Encoding::zlib).write(t.path / "z.vtu");
+  const auto A = read_vtu_arrays(t.path / "a.vtu"), Z = read_vtu_arrays(t.path / "z.vtu");
+  ASSERT_EQ(A.size(), Z.size());
+  for (const auto& [name, va] : A) {
+    ASSERT_TRUE(Z.count(name)) << name;
+    const auto& vz = Z.at(name);
+    ASSERT_EQ(va.size(), vz.size()) << name;
+    const bool single = name == "field_MPa" || name == "cell_MPa";
+    for (std::size_t i = 0; i < va.size(); ++i)
+      EXPECT_NEAR(vz[i], va[i], single ? 1e-7 * std::max(1.0, std::abs(va[i])) : 1e-12 * std::max(1.0, std::abs(va[i])))
+          << name << "[" << i << "]";
+  }
+  EXPECT_LT(fs::file_size(t.path / "z.vtu") * 3, fs::file_size(t.path / "a.vtu"));  // (the main job's: 4.7x)
+  const std::string z = slurp(t.path / "z.vtu");
+  EXPECT_NE(z.find("compressor=\"vtkZLibDataCompressor\""), std::string::npos);
+  EXPECT_NE(z.find("<AppendedData encoding=\"raw\">"), std::string::npos);
+  // A file cut short says so.
+  std::ofstream(t.path / "cut.vtu", std::ios::binary) << z.substr(0, z.size() / 2);
+  EXPECT_THROW(read_vtu_arrays(t.path / "cut.vtu"), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace diaphragm::mesh
