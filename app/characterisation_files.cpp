@@ -281,15 +281,23 @@ nlohmann::ordered_json amplifier_json(const calib::AmplifierResult& a) {
 // A reference value in a table cell, or "" when the case gives none.
 std::string ref(double v, const char* f = "%.5g") { return std::isnan(v) ? "" : format(f, v); }
 
-std::string params_m(const calib::Case& c, const calib::AmplifierResult& a) {
+std::string params_m(const calib::Case& c, const calib::AmplifierResult& a, bool si) {
   const dynamics::PaperValues dyn = dynamics::paper_values(a.dynamic);
   std::ostringstream m;
   m << "% " << c.provenance.tool << " parameter file for the lumped dynamic model (Yang et al. 2025, Table 6)\n";
   m << "% case: " << c.provenance.case_hash << " (provenance.json)\n";
+  m << (si ? "% units: SI throughout (N, m, s, kg, V, A): stiffnesses N/m, effective areas m^2 (--units si)\n"
+           : "% units: as params.json and the paper's Table 6: stiffnesses N/mm, kv mm^3/mm; the rest SI "
+             "(--units si for SI throughout)\n");
   auto mline = [&](const char* k, double v, const char* unit) { m << format("%-4s = %.10g;  %% %s\n", k, v, unit); };
+  const double per_mm = si ? 1e3 : 1.0, area = si ? 1e-6 : 1.0;  // N/mm -> N/m, mm^3/mm -> m^3/m
   mline("Kf", dyn.Kf, "N/A"), mline("R", dyn.R, "Ohm"), mline("L", dyn.L, "H"), mline("m1", dyn.m1, "kg");
-  mline("m2", dyn.m2, "kg"), mline("Ff1", dyn.Ff1, "N"), mline("Ff2", dyn.Ff2, "N"), mline("k1", dyn.k1, "N/mm (FE)");
-  mline("k2", dyn.k2, "N/mm (FE)"), mline("kp1", dyn.kp1, "- (FE, kv2/kv1)"), mline("kp2", dyn.kp2, "-");
+  mline("m2", dyn.m2, "kg"), mline("Ff1", dyn.Ff1, "N"), mline("Ff2", dyn.Ff2, "N");
+  mline("k1", dyn.k1 * per_mm, si ? "N/m (FE)" : "N/mm (FE)");
+  mline("k2", dyn.k2 * per_mm, si ? "N/m (FE)" : "N/mm (FE)");
+  mline("kp1", dyn.kp1, "- (FE, kv2/kv1)"), mline("kp2", dyn.kp2, "-");
+  mline("kv1", a.kv1_mm3_per_mm * area, si ? "m^3/m = m^2 (FE, effective area)" : "mm^3/mm (FE, effective area)");
+  mline("kv2", a.kv2_mm3_per_mm * area, si ? "m^3/m = m^2 (FE, effective area)" : "mm^3/mm (FE, effective area)");
   mline("cv1", dyn.cv1, "N*s/m"), mline("cv2", dyn.cv2, "N*s/m"), mline("ks", dyn.ks, "N*s/m");
   return m.str();
 }
@@ -467,7 +475,8 @@ std::string report(const calib::Case& c, const calib::Result& r) {
 
 }  // namespace
 
-void write_characterisation_files(const OutputFolder& out, const calib::Case& c, const calib::Result& r) {
+void write_characterisation_files(const OutputFolder& out, const calib::Case& c, const calib::Result& r,
+                                  bool si_units) {
   nlohmann::ordered_json all;
   all["tool"] = c.provenance.tool;
   all["case_hash"] = c.provenance.case_hash;
@@ -515,7 +524,7 @@ void write_characterisation_files(const OutputFolder& out, const calib::Case& c,
     pv["sources"] = src;
     pj["provenance"] = pv;
     write_text_atomically(out.path("params.json"), pj.dump(2) + "\n");
-    write_text_atomically(out.path("params.m"), params_m(c, a));
+    write_text_atomically(out.path("params.m"), params_m(c, a, si_units));
   }
   write_text_atomically(out.path("report.md"), report(c, r));
   write_text_atomically(out.path("provenance.json"), c.provenance.to_json().dump(2) + "\n");

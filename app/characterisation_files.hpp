@@ -12,7 +12,9 @@
 namespace diaphragm::app {
 
 // Every file above into the staging folder (the report links the curve and shape plots beside it).
-void write_characterisation_files(const OutputFolder& out, const calib::Case& c, const calib::Result& r);
+// si_units: params.m in SI throughout (N/m, m^2) instead of the paper's N/mm and mm^3/mm.
+void write_characterisation_files(const OutputFolder& out, const calib::Case& c, const calib::Result& r,
+                                  bool si_units = false);
 // A few lines: per diaphragm its coefficients and stress check, then the pair's (with the reference values
 // in parentheses where the case gives them).
 std::string characterisation_summary(const calib::Case& c, const calib::Result& r, const std::string& out_dir,

@@ -27,6 +27,7 @@ struct Args {
   std::vector<std::string> set;
   bool quiet = false, no_fields = false, check = false, strict = false;
   int threads = -1;  // -1: as configured ([solver] threads)
+  std::string units = "paper";
 };
 
 int characterise(const Args& args) {
@@ -91,7 +92,7 @@ int characterise(const Args& args) {
   // Every solve succeeded: write the rest, then move everything into place together.
   for (const auto& d : r.diaphragms)
     if (!staged.count(d.name)) stage(d);
-  write_characterisation_files(out, c, r);
+  write_characterisation_files(out, c, r, args.units == "si");
   out.commit();
   // A failed run's diagnostics describe a case that now solves: they would only mislead.
   std::error_code ec;
@@ -134,6 +135,9 @@ Command add_characterise_command(CLI::App& app) {
       ->allow_extra_args(false);
   c.sub->add_flag("--quiet,-q", args->quiet, "no progress on stderr");
   c.sub->add_flag("--no-fields", args->no_fields, "skip the VTU field files");
+  c.sub->add_option("--units", args->units,
+                    "units of params.m: paper (N/mm, mm^3/mm, the rest SI; as params.json) or si (N/m, m^2)")
+      ->check(CLI::IsMember({"paper", "si"}));
   c.sub->add_flag("--strict", args->strict,
                   "exit 3 when a design check fails (a stress check FAIL or a crease inside the stroke); the "
                   "results are written all the same");

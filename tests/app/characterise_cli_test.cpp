@@ -6,6 +6,7 @@
 #include "tests/support/program.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -480,4 +481,35 @@ TEST(CharacteriseCli, EveryParameterSaysWhereItCameFrom) {
   EXPECT_TRUE(has(pj2, "\"Kf\": \"--set dynamic_model.Kf=20\"")) << pj2;
   EXPECT_TRUE(has(pj2, "\"m1\": \"built-in default")) << pj2;
   EXPECT_FALSE(has(s.out, "note: the motor, masses and friction")) << s.out;
+}
+
+namespace {
+// The number after `key = ` (params.m) or `"key": ` (params.json).
+double value_after(const std::string& text, const std::string& key) {
+  const auto at = text.find(key);
+  if (at == std::string::npos) return std::nan("");
+  return std::strtod(text.c_str() + at + key.size(), nullptr);
+}
+}  // namespace
+
+// params.m states each value's unit; with --units si its stiffnesses are N/m and its areas m^2: params.json's
+// numbers times 1000 and 1e-6, the rest as they are.
+TEST(CharacteriseCli, ParamsMInSIMatchesParamsJsonTimesTheUnitFactors) {
+  const fs::path dir = scratch_dir("units", true);
+  const ProgramRun r = run_program("characterise " + kSource + "/tests/data/characterise_small.toml -q --no-fields --out " +
+                                   (dir / "si").string() + " --units si");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string m = slurp(dir / "si" / "params.m"), j = slurp(dir / "si" / "params.json");
+  EXPECT_TRUE(has(m, "% units: SI throughout")) << m;
+  EXPECT_NEAR(value_after(m, "k1   = "), 1e3 * value_after(j, "\"k1\": "), 1e-6 * value_after(m, "k1   = "));
+  EXPECT_NEAR(value_after(m, "k2   = "), 1e3 * value_after(j, "\"k2\": "), 1e-6 * value_after(m, "k2   = "));
+  // params.m prints ten significant digits.
+  EXPECT_NEAR(value_after(m, "kv1  = "), 1e-6 * value_after(j, "\"kv1_mm3_per_mm\": "), 1e-9 * value_after(m, "kv1  = "));
+  EXPECT_NEAR(value_after(m, "m1   = "), value_after(j, "\"m1\": "), 1e-12);
+  EXPECT_NEAR(value_after(m, "kp1  = "), value_after(j, "\"kp1\": "), 1e-9);
+  for (const char* line : {"% N/m (FE)", "% kg", "% N*s/m", "% m^3/m = m^2"}) EXPECT_TRUE(has(m, line)) << line;
+  EXPECT_EQ(run_program("characterise " + kSource + "/tests/data/characterise_small.toml -q --out " +
+                        (dir / "x").string() + " --units furlongs")
+                .code,
+            2);
 }
