@@ -14,6 +14,7 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 
 using diaphragm::num;
+using detail::require_dimension;
 using detail::require_non_negative;
 using detail::require_positive;
 using detail::require_coordinate;
@@ -79,9 +80,9 @@ std::pair<double, double> CorrugatedDiaphragm::corrugated_zone() const {
 }
 
 void CorrugatedDiaphragm::validate() const {
-  require_positive(clamp_diameter, "clamp_diameter");
-  require_positive(centre_plate_diameter, "centre_plate_diameter");
-  require_positive(thickness, "thickness");
+  detail::require_diameter(clamp_diameter, "clamp_diameter");
+  detail::require_diameter(centre_plate_diameter, "centre_plate_diameter");
+  require_dimension(thickness, "thickness");
   require_non_negative(inner_flat, "inner_flat");
   require_non_negative(outer_flat, "outer_flat");
   require_positive(clamp_width, "clamp_width");
@@ -95,6 +96,12 @@ void CorrugatedDiaphragm::validate() const {
   if (!(centre_plate_diameter < clamp_diameter))
     throw InputError("centre_plate_diameter", "must be smaller than clamp_diameter (" + num(clamp_diameter) +
                                                   " mm), got " + num(centre_plate_diameter) + " mm");
+  // The membrane must be thinner than half the annulus it spans: a thicker one is a wrong thickness, not a
+  // corrugation that does not fit.
+  if (!(thickness < 0.25 * (clamp_diameter - centre_plate_diameter)))
+    throw InputError("thickness", num(thickness) + " mm is too thick for the " +
+                                      num(0.5 * (clamp_diameter - centre_plate_diameter)) +
+                                      " mm annulus between centre plate and clamp (it must be less than half of it)");
   if (!(fillet_radius < centre_plate_diameter / 2))
     throw InputError("fillet_radius",
                      "must be smaller than the centre plate radius, got " + num(fillet_radius) + " mm");
@@ -135,7 +142,7 @@ void CorrugatedDiaphragm::validate() const {
       if (!(rho > t / 2))
         throw InputError("corrugation_depth",
                          fit + " do not fit: the arcs' radius " + num(rho) +
-                             " mm is less than half the thickness; reduce corrugation_depth or corrugations");
+                             " mm is less than half the thickness; reduce corrugation_depth, corrugations or thickness");
       break;
     }
     case CorrugationShape::trapezoidal: {

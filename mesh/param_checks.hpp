@@ -23,6 +23,21 @@ inline void require_positive(double v, const char* key, const std::string& unit 
   if (v > kMaxLength) throw InputError(key, "must be at most " + num(kMaxLength) + " mm, got " + num(v));
 }
 
+// The thinnest wall or smallest diameter that is a rubber diaphragm's (mm): anything below it is almost
+// certainly a length given in metres, and would otherwise be blamed on the mesh size it makes absurd.
+inline constexpr double kMinPrimaryLength = 0.01;
+
+// A primary dimension (a diameter, a wall): positive, at most kMaxLength, and not implausibly small.
+inline void require_dimension(double v, const char* key, double smallest = kMinPrimaryLength) {
+  require_positive(v, key, "mm");
+  if (v < smallest)
+    throw InputError(key, num(v) + " mm is smaller than any rubber diaphragm's " + key +
+                              " (lengths are in mm: was it given in metres?)");
+}
+
+// A diameter: no diaphragm of this tool is under 1 mm across.
+inline void require_diameter(double v, const char* key) { require_dimension(v, key, 1.0); }
+
 inline void require_non_negative(double v, const char* key) {
   if (!std::isfinite(v)) throw InputError(key, "must be a finite number");
   if (v < 0) throw InputError(key, "must be >= 0, got " + num(v));

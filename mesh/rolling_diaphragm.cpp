@@ -35,9 +35,9 @@ struct Chain {
 }  // namespace
 
 void RollingDiaphragm::validate() const {
-  require_positive(bore_diameter, "bore_diameter");
-  require_positive(piston_diameter, "piston_diameter");
-  require_positive(wall_thickness, "wall_thickness");
+  detail::require_diameter(bore_diameter, "bore_diameter");
+  detail::require_diameter(piston_diameter, "piston_diameter");
+  detail::require_dimension(wall_thickness, "wall_thickness");
   require_positive(skirt_length, "skirt_length");
   require_positive(flange_thickness, "flange_thickness");
   require_positive(flange_diameter, "flange_diameter");

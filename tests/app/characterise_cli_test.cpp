@@ -513,3 +513,20 @@ TEST(CharacteriseCli, ParamsMInSIMatchesParamsJsonTimesTheUnitFactors) {
                 .code,
             2);
 }
+
+// An error blames the key that is wrong: a CD 6.3 mm thick (not its corrugation), a wall or a diameter given
+// in metres (not the mesh size it makes absurd).
+TEST(CharacteriseCli, ErrorsBlameTheKeyThatIsWrong) {
+  const std::string base = "characterise " + kSource + "/examples/hfam.toml --out " +
+                           (scratch_dir("blame", true) / "out").string() + " -q";
+  const ProgramRun thick = run_program(base + " --set cd.thickness=6.3");
+  EXPECT_EQ(thick.code, 2);
+  EXPECT_TRUE(has(thick.err, "key 'cd.thickness': 6.3 mm is too thick")) << thick.err;
+  const ProgramRun metres = run_program(base + " --set rd.wall_thickness=0.0007");
+  EXPECT_EQ(metres.code, 2);
+  EXPECT_TRUE(has(metres.err, "key 'rd.wall_thickness'")) << metres.err;
+  EXPECT_TRUE(has(metres.err, "given in metres?")) << metres.err;
+  const ProgramRun clamp = run_program(base + " --set cd.clamp_diameter=0.032");
+  EXPECT_EQ(clamp.code, 2);
+  EXPECT_TRUE(has(clamp.err, "key 'cd.clamp_diameter'")) << clamp.err;
+}
