@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "app/command.hpp"
+#include <nlohmann/json.hpp>
 #include "app/dynamics_output.hpp"
 #include "common/output_folder.hpp"
 #include "common/provenance.hpp"
@@ -69,6 +70,62 @@ std::string slurp(const std::string& path) {
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+// The strokes the coefficients are valid for, from the parameter file's characterisation (where it has one):
+// per shaft the fit window and the range the FE sweep reached.
+struct ValidStroke {
+  std::string shaft, diaphragm;  // "x1", "rd"
+  double fit_lo = NAN, fit_hi = NAN, swept_lo = NAN, swept_hi = NAN;
+};
+
+std::vector<ValidStroke> valid_strokes(const std::string& params_path) {
+  std::vector<ValidStroke> out;
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(slurp(params_path));
+  } catch (const std::exception&) {
+    return out;  // read_parameter_file has said what is wrong with it
+  }
+  if (!j.contains("characterisation")) return out;
+  const auto& c = j["characterisation"];
+  for (const char* role : {"driver", "driven"}) {
+    if (!c.contains(role) || !c[role].is_string()) continue;
+    const std::string name = c[role];
+    if (!c.contains(name)) continue;
+    const auto& d = c[name];
+    ValidStroke v;
+    v.shaft = std::string(role) == "driver" ? "x1" : "x2";
+    v.diaphragm = name;
+    if (d.contains("force_fit") && d["force_fit"].contains("window_mm"))
+      v.fit_lo = d["force_fit"]["window_mm"][0], v.fit_hi = d["force_fit"]["window_mm"][1];
+    if (d.contains("sweep") && d["sweep"].contains("x_range_mm"))
+      v.swept_lo = d["sweep"]["x_range_mm"][0], v.swept_hi = d["sweep"]["x_range_mm"][1];
+    out.push_back(v);
+  }
+  return out;
+}
+
+// One line per shaft whose simulated stroke leaves its fit window or the swept range: where and by how much.
+std::vector<std::string> stroke_warnings(const std::vector<ValidStroke>& valid, const dynamics::TimeSeriesRecorder& rec,
+                                         const std::string& when) {
+  std::vector<std::string> out;
+  for (const auto& v : valid) {
+    const auto x = rec.column(v.shaft + "_mm");
+    if (x.empty()) continue;
+    const double lo = *std::min_element(x.begin(), x.end()), hi = *std::max_element(x.begin(), x.end());
+    auto beyond = [&](double a, double b, const char* what) {
+      if (std::isnan(a) || (lo >= a - 1e-9 && hi <= b + 1e-9)) return false;
+      const double by = std::max(a - lo, hi - b);
+      out.push_back(when + ": " + v.shaft + " spans " + num(lo, "%.3g") + ".." + num(hi, "%.3g") + " mm, " +
+                    num(by, "%.3g") + " mm beyond the " + v.diaphragm + "'s " + what + " " + num(a, "%.3g") + ".." +
+                    num(b, "%.3g") + " mm");
+      return true;
+    };
+    if (!beyond(v.swept_lo, v.swept_hi, "FE sweep (the model extrapolates the diaphragm there)"))
+      beyond(v.fit_lo, v.fit_hi, "fit window (its stiffness was fitted there)");
+  }
+  return out;
 }
 
 std::string relative_to(const std::string& config, const std::string& p) {
@@ -305,7 +362,8 @@ int dynamics_command(const DynamicsArgs& args) {
     std::vector<dynamics::TimeSeriesRecorder> records;
     std::vector<double> freqs = s.sweep.frequencies;
     std::sort(freqs.begin(), freqs.end());
-    const bool record = s.time_series && out;
+    const std::vector<ValidStroke> valid = valid_strokes(s.params_path);
+    const bool record = (s.time_series && out) || !valid.empty();  // the strokes are checked against valid
     if (record)
       for (std::size_t k = 0; k < freqs.size(); ++k) records.emplace_back(model);
     const auto t0 = std::chrono::steady_clock::now();
@@ -332,6 +390,11 @@ int dynamics_command(const DynamicsArgs& args) {
     report += "frequency response (x2 / U, fundamental over " + std::to_string(s.sweep.steady.analysis_periods) +
               " period(s) at periodic steady state):\n" + bode_table(bode, lin, s.sweep.reference_frequency);
     report += "integrator: " + bode.stats.brief() + "\n";
+    for (std::size_t k = 0; k < records.size(); ++k)
+      for (const auto& w : stroke_warnings(valid, records[k], "at " + num(freqs[k]) + " Hz")) {
+        std::fprintf(stderr, "diaphragm: warning: %s\n", w.c_str());
+        report += "warning: " + w + "\n";
+      }
 
     // ks sensitivity: the same sweep for each ks.
     std::vector<dynamics::BodeResult> ks_runs;
@@ -370,8 +433,9 @@ int dynamics_command(const DynamicsArgs& args) {
                                    ", ks = " + num(params.get("ks")) + " N s/m)",
                                {{"simulated", &bode}}, &lin, s.sweep.reference_frequency, s.overlays, true),
                    out->dir(), "bode");
-      for (std::size_t k = 0; k < records.size(); ++k)
-        write_text_atomically(out->path("time_" + freq_name(freqs[k]) + "Hz.csv"), records[k].csv());
+      if (s.time_series)
+        for (std::size_t k = 0; k < records.size(); ++k)
+          write_text_atomically(out->path("time_" + freq_name(freqs[k]) + "Hz.csv"), records[k].csv());
       if (!ks_runs.empty()) {
         write_text_atomically(out->path("ks_sensitivity.csv"), ks_csv);
         std::vector<std::pair<std::string, const dynamics::BodeResult*>> runs;
@@ -386,7 +450,7 @@ int dynamics_command(const DynamicsArgs& args) {
       write_text_atomically(out->path("provenance.json"), prov.to_json().dump(2) + "\n");
       out->commit();
       progress.say("wrote " + args.out + "/bode.csv, bode.png, bode.svg, dynamics.txt, provenance.json" +
-                   (records.empty() ? "" : ", time_<f>Hz.csv") + (ks_runs.empty() ? "" : ", ks_sensitivity.*"));
+                   (!s.time_series || records.empty() ? "" : ", time_<f>Hz.csv") + (ks_runs.empty() ? "" : ", ks_sensitivity.*"));
     }
     return 0;
   }
@@ -461,6 +525,10 @@ int dynamics_command(const DynamicsArgs& args) {
       report += b;
     }
     report += "integrator: " + response.stats.brief() + "\n";
+  }
+  for (const auto& w : stroke_warnings(valid_strokes(s.params_path), rec, input->describe())) {
+    std::fprintf(stderr, "diaphragm: warning: %s\n", w.c_str());
+    report += "warning: " + w + "\n";
   }
   std::fputs(report.c_str(), stdout);
   if (out) {

@@ -530,3 +530,22 @@ TEST(CharacteriseCli, ErrorsBlameTheKeyThatIsWrong) {
   EXPECT_EQ(clamp.code, 2);
   EXPECT_TRUE(has(clamp.err, "key 'cd.clamp_diameter'")) << clamp.err;
 }
+
+// dynamics says when a simulated stroke leaves what the coefficients are valid for: the FE sweep's range
+// (the diaphragm extrapolated) or the fit window, by how much, at which frequency; a parameter file without
+// a characterisation (Table 6's) has nothing to check against and says nothing.
+TEST(CharacteriseCli, DynamicsWarnsBeyondTheCharacterisedStroke) {
+  const fs::path dir = scratch_dir("valid_stroke", true);
+  ASSERT_EQ(run_program("characterise " + kSource + "/tests/data/characterise_small.toml -q --no-fields --out " +
+                        (dir / "c").string())
+                .code,
+            0);
+  const ProgramRun d = run_program("dynamics --params " + (dir / "c" / "params.json").string() +
+                                   " --frequencies 0.1 --quiet");
+  ASSERT_EQ(d.code, 0) << d.err;
+  EXPECT_TRUE(has(d.err, "diaphragm: warning: at 0.1 Hz: x")) << d.err;
+  EXPECT_TRUE(has(d.err, " mm beyond the ")) << d.err;
+  const ProgramRun t6 = run_program("dynamics --params " + kSource + "/examples/table6_params.json --frequencies 0.1 --quiet");
+  ASSERT_EQ(t6.code, 0) << t6.err;
+  EXPECT_FALSE(has(t6.err, "warning")) << t6.err;
+}
