@@ -370,7 +370,7 @@ int calibrate(const Args& a) {
     OutputFolder sub(out.dir() / "characterisation");
     for (const auto& d : cr.diaphragms) {
       write_curve_plots(sub, d);
-      write_shape_plots(sub, d.name, capture.shapes(d.name), d.coefficients.load_case);
+      (void)write_shape_plots(sub, d.name, capture.shapes(d.name), d.coefficients.load_case, &d.coefficients);
     }
     write_characterisation_files(sub, c, cr);
     sub.commit();

@@ -302,7 +302,7 @@ std::string params_m(const calib::Case& c, const calib::AmplifierResult& a, bool
   return m.str();
 }
 
-std::string report(const calib::Case& c, const calib::Result& r) {
+std::string report(const calib::Case& c, const calib::Result& r, const std::map<std::string, std::string>* captions) {
   const auto& R = c.reference;
   const bool has_ref = !R.empty();
   const std::string& L = R.label;
@@ -426,6 +426,7 @@ std::string report(const calib::Case& c, const calib::Result& r) {
     rep << ".\n\n";
     rep << "![" << d.name << " curves](" << d.name << "_curves.png)\n\n![" << d.name << " shapes](" << d.name
         << "_shapes.png)\n";
+    if (captions && captions->count(d.name) && !captions->at(d.name).empty()) rep << "\n" << captions->at(d.name) << "\n";
   }
   if (r.amplifier) {
     const auto& a = *r.amplifier;
@@ -476,7 +477,7 @@ std::string report(const calib::Case& c, const calib::Result& r) {
 }  // namespace
 
 void write_characterisation_files(const OutputFolder& out, const calib::Case& c, const calib::Result& r,
-                                  bool si_units) {
+                                  bool si_units, const std::map<std::string, std::string>* captions) {
   nlohmann::ordered_json all;
   all["tool"] = c.provenance.tool;
   all["case_hash"] = c.provenance.case_hash;
@@ -526,7 +527,7 @@ void write_characterisation_files(const OutputFolder& out, const calib::Case& c,
     write_text_atomically(out.path("params.json"), pj.dump(2) + "\n");
     write_text_atomically(out.path("params.m"), params_m(c, a, si_units));
   }
-  write_text_atomically(out.path("report.md"), report(c, r));
+  write_text_atomically(out.path("report.md"), report(c, r, captions));
   write_text_atomically(out.path("provenance.json"), c.provenance.to_json().dump(2) + "\n");
 }
 

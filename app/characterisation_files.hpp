@@ -6,6 +6,7 @@
 #include "calib/characterise.hpp"
 #include "common/output_folder.hpp"
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -13,8 +14,9 @@ namespace diaphragm::app {
 
 // Every file above into the staging folder (the report links the curve and shape plots beside it).
 // si_units: params.m in SI throughout (N/m, m^2) instead of the paper's N/mm and mm^3/mm.
+// captions: per diaphragm, the line under its shape plot (write_shape_plots).
 void write_characterisation_files(const OutputFolder& out, const calib::Case& c, const calib::Result& r,
-                                  bool si_units = false);
+                                  bool si_units = false, const std::map<std::string, std::string>* captions = nullptr);
 // A few lines: per diaphragm its coefficients and stress check, then the pair's (with the reference values
 // in parentheses where the case gives them).
 std::string characterisation_summary(const calib::Case& c, const calib::Result& r, const std::string& out_dir,

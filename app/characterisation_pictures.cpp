@@ -189,26 +189,83 @@ void write_curve_plots(const OutputFolder& out, const calib::DiaphragmResult& r)
   plot::write_svg(fig, out.path(c.name + "_curves.svg"));
 }
 
-void write_shape_plots(const OutputFolder& out, const std::string& name, std::vector<ShapeSnapshot> all,
-                       calib::LoadCase load_case) {
-  if (all.empty()) return;
+std::vector<ShapeStation> shape_stations(std::vector<ShapeSnapshot> all, calib::LoadCase load_case,
+                                         const calib::DiaphragmCoefficients* co) {
+  std::vector<ShapeStation> out;
+  if (all.empty()) return out;
   const bool ramp = load_case == calib::LoadCase::pressure;
   auto key = [&](const ShapeSnapshot& s) { return ramp ? s.p_MPa : s.x_mm; };
-  std::sort(all.begin(), all.end(), [&](const auto& a, const auto& b) { return key(a) < key(b); });
-  // Up to four stations: both ends, zero and half way up (stroke); start, a third, two thirds, end (ramp).
+  std::sort(all.begin(), all.end(), [&](const auto& a, const auto& b) {
+    return key(a) != key(b) ? key(a) < key(b) : a.p_MPa < b.p_MPa;
+  });
+  // The stations that matter, each with why: the stroke's ends and the mounted state, the fit window's ends,
+  // the largest stress, a crease's onset, a snap (stroke); start, a third, two thirds, end (ramp).
   std::vector<const ShapeSnapshot*> pick;
-  auto nearest = [&](double v) {
-    const ShapeSnapshot* best = &all.front();
-    for (const auto& s : all)
-      if (std::abs(key(s) - v) < std::abs(key(*best) - v)) best = &s;
-    if (std::find(pick.begin(), pick.end(), best) == pick.end()) pick.push_back(best);
+  std::vector<std::string> why;
+  const double p_ref = co && !co->sweeps.empty() ? co->sweeps.front().pressure : all.front().p_MPa;
+  auto nearest = [&](double v, double p, const std::string& reason) {
+    auto find = [&](double pp) {
+      const ShapeSnapshot* best = nullptr;
+      for (const auto& s : all)
+        if (ramp || std::abs(s.p_MPa - pp) < 1e-12)
+          if (!best || std::abs(key(s) - v) < std::abs(key(*best) - v)) best = &s;
+      return best;
+    };
+    const ShapeSnapshot* best = find(p);
+    std::string reason_here = reason;
+    if (!best) {
+      // Only the reference pressure's shapes are kept: the same stroke there, saying where it happened.
+      best = find(p_ref);
+      if (!best) return;
+      if (!reason.empty()) reason_here += " (" + format("%.3g", p) + " MPa)";
+    }
+    const auto it = std::find(pick.begin(), pick.end(), best);
+    if (it == pick.end()) {
+      pick.push_back(best);
+      why.push_back(reason_here);
+    } else if (!reason_here.empty()) {
+      std::string& w = why[static_cast<std::size_t>(it - pick.begin())];
+      w += (w.empty() ? "" : ", ") + reason_here;
+    }
   };
-  const double lo = key(all.front()), hi = key(all.back());
-  if (ramp)
-    for (double f : {0.0, 1.0 / 3, 2.0 / 3, 1.0}) nearest(lo + f * (hi - lo));
-  else
-    for (double v : {lo, 0.0, 0.5 * hi, hi}) nearest(v);
-  std::sort(pick.begin(), pick.end(), [&](auto a, auto b) { return key(*a) < key(*b); });
+  std::vector<double> refs;
+  for (const auto& s : all)
+    if (std::abs(s.p_MPa - p_ref) < 1e-12) refs.push_back(key(s));
+  const double lo = refs.empty() ? key(all.front()) : refs.front(), hi = refs.empty() ? key(all.back()) : refs.back();
+  if (ramp) {
+    for (double f : {0.0, 1.0 / 3, 2.0 / 3, 1.0}) nearest(lo + f * (hi - lo), 0, "");
+  } else {
+    nearest(lo, p_ref, "end"), nearest(hi, p_ref, "end"), nearest(0.0, p_ref, "mounted");
+    if (co) {
+      const auto& st = co->stress;
+      nearest(co->force_fit.x_lo, p_ref, "fit"), nearest(co->force_fit.x_hi, p_ref, "fit");
+      if (st.max_MPa > 0) nearest(st.max_x_mm, st.max_p_MPa, "max stress");
+      if (st.crease && !st.crease->ramp) nearest(st.crease->onset, st.crease->p_MPa, "crease");
+      for (const auto& sw : co->sweeps)
+        if (!sw.snaps.empty()) {
+          nearest(sw.snaps.front().x_mm, sw.pressure, "snap");
+          break;
+        }
+    }
+  }
+  std::vector<std::size_t> order(pick.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return key(*pick[a]) != key(*pick[b]) ? key(*pick[a]) < key(*pick[b]) : pick[a]->p_MPa < pick[b]->p_MPa;
+  });
+  for (std::size_t i : order) out.push_back({*pick[i], why[i]});
+  return out;
+}
+
+std::string write_shape_plots(const OutputFolder& out, const std::string& name, std::vector<ShapeSnapshot> all,
+                              calib::LoadCase load_case, const calib::DiaphragmCoefficients* co) {
+  const std::vector<ShapeStation> stations = shape_stations(std::move(all), load_case, co);
+  if (stations.empty()) return {};
+  const bool ramp = load_case == calib::LoadCase::pressure;
+  const double p_ref = co && !co->sweeps.empty() ? co->sweeps.front().pressure : stations.front().shape.p_MPa;
+  std::vector<const ShapeSnapshot*> pick;
+  std::vector<std::string> why;
+  for (const auto& st : stations) pick.push_back(&st.shape), why.push_back(st.why);
   double vmax = 0;
   for (const auto* s : pick)
     for (double v : s->von_mises) vmax = std::max(vmax, v);
@@ -224,9 +281,12 @@ void write_shape_plots(const OutputFolder& out, const std::string& name, std::ve
   fig.title =
       name + ": deformed shape, von Mises stress (MPa), " + (ramp ? "at liquid pressures p" : "at shaft strokes x");
   fig.columns = 2;
-  for (const auto* s : pick) {
+  for (std::size_t i = 0; i < pick.size(); ++i) {
+    const ShapeSnapshot* s = pick[i];
     plot::Panel p;
     p.title = ramp ? "p = " + format("%.3g", s->p_MPa) + " MPa" : "x = " + format("%.3g", s->x_mm) + " mm";
+    if (!ramp && std::abs(s->p_MPa - p_ref) > 1e-12) p.title += ", p = " + format("%.3g", s->p_MPa) + " MPa";
+    if (!why[i].empty()) p.title += ": " + why[i];
     p.x.label = "r (mm)";
     p.y.label = "z (mm)";
     p.x.range = std::make_pair(std::max(0.0, x0 - m), x1 + m);
@@ -248,11 +308,16 @@ void write_shape_plots(const OutputFolder& out, const std::string& name, std::ve
   // Rows as tall as the cross-section needs at the panels' width (about 325 px of plot in each of two
   // columns, 110 px of titles and labels): a flat CD needs about half a tall RD's height.
   const double r0 = std::max(0.0, x0 - m), aspect = (y1 - y0 + 2 * m) / std::max(1e-9, x1 + m - r0);
-  const int row_px = static_cast<int>(std::clamp(325 * aspect + 110, 220.0, 420.0));
-  fig.height_px = row_px * static_cast<int>((fig.panels.size() + 1) / 2) + 30;
+  const int row_px = static_cast<int>(std::clamp(325 * aspect + 140, 250.0, 460.0));
+  fig.height_px = row_px * static_cast<int>((fig.panels.size() + 1) / 2) + 60;
   fig.width_px = 1100;
   plot::write_png(fig, out.path(name + "_shapes.png"));
   plot::write_svg(fig, out.path(name + "_shapes.svg"));
+  std::string caption = ramp ? "Shapes at p =" : "Shapes at x =";
+  for (std::size_t i = 0; i < pick.size(); ++i)
+    caption += std::string(i ? "," : "") + " " + format("%.3g", ramp ? pick[i]->p_MPa : pick[i]->x_mm) +
+               (why[i].empty() ? "" : " (" + why[i] + ")");
+  return caption + (ramp ? " MPa." : " mm.");
 }
 
 }  // namespace diaphragm::app

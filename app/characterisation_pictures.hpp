@@ -53,8 +53,18 @@ class StateCapture {
 // NAME_curves.png/.svg: stroke: F-x and V-x with the fitted lines over their windows, stress-x with the
 // allowable; pressure ramp: F-p, V-p and stress-p.
 void write_curve_plots(const OutputFolder& out, const calib::DiaphragmResult& r);
-// NAME_shapes.png/.svg: up to four stations (both ends, zero, half way up; or along the ramp).
-void write_shape_plots(const OutputFolder& out, const std::string& name, std::vector<ShapeSnapshot> shapes,
-                       calib::LoadCase load_case);
+// The stations a shape plot shows, in stroke order, each with why (below).
+struct ShapeStation {
+  ShapeSnapshot shape;
+  std::string why;  // "end, fit", "max stress (0.01 MPa)", "crease", ... ("" on a ramp)
+};
+std::vector<ShapeStation> shape_stations(std::vector<ShapeSnapshot> shapes, calib::LoadCase load_case,
+                                         const calib::DiaphragmCoefficients* co);
+// NAME_shapes.png/.svg: the stations that matter, each panel saying why: the stroke's ends, the mounted
+// state, the fit window's ends, the largest stress, a crease's onset, a snap (co gives them; without it the
+// ends and zero); along a ramp its start, thirds and end.
+// Returns the caption the report puts under the picture: the stations and why each ("" when none).
+std::string write_shape_plots(const OutputFolder& out, const std::string& name, std::vector<ShapeSnapshot> shapes,
+                              calib::LoadCase load_case, const calib::DiaphragmCoefficients* co = nullptr);
 
 }  // namespace diaphragm::app

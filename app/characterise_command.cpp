@@ -14,6 +14,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <set>
@@ -66,10 +67,11 @@ int characterise(const Args& args) {
   // (the staging folder is discarded if anything fails). PLplot is not thread-safe: one diaphragm at a time.
   std::mutex staging;
   std::set<std::string> staged;
+  std::map<std::string, std::string> captions;  // the shape plots' stations, for the report
   auto stage = [&](const calib::DiaphragmResult& d) {
     capture.write_fields(out, d.name);
     write_curve_plots(out, d);
-    write_shape_plots(out, d.name, capture.shapes(d.name), d.coefficients.load_case);
+    captions[d.name] = write_shape_plots(out, d.name, capture.shapes(d.name), d.coefficients.load_case, &d.coefficients);
     staged.insert(d.name);
   };
   obs.on_diaphragm = [&](const calib::DiaphragmCase&, const calib::DiaphragmResult& d) {
@@ -92,7 +94,7 @@ int characterise(const Args& args) {
   // Every solve succeeded: write the rest, then move everything into place together.
   for (const auto& d : r.diaphragms)
     if (!staged.count(d.name)) stage(d);
-  write_characterisation_files(out, c, r, args.units == "si");
+  write_characterisation_files(out, c, r, args.units == "si", &captions);
   out.commit();
   // A failed run's diagnostics describe a case that now solves: they would only mislead.
   std::error_code ec;

@@ -349,7 +349,7 @@ void write(const Figure& f, const std::filesystem::path& path, const char* devic
     plptex(0.5, 0.55, 1, 0, 0.5, escape(f.title).c_str());
   }
   const double cell_w = 1.0 / columns, cell_h = (1.0 - title_h) / rows;
-  const double left = 80.0 / W, right = 20.0 / W, top = 28.0 / H, bottom = 55.0 / H;
+  const double left = 80.0 / W, right = 20.0 / W, top = 50.0 / H, bottom = 78.0 / H;  // title and x label clear
   for (std::size_t i = 0; i < f.panels.size(); ++i) {
     const int r = static_cast<int>(i) / columns, c = static_cast<int>(i) % columns;
     const double x0 = c * cell_w, y1 = 1.0 - title_h - r * cell_h;

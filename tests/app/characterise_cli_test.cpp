@@ -381,6 +381,10 @@ TEST(CharacteriseCli, TheShippedExampleReportsItsCreaseAndUsableStroke) {
   EXPECT_TRUE(has(js, "\"usable_stroke_mm\"")) << js;
   EXPECT_TRUE(has(js, "\"threshold_ratio\"")) << js;
   EXPECT_TRUE(has(r.out, "rd creases: the concave wetted face")) << r.out;
+  // The shape plot shows the stations that matter, the largest stress and the crease among them.
+  EXPECT_TRUE(has(rep, "Shapes at x = -1 (end, fit), 0 (mounted), ")) << rep;
+  EXPECT_TRUE(has(rep, "max stress")) << rep;
+  EXPECT_TRUE(has(rep, "crease)")) << rep;
 }
 
 // The exit-code contract (README "Exit codes"): a failed design check is reported and exits 0; --strict turns
