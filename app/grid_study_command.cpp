@@ -234,8 +234,14 @@ nlohmann::ordered_json gci_json(const calib::GridStudyPlan& plan, const calib::G
     j["warnings"] = st.warnings;
     studies.push_back(j);
   }
+  nlohmann::ordered_json overall = nlohmann::ordered_json::array();
+  for (const auto& o : s.overall)
+    overall.push_back({{"family", o.family},
+                       {"recommended_level", o.level ? nlohmann::ordered_json(plan.levels[*o.level].name) : nlohmann::ordered_json()},
+                       {"decided_by", o.decided_by}});
   nlohmann::ordered_json root;
   root["diaphragm"] = plan.diaphragm;
+  root["recommendation"] = overall;
   root["deviation_threshold_percent"] = 100 * plan.deviation_threshold;
   root["gci_threshold_percent"] = 100 * plan.gci_threshold;
   root["expected_order"] = plan.expected_order;
@@ -333,9 +339,16 @@ std::string report(const calib::GridStudyPlan& plan, const calib::GridStudyResul
       r << "- | - | - | - | - | - | ";
     r << (st.recommended_level ? plan.levels[*st.recommended_level].name : std::string("none")) << " |\n";
   }
-  r << "\nThe recommended level is the coarsest from which on every level deviates from the next finer by less "
-    << "than " << format("%g%%", 100 * plan.deviation_threshold) << " in every quantity, and whose error band "
-    << "1.25 |q - q_ext| / |q_ext| is below " << format("%g%%", 100 * plan.gci_threshold) << ". ";
+  r << "\n";
+  for (const auto& o : s.overall)
+    r << "**Recommended for every quantity (" << o.family << "): "
+      << (o.level ? "level " + plan.levels[*o.level].name : std::string("none")) << "**, decided by " << o.decided_by
+      << (o.level ? " (the quantity that needs the finest level)" : " (which no level converges)") << ".\n";
+  r << "\nA quantity's recommended level is the coarsest from which on every level deviates from the next finer by "
+    << "less than " << format("%g%%", 100 * plan.deviation_threshold) << ", and whose error band "
+    << "1.25 |q - q_ext| / |q_ext| is below " << format("%g%%", 100 * plan.gci_threshold) << ". A stress maximum "
+       "next to a singular corner grows without bound under refinement and recommends none: read the other "
+       "quantities' levels. ";
   if (plan.expected_order > 0)
     r << "Expected order " << num(plan.expected_order) << "; ";
   const bool quads = std::count(plan.families.begin(), plan.families.end(), "quadrilateral") > 0;

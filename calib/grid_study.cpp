@@ -347,29 +347,40 @@ GridStudyResult analyse(const GridStudyPlan& plan, const std::vector<JobResult>&
           st.warnings.push_back("level " + plan.levels[row->job->job.level].name + " " + row->job->path_note);
       out.studies.push_back(st);
     }
-    // The recommendation: the coarsest level from which on every level agrees with the next finer within the
-    // deviation threshold for every quantity (a series that wanders back out is not converged), and whose
-    // error band against the extrapolated value is below the GCI threshold.
-    auto pair_ok = [&](std::size_t i) {
-      if (!fam[i]->job->ok || !fam[i + 1]->job->ok) return false;
-      for (std::size_t q = 0; q < plan.quantities.size(); ++q)
-        if (!(fam[i]->deviation[q] < plan.deviation_threshold)) return false;
-      return true;
-    };
-    std::optional<std::size_t> rec;
-    for (std::size_t i = 0; i + 1 < fam.size() && !rec; ++i) {
-      bool good = true;
-      for (std::size_t j = i; j + 1 < fam.size(); ++j) good = good && pair_ok(j);
-      for (std::size_t q = 0; q < plan.quantities.size() && good; ++q) {
-        const auto& st = out.studies[out.studies.size() - plan.quantities.size() + q];
-        if (!st.gci) continue;
-        const double ext = st.gci->extrapolated;
-        if (!(1.25 * std::abs(fam[i]->job->values[q] - ext) / std::abs(ext) < plan.gci_threshold)) good = false;
+    // The recommendation, per quantity: the coarsest level from which on every level agrees with the next
+    // finer within the deviation threshold (a series that wanders back out is not converged), and whose
+    // error band against the extrapolated value is below the GCI threshold. Overall: the finest of those,
+    // named by the quantity that decides it (none where a quantity has none).
+    const std::size_t first = out.studies.size() - plan.quantities.size();
+    FamilyRecommendation overall;
+    overall.family = family;
+    bool all = true;
+    for (std::size_t q = 0; q < plan.quantities.size(); ++q) {
+      auto& st = out.studies[first + q];
+      auto pair_ok = [&](std::size_t i) {
+        return fam[i]->job->ok && fam[i + 1]->job->ok && fam[i]->deviation[q] < plan.deviation_threshold;
+      };
+      std::optional<std::size_t> rec;
+      for (std::size_t i = 0; i + 1 < fam.size() && !rec; ++i) {
+        bool good = true;
+        for (std::size_t j = i; j + 1 < fam.size(); ++j) good = good && pair_ok(j);
+        if (good && st.gci) {
+          const double ext = st.gci->extrapolated;
+          good = 1.25 * std::abs(fam[i]->job->values[q] - ext) / std::abs(ext) < plan.gci_threshold;
+        }
+        if (good) rec = i;
       }
-      if (good) rec = fam[i]->job->job.level;
+      st.recommended_level = rec ? std::optional<std::size_t>(fam[*rec]->job->job.level) : std::nullopt;
+      if (!rec) {
+        if (all) overall.decided_by = info(plan.quantities[q]).name;
+        all = false;
+      } else if (all && (!overall.level || fam[*rec]->job->job.level > *overall.level)) {
+        overall.level = fam[*rec]->job->job.level;
+        overall.decided_by = info(plan.quantities[q]).name;
+      }
     }
-    for (std::size_t q = 0; q < plan.quantities.size(); ++q)
-      out.studies[out.studies.size() - plan.quantities.size() + q].recommended_level = rec;
+    if (!all) overall.level.reset();
+    out.overall.push_back(overall);
   }
   return out;
 }

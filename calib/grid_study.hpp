@@ -97,17 +97,26 @@ struct QuantityStudy {
   GridQuantity quantity;
   std::string family;
   std::optional<GciResult> gci;     // from the finest three levels that succeeded
-  std::optional<std::size_t> recommended_level;  // index into plan.levels
+  std::optional<std::size_t> recommended_level;  // index into plan.levels: this quantity's own
   std::vector<std::string> warnings;
+};
+// The level a family recommends for all its quantities: the finest of theirs, and the quantity that decides
+// it (or, where some quantity recommends none, the first such).
+struct FamilyRecommendation {
+  std::string family;
+  std::optional<std::size_t> level;  // index into plan.levels
+  std::string decided_by;            // the quantity's name
 };
 struct GridStudyResult {
   std::vector<LevelRow> rows;  // per job, in jobs() order
   std::vector<QuantityStudy> studies;
+  std::vector<FamilyRecommendation> overall;  // one per family
   std::vector<std::string> failures;  // jobs that failed, one line each
 };
-// Deviations, GCI per quantity and family, and the recommended level: the coarsest from which on every level
-// deviates from the next finer by less than deviation_threshold for every quantity, and whose error band
-// 1.25 |q - q_ext| / |q_ext| against the Richardson extrapolate is below gci_threshold.
+// Deviations, GCI per quantity and family, and the recommended level per quantity: the coarsest from which on
+// every level deviates from the next finer by less than deviation_threshold, and whose error band
+// 1.25 |q - q_ext| / |q_ext| against the Richardson extrapolate is below gci_threshold; per family the finest
+// of them, with the quantity that decides.
 GridStudyResult analyse(const GridStudyPlan& plan, const std::vector<JobResult>& results);
 
 }  // namespace diaphragm::calib

@@ -205,3 +205,23 @@ TEST(GridStudyCli, BothElementFamiliesRunAndAreReportedApart) {
   EXPECT_GT(tri, 0);
   EXPECT_NEAR(quad / tri, 1.0, 0.01) << "triangles " << tri << " mm, quadrilaterals " << quad << " mm";
 }
+
+// The recommendation is per quantity: the RD's displacement settles at the first level even though the
+// stress maximum at its singular corner never does; the family's overall recommendation names the quantity
+// that decides it.
+TEST(GridStudyCli, TheRollingDiaphragmRecommendsALevelForItsDisplacement) {
+  const fs::path out = scratch_dir("grid_per_quantity", true) / "out";
+  const ProgramRun r = run_program("grid-study " + std::string(DIAPHRAGM_SOURCE_DIR) + "/examples/grid_rd.toml --out " +
+                                   out.string() + " --quiet --jobs 2 --set 'grid_study.families=[\"triangle\"]' " +
+                                   "--set 'grid_study.scales=[1.0, 0.7, 0.45]'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string rep = slurp(out / "report.md");
+  EXPECT_TRUE(has(rep, "| displacement | triangle |")) << rep;
+  const auto row = rep.find("| displacement | triangle |");
+  const std::string line = rep.substr(row, rep.find('\n', row) - row);
+  EXPECT_TRUE(line.size() > 4 && line.substr(line.size() - 4) != "none" && line.find("none |") == std::string::npos)
+      << line;
+  EXPECT_TRUE(has(rep, "**Recommended for every quantity (triangle): ")) << rep;
+  EXPECT_TRUE(has(rep, "decided by max_von_mises")) << rep;
+  EXPECT_TRUE(has(slurp(out / "gci.json"), "\"decided_by\"")) << slurp(out / "gci.json");
+}
