@@ -26,7 +26,7 @@ namespace {
 struct Args {
   std::string config, out;
   std::vector<std::string> set;
-  bool quiet = false, no_fields = false, check = false, strict = false;
+  bool quiet = false, verbose = false, no_fields = false, check = false, strict = false;
   int threads = -1;  // -1: as configured ([solver] threads)
   std::string units = "paper";
 };
@@ -50,7 +50,7 @@ int characterise(const Args& args) {
   }
   OutputFolder out(args.out);  // an --out that cannot be written is found before the solve
 
-  Progress progress(args.quiet);
+  Progress progress(args.quiet, args.verbose);
   for (const auto& d : c.diaphragms)
     progress.say(d.name() + ": " + std::to_string(d.setup.mesh->element_count()) + " elements, " +
                  std::to_string(d.setup.mesh->edges.size()) + " boundary elements");
@@ -136,6 +136,7 @@ Command add_characterise_command(CLI::App& app) {
       ->take_all()
       ->allow_extra_args(false);
   c.sub->add_flag("--quiet,-q", args->quiet, "no progress on stderr");
+  c.sub->add_flag("--verbose,-v", args->verbose, "every load-step attempt on stderr (default: a line per station)");
   c.sub->add_flag("--no-fields", args->no_fields, "skip the VTU field files");
   c.sub->add_option("--units", args->units,
                     "units of params.m: paper (N/mm, mm^3/mm, the rest SI; as params.json) or si (N/m, m^2)")

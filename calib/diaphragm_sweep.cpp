@@ -383,6 +383,16 @@ SweepResult sweep_stroke_once(const DiaphragmSetup& setup, const StrokeSweepOpti
             row.snaps_passed = snaps_here;
             row.unstable_modes = r.unstable_modes >= 0 ? r.unstable_modes : modes;
             res.rows.push_back(row);
+            if (progress) {
+              // A station reached: what a person follows (fem::NewtonSummary::progress_only carries the line).
+              fem::NewtonSummary note;
+              note.progress_only = true;
+              note.converged = true;
+              note.reason = format("station %zu of %zu: x = %.4g mm, F = %.4g N", next + 1, st.stations.size(),
+                                   row.x_mm, row.F_N);
+              progress(branch + format(" at %g MPa", o.pressure) + " station", static_cast<int>(next + 1), r.t, 0,
+                       note);
+            }
             if (on_station) on_station(solid, xs, &res.rows.back());
             its = 0;
             ++next;
@@ -510,6 +520,14 @@ SweepResult ramp_pressure_once(const DiaphragmSetup& setup, const PressureRampOp
         if (next < st.stations.size() && std::abs(st.stations[next] - r.t) <= 1e-12) {
           res.rows.push_back(measure(solid, xs, corners, setup.exclusion_radius, its, r.t * o.p_max, 0.25 * setup.wall_thickness_mm));
           res.rows.back().snaps_passed = snaps_here;
+          if (progress) {
+            fem::NewtonSummary note;
+            note.progress_only = true;
+            note.converged = true;
+            note.reason = format("station %zu of %zu: p = %.4g MPa, F = %.4g N", next + 1, st.stations.size(),
+                                 r.t * o.p_max, res.rows.back().F_N);
+            progress(setup.name + " pressure ramp station", static_cast<int>(next + 1), r.t, 0, note);
+          }
           res.rows.back().unstable_modes = r.unstable_modes >= 0 ? r.unstable_modes : modes;
           if (on_station) on_station(solid, xs, &res.rows.back());
           its = 0;

@@ -291,21 +291,21 @@ TEST(CharacteriseCli, InterruptedRunLeavesNoOutput) {
   // outruns), and at the latest after 30 s.
   const std::string cmd = "sh -c '" + std::string(DIAPHRAGM_BINARY) + " characterise " + kSource +
                           "/tests/data/characterise_small.toml --out " + out.string() + " >/dev/null 2>" +
-                          err.string() + " & pid=$!; i=0; while ! grep -q \"step\" " + err.string() +
+                          err.string() + " & pid=$!; i=0; while ! grep -q \"station\" " + err.string() +
                           " 2>/dev/null && [ $i -lt 600 ]; do sleep 0.05; i=$((i+1)); done; kill -KILL $pid; "
                           "wait $pid; exit 0'";
   ASSERT_EQ(WEXITSTATUS(std::system(cmd.c_str())), 0);
-  EXPECT_TRUE(has(slurp(err), "step")) << "killed before it solved anything";
+  EXPECT_TRUE(has(slurp(err), "station")) << "killed before it solved anything";
   EXPECT_FALSE(fs::exists(out));
 }
 
 TEST(CharacteriseCli, ProgressLinesGiveEachLoadStepsIncrement) {
   // "rd stroke + step 2: t = 0.5 (dt 0.25): converged ..." -- the increment is what a user reads to see the
-  // stepper cutting; it once printed "(dt 0)" for every step.
+  // stepper cutting (with --verbose); it once printed "(dt 0)" for every step.
   const fs::path d = scratch_dir("progress", true);
   std::ofstream(d / "c.toml") << kTinyRd;
   ProgramRun r = run_program("characterise " + (d / "c.toml").string() + " --out " + (d / "out").string() +
-                             " --no-fields --threads 1");
+                             " --no-fields --threads 1 --verbose");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(has(r.err, "rd stroke + step 1: t = ")) << r.err;
   EXPECT_FALSE(has(r.err, "(dt 0)")) << r.err;
@@ -552,4 +552,32 @@ TEST(CharacteriseCli, DynamicsWarnsBeyondTheCharacterisedStroke) {
   const ProgramRun t6 = run_program("dynamics --params " + kSource + "/examples/table6_params.json --frequencies 0.1 --quiet");
   ASSERT_EQ(t6.code, 0) << t6.err;
   EXPECT_FALSE(has(t6.err, "warning")) << t6.err;
+}
+
+// Progress a person can read: off a terminal, a line per station reached (labelled by diaphragm, branch and
+// pressure, with the stroke, the percentage and, when it is worth saying, the time left), not per attempt.
+TEST(CharacteriseCli, ProgressOffATerminalIsAtMostOneLinePerStation) {
+  const fs::path d = scratch_dir("progress_lines", true);
+  const ProgramRun r = run_program("characterise " + kSource + "/tests/data/characterise_small.toml --out " +
+                                   (d / "out").string() + " --no-fields");
+  ASSERT_EQ(r.code, 0) << r.err;
+  int stations = 0;
+  for (const char* f : {"rd_scan.csv", "cd_scan.csv"}) {
+    std::istringstream in(slurp(d / "out" / f));
+    std::string line;
+    std::getline(in, line);  // header
+    while (std::getline(in, line))
+      if (line.find(",0.000000,") == std::string::npos) ++stations;  // x = 0 is no station of a branch
+  }
+  int lines = 0, station_lines = 0;
+  std::istringstream err(r.err);
+  for (std::string line; std::getline(err, line);) {
+    ++lines;
+    if (line.find(" station ") != std::string::npos) ++station_lines;
+  }
+  EXPECT_EQ(station_lines, stations) << r.err;
+  EXPECT_LE(lines, stations + 2 + 4) << r.err;  // and the two mesh lines, a timing line per sweep
+  EXPECT_TRUE(has(r.err, "rd stroke + at 0 MPa station 1 of ")) << r.err;
+  EXPECT_TRUE(has(r.err, " %")) << r.err;
+  EXPECT_FALSE(has(r.err, " step 1: t = ")) << r.err;
 }
