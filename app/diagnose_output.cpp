@@ -323,7 +323,7 @@ plot::Figure ranking_figure(const Diagnosis& d) {
       h.label = label;
       h.color = 7;
       h.dash = dash;
-      h.x = {0.5, static_cast<double>(round.candidates.size()) + 4.5};
+      h.x = {0.5, static_cast<double>(round.candidates.size()) + 0.5};  // clear of the legend on the right
       h.y = {value, value};
       p.series.push_back(h);
     }

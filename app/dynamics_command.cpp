@@ -340,6 +340,23 @@ int dynamics_command(const DynamicsArgs& args) {
 
   // The linearised model (friction off), and the small-signal model with friction sticking.
   const dynamics::LinearAnalysis lin = dynamics::reduced_transfer_function(params);
+  // A lumped model holds well below its fastest pole; far beyond it the steady-state search only runs out of
+  // periods. Refused up front, naming the bound.
+  {
+    double fastest = 0;
+    for (const auto& pole : lin.poles) fastest = std::max(fastest, std::abs(pole) / (2 * std::numbers::pi));
+    const double f_max = 10 * fastest;
+    std::vector<std::pair<std::string, double>> asked;
+    if (s.kind == "sweep")
+      for (double f : s.sweep.frequencies) asked.push_back({"frequencies", f});
+    if (s.kind == "sine") asked.push_back({"frequency", s.frequency});
+    for (const auto& [key, f] : asked)
+      if (fastest > 0 && f > f_max)
+        throw ConfigError((args.config.empty() ? "command line: --" + key + ": "
+                                               : args.config + ": key 'input." + key + "': ") +
+                          num(f) + " Hz is beyond the lumped model's validity: its fastest pole is at " +
+                          num(fastest, "%.4g") + " Hz (ten times that at most: " + num(f_max, "%.4g") + " Hz)");
+  }
   dynamics::AmplifierOptions off = s.model;
   off.friction = false;
   off.energy_meters = false;

@@ -113,8 +113,13 @@ std::pair<double, double> axis_range(const Panel& p, bool is_x) {
     }
   }
   if (!std::isfinite(lo)) return {0.0, 1.0};
-  if (a.log) {  // the data's decades plus 3 % so that markers at the ends are not cut
-    const double span = std::max(hi - lo, 1.0), m = 0.03 * span;
+  if (a.log) {
+    // Within one decade a log axis would carry no labelled tick: widen it to the decades around the data.
+    if (hi - lo < 1) {
+      const double L = std::floor(lo), H = std::max(std::ceil(hi), L + 1);
+      return {L - 0.03, H + 0.03};
+    }
+    const double m = 0.03 * (hi - lo);  // the data's decades plus 3 % so that markers at the ends are not cut
     return {lo - m, hi + m};
   }
   if (hi - lo <= 1e-12 * std::max(1.0, std::abs(hi))) {

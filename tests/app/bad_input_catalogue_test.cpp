@@ -215,7 +215,10 @@ void option_cases(std::vector<BadInput>& out) {
       {"level_nan", "--input step --level nan"},        {"frequency_zero", "--input sine --frequency 0"},
       {"frequency_text", "--frequency abc"},            {"frequencies_repeated", "--frequencies 1,1"},
       {"amplitude_zero", "--input sine --frequency 1 --amplitude 0"}, {"rtol_one", "--rtol 1"},
-      {"unknown_input", "--input square"},              {"unknown_option", "--bogus 1"}};
+      {"unknown_input", "--input square"},              {"unknown_option", "--bogus 1"},
+      // beyond ten times the model's fastest pole (the coil's, 433 Hz): refused up front, not run out of periods
+      {"frequency_beyond_validity", "--input sine --frequency 1e7"},
+      {"frequencies_beyond_validity", "--frequencies 1,2e5"}};
   for (const auto& [name, args] : opts) out.push_back({"option_" + name, "dynamics " + args + params, "", "", {}, "", 0});
   const std::string hfam = kSource + "/examples/hfam.toml";
   const std::vector<std::tuple<std::string, std::string, std::string>> sets{
