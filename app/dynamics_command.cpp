@@ -143,9 +143,12 @@ void check_flag(const char* flag, double v, Range r, const char* unit) {
 
 Settings read_settings(ConfigTable& root, const DynamicsArgs& a) {
   Settings s;
-  if (root.has("params"))
+  if (root.has("params")) {
     s.params_path =
         relative_to(a.config, root.get_string("params", "", "parameter file (JSON), relative to this file"));
+    if (!std::filesystem::is_regular_file(s.params_path))
+      root.fail("params", s.params_path + " is not a readable file (paths are relative to this file)");
+  }
   if (auto m = root.subtable("model")) {
     s.model.friction = m->get_bool("friction", true, "smoothed static friction Ff1, Ff2 (Eq. 11)");
     s.model.back_emf =
@@ -170,7 +173,11 @@ Settings read_settings(ConfigTable& root, const DynamicsArgs& a) {
     s.initial_level = t->get_number("initial_level", s.initial_level, "step: voltage before the step (V)");
     s.level = t->get_number("level", s.level, "step: voltage after the step (V)");
     s.step_time = t->get_number("step_time", s.step_time, "step: time of the step (s)", Range::non_negative());
-    if (t->has("file")) s.csv_path = relative_to(a.config, t->get_string("file", "", "voltage series t_s,U_V (CSV)"));
+    if (t->has("file")) {
+      s.csv_path = relative_to(a.config, t->get_string("file", "", "voltage series t_s,U_V (CSV)"));
+      if (!std::filesystem::is_regular_file(s.csv_path))
+        t->fail("file", s.csv_path + " is not a readable file (paths are relative to this file)");
+    }
     if (t->has("duration")) s.duration = t->get_number("duration", 1.0, "simulated time (s)", Range::positive());
     s.sample_rate =
         t->get_number("sample_rate", s.sample_rate, "time-series rows per second (step, csv)", Range::positive());

@@ -581,3 +581,18 @@ TEST(CharacteriseCli, ProgressOffATerminalIsAtMostOneLinePerStation) {
   EXPECT_TRUE(has(r.err, " %")) << r.err;
   EXPECT_FALSE(has(r.err, " step 1: t = ")) << r.err;
 }
+
+// A missing file a dynamics configuration names is blamed on the key that named it, with its line.
+TEST(CharacteriseCli, AMissingFileIsNamedByTheKeyThatGaveIt) {
+  const fs::path d = scratch_dir("missing_files", true);
+  std::ofstream(d / "a.toml") << "params = \"nope.json\"\n";
+  const ProgramRun a = run_program("dynamics " + (d / "a.toml").string() + " --out " + (d / "oa").string() + " -q");
+  EXPECT_EQ(a.code, 2);
+  EXPECT_TRUE(has(a.err, "a.toml:1: key 'params': ")) << a.err;
+  EXPECT_TRUE(has(a.err, "nope.json is not a readable file")) << a.err;
+  std::ofstream(d / "b.toml") << "params = \"" + kSource + "/examples/table6_params.json\"\n[input]\nkind = \"csv\"\n"
+                                 "file = \"nope.csv\"\n";
+  const ProgramRun b = run_program("dynamics " + (d / "b.toml").string() + " --out " + (d / "ob").string() + " -q");
+  EXPECT_EQ(b.code, 2);
+  EXPECT_TRUE(has(b.err, "b.toml:4: key 'input.file': ")) << b.err;
+}
