@@ -154,25 +154,48 @@ void write_curve_plots(const OutputFolder& out, const calib::DiaphragmResult& r)
                  num(s.rows.empty() ? 0.0 : s.rows.front().x_mm) + " mm)"
            : c.name + ": shaft force, displaced volume and stress over the stroke (p = " + num(s.pressure) + " MPa)";
   fig.columns = 1;
+  // The curve breaks where the path jumped (a snap between two stations: the line would draw states that do
+  // not exist), and the stations that are no design states are marked: past a crease's onset (metastable,
+  // creased at the mesh's scale) and unstable equilibria.
+  auto curve = [&](const std::vector<double>& y, const std::string& label, int colour, std::vector<plot::Series>& out) {
+    std::size_t start = 0;
+    for (std::size_t i = 1; i <= s.rows.size(); ++i)
+      if (i == s.rows.size() || s.rows[i].snaps_passed != s.rows[i - 1].snaps_passed) {
+        plot::Series seg{start == 0 ? label : "", {}, {}, plot::Style::line_markers, colour};
+        for (std::size_t k = start; k < i; ++k) seg.x.push_back(x[k]), seg.y.push_back(y[k]);
+        out.push_back(std::move(seg));
+        start = i;
+      }
+    plot::Series past{"past a crease's onset (metastable)", {}, {}, plot::Style::markers, 3};
+    past.marker = plot::Marker::cross, past.marker_size = 1.8;
+    plot::Series unstable{"unstable equilibrium", {}, {}, plot::Style::markers, 4};
+    unstable.marker = plot::Marker::diamond, unstable.marker_size = 1.8;
+    for (std::size_t k = 0; k < s.rows.size(); ++k) {
+      if (calib::beyond_crease_onset(s, s.rows[k])) past.x.push_back(x[k]), past.y.push_back(y[k]);
+      if (s.rows[k].unstable_modes > 0) unstable.x.push_back(x[k]), unstable.y.push_back(y[k]);
+    }
+    if (!past.x.empty()) out.push_back(std::move(past));
+    if (!unstable.x.empty()) out.push_back(std::move(unstable));
+  };
   plot::Panel pf;
   pf.x.label = xlabel;
   pf.y.label = "shaft force F (N)";
-  pf.series.push_back({"FE", x, F, plot::Style::line_markers, 0});
+  curve(F, "FE", 0, pf.series);
   pf.series.push_back(ramp ? fit_series(c.ramp_force_fit, fit_label("F", c.ramp_force_fit, "p", false))
                            : fit_series(c.force_fit, fit_label("F", c.force_fit, "x", true)));
-  pf.legend = plot::LegendPosition::top_left;
+  pf.legend = plot::LegendPosition::bottom_right;  // force and volume rise with x: that corner is empty
   plot::Panel pv;
   pv.x.label = xlabel;
   pv.y.label = "displaced volume V (mm3)";
-  pv.series.push_back({"FE", x, V, plot::Style::line_markers, 0});
+  curve(V, "FE", 0, pv.series);
   pv.series.push_back(ramp ? fit_series(c.ramp_volume_fit, fit_label("V", c.ramp_volume_fit, "p", false))
                            : fit_series(c.volume_fit, fit_label("V", c.volume_fit, "x", false)));
-  pv.legend = plot::LegendPosition::top_left;
+  pv.legend = plot::LegendPosition::bottom_right;
   plot::Panel ps;
   ps.x.label = xlabel;
   ps.y.label = "max von Mises stress (MPa)";
   ps.series.push_back({"maximum (incl. singular corners)", x, vm, plot::Style::line_markers, 2});
-  ps.series.push_back({"outside exclusion radius", x, vmx, plot::Style::line_markers, 0});
+  curve(vmx, "outside exclusion radius", 0, ps.series);
   if (c.stress.allowable_MPa > 0) {
     plot::Series a;
     a.label = "allowable " + format("%.3g", c.stress.allowable_MPa) + " MPa";
@@ -182,6 +205,10 @@ void write_curve_plots(const OutputFolder& out, const calib::DiaphragmResult& r)
     a.color = 3;
     ps.series.push_back(a);
   }
+  // Room above the data for the legend: the stress rises with the stroke, the upper half stays empty.
+  double top = c.stress.allowable_MPa;
+  for (double v : vm) top = std::max(top, v);
+  ps.y.range = std::make_pair(0.0, 2.4 * top);
   ps.legend = plot::LegendPosition::top_left;
   fig.panels = {pf, pv, ps};
   fig.height_px = 1000;
