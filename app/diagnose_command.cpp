@@ -123,6 +123,7 @@ int diagnose_command(const DiagnoseArgs& a) {
   prov.resolved_config = "";
   prov.case_hash = "fnv1a64:" + hash_hex(prov.input_hash + data_hash + joined(a.candidates) + joined(a.recalibrate) +
                                          joined(a.uncertainty) + std::to_string(a.max_effects));
+  for (const auto& w : stroke_warnings_of(d, a.params)) std::fprintf(stderr, "diaphragm: warning: %s\n", w.c_str());
   write_diagnosis_files(*folder, d, a.params, prov);
   write_text_atomically(folder->path("provenance.json"), prov.to_json().dump(2) + "\n");
   folder->commit();

@@ -1,5 +1,6 @@
 // Files of `diaphragm diagnose` (diagnose_output.hpp).
 #include "app/diagnose_output.hpp"
+#include "app/valid_stroke.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -347,12 +348,29 @@ std::string effect_params_text(const diagnose::Candidate& c) {
   return s;
 }
 
+// The measured strokes against what the parameter file's coefficients are valid for, one line each.
+std::vector<std::string> measured_stroke_warnings(const Diagnosis& d, const std::string& params_path) {
+  std::vector<std::string> out;
+  const auto valid = valid_strokes(params_path);
+  if (valid.empty()) return out;
+  for (const auto& e : d.experiments)
+    for (const char* shaft : {"x1", "x2"}) {
+      const auto it = e.data->signals.find(std::string(shaft) + "_mm");
+      if (it == e.data->signals.end() || it->second.empty()) continue;
+      const auto [lo, hi] = std::minmax_element(it->second.begin(), it->second.end());
+      for (auto& w : stroke_warnings(valid, shaft, *lo, *hi, "experiment " + e.data->id + " (measured)"))
+        out.push_back(std::move(w));
+    }
+  return out;
+}
+
 std::string report(const Diagnosis& d, const std::string& params_path, const Provenance& prov,
                    const std::vector<std::string>& traces) {
   std::ostringstream r;
   r << "# Diagnosis of " << d.dataset << "\n\n";
   r << prov.tool << ", parameter file `" << params_path << "`, " << d.experiments.size() << " experiments ("
     << "inputs, hashes and options in `provenance.json`).\n\n";
+  for (const auto& w : measured_stroke_warnings(d, params_path)) r << "**Warning**: " << w << ".\n\n";
   r << "**Verdict: " << (d.effects_added.empty() ? "none" : "");
   for (std::size_t k = 0; k < d.effects_added.size(); ++k) r << (k ? " + " : "") << "`" << d.effects_added[k] << "`";
   r << "**. ";
@@ -484,6 +502,10 @@ std::string csv_text(const Diagnosis& d) {
 
 }  // namespace
 
+std::vector<std::string> stroke_warnings_of(const Diagnosis& d, const std::string& params_path) {
+  return measured_stroke_warnings(d, params_path);
+}
+
 std::string summary_text(const Diagnosis& d) {
   std::string s = "diagnose " + d.dataset + ": " + std::to_string(d.experiments.size()) + " experiments\n";
   s += "  missing effect: " + d.missing_effect;
@@ -512,6 +534,7 @@ void write_diagnosis_files(const OutputFolder& out, const Diagnosis& d, const st
   j["gap_recalibrated"] = round_to(d.recalibrated.gap.x2, 5);
   j["gap_after"] = round_to(d.final_model.gap.x2, 5);
   j["noise_floor"] = round_to(d.before.noise_floor, 5);
+  j["stroke_warnings"] = measured_stroke_warnings(d, params_path);
   j["gap_unit"] = "percent: RMS(measured - model) / RMS(measured about its mean) of x2, mean over the experiments";
   nlohmann::ordered_json cands = nlohmann::ordered_json::array();
   for (std::size_t k = 0; k < d.rounds.size(); ++k)

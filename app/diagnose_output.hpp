@@ -11,6 +11,7 @@
 //                       (the candidates' gaps by rank), traces_<id>.png
 //                       (one period of each experiment with the residuals before and after)
 #include <string>
+#include <vector>
 
 #include "common/output_folder.hpp"
 #include "common/provenance.hpp"
@@ -23,6 +24,8 @@ std::string summary_text(const diagnose::Diagnosis& d);
 
 // Writes every file above except provenance.json into the folder. `params_path`: the given parameter file
 // (its other objects are kept in params_updated.json).
+// The measured strokes that leave what the parameter file's coefficients are valid for, one line each.
+std::vector<std::string> stroke_warnings_of(const diagnose::Diagnosis& d, const std::string& params_path);
 void write_diagnosis_files(const OutputFolder& out, const diagnose::Diagnosis& d, const std::string& params_path,
                            const Provenance& prov);
 

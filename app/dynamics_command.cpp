@@ -15,6 +15,7 @@
 #include "app/command.hpp"
 #include <nlohmann/json.hpp>
 #include "app/dynamics_output.hpp"
+#include "app/valid_stroke.hpp"
 #include "common/output_folder.hpp"
 #include "common/provenance.hpp"
 #include "app/progress.hpp"
@@ -72,61 +73,6 @@ std::string slurp(const std::string& path) {
   return s.str();
 }
 
-// The strokes the coefficients are valid for, from the parameter file's characterisation (where it has one):
-// per shaft the fit window and the range the FE sweep reached.
-struct ValidStroke {
-  std::string shaft, diaphragm;  // "x1", "rd"
-  double fit_lo = NAN, fit_hi = NAN, swept_lo = NAN, swept_hi = NAN;
-};
-
-std::vector<ValidStroke> valid_strokes(const std::string& params_path) {
-  std::vector<ValidStroke> out;
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(slurp(params_path));
-  } catch (const std::exception&) {
-    return out;  // read_parameter_file has said what is wrong with it
-  }
-  if (!j.contains("characterisation")) return out;
-  const auto& c = j["characterisation"];
-  for (const char* role : {"driver", "driven"}) {
-    if (!c.contains(role) || !c[role].is_string()) continue;
-    const std::string name = c[role];
-    if (!c.contains(name)) continue;
-    const auto& d = c[name];
-    ValidStroke v;
-    v.shaft = std::string(role) == "driver" ? "x1" : "x2";
-    v.diaphragm = name;
-    if (d.contains("force_fit") && d["force_fit"].contains("window_mm"))
-      v.fit_lo = d["force_fit"]["window_mm"][0], v.fit_hi = d["force_fit"]["window_mm"][1];
-    if (d.contains("sweep") && d["sweep"].contains("x_range_mm"))
-      v.swept_lo = d["sweep"]["x_range_mm"][0], v.swept_hi = d["sweep"]["x_range_mm"][1];
-    out.push_back(v);
-  }
-  return out;
-}
-
-// One line per shaft whose simulated stroke leaves its fit window or the swept range: where and by how much.
-std::vector<std::string> stroke_warnings(const std::vector<ValidStroke>& valid, const dynamics::TimeSeriesRecorder& rec,
-                                         const std::string& when) {
-  std::vector<std::string> out;
-  for (const auto& v : valid) {
-    const auto x = rec.column(v.shaft + "_mm");
-    if (x.empty()) continue;
-    const double lo = *std::min_element(x.begin(), x.end()), hi = *std::max_element(x.begin(), x.end());
-    auto beyond = [&](double a, double b, const char* what) {
-      if (std::isnan(a) || (lo >= a - 1e-9 && hi <= b + 1e-9)) return false;
-      const double by = std::max(a - lo, hi - b);
-      out.push_back(when + ": " + v.shaft + " spans " + num(lo, "%.3g") + ".." + num(hi, "%.3g") + " mm, " +
-                    num(by, "%.3g") + " mm beyond the " + v.diaphragm + "'s " + what + " " + num(a, "%.3g") + ".." +
-                    num(b, "%.3g") + " mm");
-      return true;
-    };
-    if (!beyond(v.swept_lo, v.swept_hi, "FE sweep (the model extrapolates the diaphragm there)"))
-      beyond(v.fit_lo, v.fit_hi, "fit window (its stiffness was fitted there)");
-  }
-  return out;
-}
 
 std::string relative_to(const std::string& config, const std::string& p) {
   if (config.empty() || p.empty() || fs::path(p).is_absolute()) return p;

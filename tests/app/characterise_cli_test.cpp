@@ -596,3 +596,18 @@ TEST(CharacteriseCli, AMissingFileIsNamedByTheKeyThatGaveIt) {
   EXPECT_EQ(b.code, 2);
   EXPECT_TRUE(has(b.err, "b.toml:4: key 'input.file': ")) << b.err;
 }
+
+// diagnose says when the measured strokes leave what the parameter file's coefficients are valid for.
+TEST(CharacteriseCli, DiagnoseWarnsWhenTheMeasuredStrokeLeavesTheCharacterisedRange) {
+  const fs::path dir = scratch_dir("diagnose_range", true);
+  ASSERT_EQ(run_program("characterise " + kSource + "/tests/data/characterise_small.toml -q --no-fields --out " +
+                        (dir / "c").string())
+                .code,
+            0);
+  const ProgramRun d = run_program("diagnose --params " + (dir / "c" / "params.json").string() + " --data " + kSource +
+                                   "/examples/diagnose --out " + (dir / "d").string() + " --quiet");
+  ASSERT_EQ(d.code, 0) << d.err;
+  EXPECT_TRUE(has(d.err, "diaphragm: warning: experiment sine_0.1Hz (measured): x1 spans ")) << d.err;
+  EXPECT_TRUE(has(slurp(dir / "d" / "report.md"), "**Warning**: experiment ")) << slurp(dir / "d" / "report.md");
+  EXPECT_TRUE(has(slurp(dir / "d" / "diagnosis.json"), "\"stroke_warnings\""));
+}
