@@ -322,7 +322,15 @@ std::string report(const calib::Case& c, const calib::Result& r, const std::map<
     const calib::ReferenceValues::Diaphragm none{};
     const auto& rv = rd ? *rd : none;
     rep << "\n## " << d.name << " (" << dc.kind << ", " << to_string(co.load_case) << " load case)\n\n";
-    rep << "Design hash " << dc.design_hash << " (geometry and material: what `[reference." << d.name
+    rep << "Geometry:";
+    for (std::size_t k = 0; k < dc.geometry.size(); ++k) {
+      const auto& f = dc.geometry[k];
+      bool set = false;
+      for (const auto& ov : c.provenance.overrides) set = set || ov.rfind(d.name + "." + f.name + "=", 0) == 0;
+      rep << (k ? ", " : " ") << f.name << " " << f.value << (f.unit.empty() ? "" : " " + f.unit)
+          << (set ? " (**--set**)" : "");
+    }
+    rep << ". Design hash " << dc.design_hash << " (geometry and material: what `[reference." << d.name
         << "] design_hash` binds reference values to).\n\n";
     rep << "| quantity | value | unit | how |" << (has_ref ? " " + L + " |" : "") << "\n|---|---|---|---|"
         << (has_ref ? "---|" : "") << "\n";

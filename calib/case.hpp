@@ -38,6 +38,7 @@ struct DiaphragmCase {
   // "profile[0].mesh"), its level_scale and named size levels as configured, and the section's area (mm^2).
   std::string mesh_key;
   std::string design_hash;  // of its geometry and material (calib::design_hash): what a reference binds to
+  std::vector<mesh::FieldInfo> geometry;  // every dimension as the builder describes it (reports)
   double level_scale = 1;
   std::vector<mesh::SizeLevel> levels;
   double section_area_mm2 = 0;

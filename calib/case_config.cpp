@@ -351,6 +351,7 @@ Case read_case(ConfigTable& root) {
     d.levels = g.levels;
     d.section_area_mm2 = mesh::area(g.profile);
     d.design_hash = design_hash(g, c.material);
+    d.geometry = g.described;
     c.diaphragms.push_back(std::move(d));
   }
   if (ch) ch->finish();

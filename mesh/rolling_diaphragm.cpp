@@ -172,7 +172,7 @@ std::vector<FieldInfo> RollingDiaphragm::describe() const {
       {"fillet_radius", num(fillet_radius), "mm", "piston head, bore and sleeve edge radius (0 = sharp)"},
       {"skirt_bonded", skirt_bonded ? "true" : "false", "", "inner wall bonded to the piston side"},
       {"natural_state", moulded ? "moulded" : "mounted", "", "the stress-free shape"},
-      {"moulded_diameter", moulded ? num(moulded_mid_diameter()) : "-", "mm",
+      {"moulded_diameter", moulded ? num(moulded_mid_diameter()) : "-", moulded ? "mm" : "",
        "mid-surface diameter of the moulded skirt"},
   };
 }

@@ -446,6 +446,9 @@ TEST(CharacteriseCli, AChangedDesignIsNotComparedWithTheReference) {
   EXPECT_TRUE(has(wider.out, "note: rd: not compared with the paper's values, which belong to another design"))
       << wider.out;
   EXPECT_TRUE(has(slurp(dir / "b" / "report.md"), "Note: rd: not compared")) << slurp(dir / "b" / "report.md");
+  // The report lists every dimension, the overridden one marked.
+  EXPECT_TRUE(has(slurp(dir / "b" / "report.md"), "Geometry: bore_diameter 18 mm (**--set**), piston_diameter 10 mm"))
+      << slurp(dir / "b" / "report.md");
   const ProgramRun off = run_program(base + " --out " + (dir / "c").string() + " --set reference.compare=false");
   ASSERT_EQ(off.code, 0) << off.err;
   EXPECT_FALSE(has(off.out, "(paper ")) << off.out;
