@@ -52,9 +52,13 @@ GciResult grid_convergence_index(const std::vector<GridValue>& g, const GciOptio
   r.approx_rel_error = std::abs((phi1 - phi2) / phi1);
   r.extrap_rel_error = std::abs((r.extrapolated - phi1) / r.extrapolated);
   r.gci_fine = o.safety_factor * r.approx_rel_error / (rp - 1);
-  if (r.convergence == Convergence::oscillatory)
+  const bool noise = std::max(std::abs(e21), std::abs(e32)) <= o.solver_noise * std::abs(phi1);
+  if (r.convergence == Convergence::oscillatory && !noise)
     r.warnings.push_back("oscillatory convergence (the differences change sign): the apparent order and the "
                          "extrapolated value are not reliable; refine further");
+  if (noise)
+    r.warnings.push_back("the levels differ by less than the solver's tolerance (" + format("%.0e", o.solver_noise) +
+                         " of the value): converged to it");
   if (r.r21 < 1.3 || r.r32 < 1.3)
     r.warnings.push_back("a refinement ratio below 1.3 (r21 = " + format("%.3g", r.r21) + ", r32 = " +
                          format("%.3g", r.r32) + "): Celik recommends > 1.3");

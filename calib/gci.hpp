@@ -38,6 +38,9 @@ struct GciOptions {
   double safety_factor = 1.25;  // Celik's value for three or more grids
   double expected_order = 0;    // the element's formal order for this quantity; 0 = do not compare
   double order_tolerance = 0.3; // warn when |p - expected| > tolerance * expected
+  // Differences below this share of the value are the solver's own tolerance (Newton stops at a relative
+  // residual of 1e-8), not discretisation: their signs mean nothing, so no oscillation is reported for them.
+  double solver_noise = 1e-6;
 };
 
 // grids ordered fine to coarse (h increasing); at least three, the finest three are used. Throws

@@ -69,3 +69,15 @@ TEST(Gci, BadSeriesAreRejected) {
   const GciResult same = grid_convergence_index({{0.1, 1}, {0.2, 1}, {0.3, 2}});
   EXPECT_EQ(same.convergence, Convergence::none);
 }
+
+// Differences within the solver's tolerance change sign at random: no oscillation is reported for them, and
+// the warning says the series has converged to that tolerance.
+TEST(Gci, DifferencesWithinTheSolversToleranceAreNotAnOscillation) {
+  const std::vector<GridValue> g{{1.0, 3.0}, {1.5, 3.0 + 2e-8}, {2.25, 3.0 - 1e-8}};
+  const GciResult r = grid_convergence_index(g);
+  EXPECT_EQ(r.convergence, Convergence::oscillatory);
+  for (const auto& w : r.warnings) EXPECT_EQ(w.find("oscillatory convergence"), std::string::npos) << w;
+  bool said = false;
+  for (const auto& w : r.warnings) said = said || w.find("less than the solver's tolerance") != std::string::npos;
+  EXPECT_TRUE(said);
+}
