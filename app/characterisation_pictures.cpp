@@ -49,6 +49,31 @@ ShapeSnapshot snapshot(const fem::AxisymmetricSolid& solid, const fem::Vector& x
   return s;
 }
 
+// Polylines (one VTK poly-line cell each, a part_id cell array naming them in order) as a small ascii VTU.
+std::string polylines_vtu(const std::vector<std::vector<Eigen::Vector2d>>& lines, const std::vector<std::string>& names) {
+  std::size_t np = 0;
+  for (const auto& l : lines) np += l.size();
+  std::ostringstream o;
+  o << "<?xml version=\"1.0\"?>\n<!-- diaphragm rigid parts (r, z, 0) in mm; part_id:";
+  for (std::size_t i = 0; i < names.size(); ++i) o << " " << i << ":" << names[i];
+  o << " -->\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\">\n<UnstructuredGrid>\n"
+    << "<Piece NumberOfPoints=\"" << np << "\" NumberOfCells=\"" << lines.size() << "\">\n<CellData>\n"
+    << "<DataArray type=\"Int32\" Name=\"part_id\" format=\"ascii\">";
+  for (std::size_t i = 0; i < lines.size(); ++i) o << " " << i;
+  o << "</DataArray>\n</CellData>\n<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n";
+  for (const auto& l : lines)
+    for (const auto& p : l) o << format("%.9g %.9g 0\n", p.x(), p.y());
+  o << "</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">";
+  for (std::size_t k = 0; k < np; ++k) o << " " << k;
+  o << "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">";
+  std::size_t off = 0;
+  for (const auto& l : lines) o << " " << (off += l.size());
+  o << "</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">";
+  for (std::size_t i = 0; i < lines.size(); ++i) o << " 4";
+  o << "</DataArray>\n</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n";
+  return o.str();
+}
+
 plot::Series fit_series(const calib::LinearFit& f, const std::string& label) {
   plot::Series l;
   l.label = label;
@@ -90,8 +115,24 @@ void StateCapture::operator()(const calib::DiaphragmCase& d, const fem::Axisymme
       if (f.file == file) return;
   }
   std::string vtu = fem::solution_vtu(solid, x);
+  // The rigid parts as a dataset of their own (polylines in the (r, z) plane, the shaft's parts moved with
+  // it), so that a picture in ParaView shows what the rubber rolls on.
+  std::string rigid;
+  if (!d.setup.rigid.empty()) {
+    const double dz = solid.shaft_displacement(x);
+    std::vector<std::vector<Eigen::Vector2d>> lines;
+    std::vector<std::string> names;
+    for (const auto& part : d.setup.rigid) {
+      std::vector<Eigen::Vector2d> line;
+      for (const auto& e : part.surface)
+        for (const auto& q : mesh::polygonize(e, 0.01)) line.push_back({q.x(), q.y() + (part.moves_with_shaft ? dz : 0.0)});
+      lines.push_back(std::move(line));
+      names.push_back(part.name);
+    }
+    rigid = polylines_vtu(lines, names);
+  }
   std::lock_guard<std::mutex> lock(m_);
-  fields_of_[d.name()].push_back({key, file, std::move(vtu)});
+  fields_of_[d.name()].push_back({key, file, std::move(vtu), rigid.empty() ? "" : "rigid_" + file, std::move(rigid)});
 }
 
 void StateCapture::forget(const std::string& diaphragm) {
@@ -132,7 +173,11 @@ bool StateCapture::write_fields(const OutputFolder& out, const std::string& name
   pvd << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n";
   for (const Field* f : order) {
     write_text_atomically(out.path("fields/" + f->file), f->vtu);
-    pvd << "    <DataSet timestep=\"" << num(f->key) << "\" file=\"fields/" << f->file << "\"/>\n";
+    pvd << "    <DataSet timestep=\"" << num(f->key) << "\" part=\"0\" file=\"fields/" << f->file << "\"/>\n";
+    if (!f->rigid_file.empty()) {
+      write_text_atomically(out.path("fields/" + f->rigid_file), f->rigid_vtu);
+      pvd << "    <DataSet timestep=\"" << num(f->key) << "\" part=\"1\" file=\"fields/" << f->rigid_file << "\"/>\n";
+    }
   }
   pvd << "  </Collection>\n</VTKFile>\n";
   write_text_atomically(out.path(name + ".pvd"), pvd.str());

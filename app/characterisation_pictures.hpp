@@ -43,6 +43,7 @@ class StateCapture {
   struct Field {
     double key;  // stroke (mm) or pressure (MPa): the pvd's timestep
     std::string file, vtu;
+    std::string rigid_file, rigid_vtu;  // the rigid parts at that state (polylines), the pvd's part 1
   };
   bool fields_;
   std::map<std::string, std::vector<ShapeSnapshot>> shapes_;

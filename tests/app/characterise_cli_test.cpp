@@ -146,7 +146,8 @@ TEST(CharacteriseCli, UnwritableOutIsFoundBeforeTheSolve) {
 TEST(CharacteriseCli, SetAndFileEditGiveIdenticalOutputsFromAnyFolder) {
   // The same case three ways: the wall changed in the file; changed by --set; by --set from another
   // working folder with another relative path. Every result file is byte-identical; provenance.json says
-  // how the case was given (the input and the overrides) and carries the same case hash.
+  // how the case was given (the input and the overrides) and carries the same case hash, and report.md marks
+  // the dimensions --set changed.
   const fs::path d = scratch_dir("set_vs_file", true);
   fs::create_directories(d / "a" / "deep");
   std::string edited = kTinyRd;
@@ -167,6 +168,19 @@ TEST(CharacteriseCli, SetAndFileEditGiveIdenticalOutputsFromAnyFolder) {
   ASSERT_GE(files.size(), 8u);
   for (const auto& f : files) {
     if (f == "provenance.json") continue;
+    // report.md marks the dimensions --set changed (it says how the case was given, as provenance.json
+    // does); without the marks it is the same.
+    auto unmarked = [&](const fs::path& p) {
+      std::string t = slurp(p);
+      for (auto at = t.find(" (**--set**)"); at != std::string::npos; at = t.find(" (**--set**)")) t.erase(at, 12);
+      return t;
+    };
+    if (f == "report.md") {
+      EXPECT_EQ(unmarked(o1 / f), unmarked(o2 / f)) << f << ": --set and the edited file differ";
+      EXPECT_TRUE(has(slurp(o2 / f), "wall_thickness 0.7 mm (**--set**)")) << slurp(o2 / f);
+      EXPECT_EQ(slurp(o2 / f), slurp(o3 / f)) << f << ": runs from two folders differ";
+      continue;
+    }
     EXPECT_EQ(slurp(o1 / f), slurp(o2 / f)) << f << ": --set and the edited file differ";
     EXPECT_EQ(slurp(o2 / f), slurp(o3 / f)) << f << ": runs from two folders differ";
   }
@@ -245,8 +259,12 @@ TEST(CharacteriseCli, EndToEndOutputsAreCompleteAndByteIdentical) {
   for (const char* f :
        {"params.json", "params.m", "rd_curve.csv", "cd_curve.csv", "rd_scan.csv", "cd_scan.csv",
         "characterisation.json", "provenance.json", "report.md", "rd_curves.png", "rd_curves.svg", "cd_shapes.png",
-        "rd_shapes.svg", "rd.pvd", "fields/rd_x+01.000000.vtu", "fields/cd_x-00.060000.vtu"})
+        "rd_shapes.svg", "rd.pvd", "fields/rd_x+01.000000.vtu", "fields/cd_x-00.060000.vtu",
+        "fields/rigid_rd_x+01.000000.vtu"})
     ASSERT_TRUE(fs::exists(a / f)) << f;
+  // The rigid parts are each state's second dataset, so that ParaView draws them with the rubber.
+  EXPECT_TRUE(has(slurp(a / "rd.pvd"), "part=\"1\" file=\"fields/rigid_rd_x+01.000000.vtu\"")) << slurp(a / "rd.pvd");
+  EXPECT_TRUE(has(slurp(a / "fields/rigid_rd_x+01.000000.vtu"), "0:piston")) << "the parts named";
   EXPECT_EQ(files_under(a), files_under(b));
   for (const auto& f : files_under(a)) {
     EXPECT_EQ(slurp(a / f), slurp(b / f)) << f << " differs between two runs";
