@@ -56,7 +56,7 @@ GciResult grid_convergence_index(const std::vector<GridValue>& g, const GciOptio
   if (r.convergence == Convergence::oscillatory && !noise)
     r.warnings.push_back("oscillatory convergence (the differences change sign): the apparent order and the "
                          "extrapolated value are not reliable; refine further");
-  if (noise)
+  if (noise && r.convergence == Convergence::oscillatory)
     r.warnings.push_back("the levels differ by less than the solver's tolerance (" + format("%.0e", o.solver_noise) +
                          " of the value): converged to it");
   if (r.r21 < 1.3 || r.r32 < 1.3)
