@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Benchmark of the discrepancy workflow (issue 13): `diaphragm diagnose` on the shipped example, nine
+# Benchmark of the discrepancy workflow: `diaphragm diagnose` on the shipped example, nine
 # frequencies (0.1 ... 10 Hz) with every candidate effect. Target: under a minute on 2 cores.
 #   bash bench/diagnose_bench.sh [BUILD_DIR] [RUNS]      (default: build, 3 runs)
 # Reports the whole command's wall time (minimum and median over the runs) and the split the program prints on

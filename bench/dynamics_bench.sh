@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Benchmark of the lumped dynamic model: the paper's nine-frequency sweep (Table 6, ks from the example
-# parameter file), as `diaphragm dynamics` runs it. Target (issue 5): under 2 s on 2 cores.
+# parameter file), as `diaphragm dynamics` runs it. Target: under 2 s on 2 cores.
 #   bash bench/dynamics_bench.sh [BUILD_DIR] [RUNS]      (default: build, 10 runs)
 # Reports the sweep's own wall time (printed by the program on stderr) and the whole process (start-up,
 # linear analysis, and with --out the CSV/PNG/SVG files), minimum and median over the runs.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Where the rolling diaphragm creases, over the designs Table 6 allows (issue 12). Not a test: a design scan.
+# Where the rolling diaphragm creases, over the designs Table 6 allows. Not a test: a design scan.
 # For each piston diameter x wall thickness it characterises the RD of examples/calibrate_table6.toml over the
 # paper's whole stroke (-1..6 mm) and prints k1 and kv1 (the fits' slopes over -1..FIT_HI mm), the crease's
 # onset at p = 0, the usable stroke, where branches stopped past the crease, and the largest stress before

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Solver benchmark (issue 9). Not a test: the figures depend on the machine and its load; quote them with the
+# Solver benchmark. Not a test: the figures depend on the machine and its load; quote them with the
 # machine line this prints. Parts (all by default):
 #   main     the main job (characterise examples/hfam.toml, fields and plots) RUNS times: wall median and
 #            spread, CPU time, peak memory; per sweep: wall, CPU, equations, load steps (failed attempts),

@@ -1,5 +1,5 @@
 #pragma once
-// Geometry calibration and inverse design (issue 12): the dimensions (or any numeric configuration value)
+// Geometry calibration and inverse design: the dimensions (or any numeric configuration value)
 // that give target coefficients. A least-squares problem over the characterisation call,
 //
 //   minimise  1/2 sum_j (w_j (m_j(theta) - v_j) / tol_j)^2  +  1/2 sum_k (100 max(0, violation_k))^2

@@ -1,5 +1,5 @@
 #pragma once
-// The moulded natural state of a rolling diaphragm (issue 25). Rolling diaphragms are moulded as a top hat
+// The moulded natural state of a rolling diaphragm. Rolling diaphragms are moulded as a top hat
 // and turned into their convolution at installation, so the mounted shape the mesh describes is not
 // stress-free. This builds the prestrain P0 (fem/prestrain.hpp: the stretch from the moulded part to the
 // mounted one) analytically from the two shapes, for the mesh's reference points.

@@ -1,6 +1,6 @@
 #pragma once
 // Bode points from a file, for overlays on the simulated Bode plot (measured data, published values).
-// Provisional format until the discrepancy issue defines the dataset: CSV, '#' comment lines, a header naming
+// Provisional format until the discrepancy workflow defines the dataset: CSV, '#' comment lines, a header naming
 // at least frequency_hz and magnitude_db; phase_deg optional (other columns ignored).
 #include <string>
 #include <vector>

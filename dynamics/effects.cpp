@@ -44,7 +44,7 @@ Uncertainty known(Kind kind, double value, const char* reason) {
 }
 
 const std::vector<ParameterSpec>& specs() {
-  // Uncertainties: issue 13's defaults (datasheet, weighed, FE, hand-tuned friction; ks is a numerical
+  // Uncertainties: the workflow's defaults (datasheet, weighed, FE, hand-tuned friction; ks is a numerical
   // smoothing the paper does not give). Ranges: what is physical for a desk-top amplifier, generously.
   static const std::vector<ParameterSpec> s = {
       spec("Kf", "N/A", 24.55, above(0, 1e3), "VCM force constant B L_U, FU = Kf I (Eq. 3)",

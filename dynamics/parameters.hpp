@@ -13,7 +13,7 @@
 
 namespace diaphragm::dynamics {
 
-// How well a nominal value is known (issue 13: Ipopt bounds and Gaussian priors of a recalibration).
+// How well a nominal value is known (Ipopt bounds and Gaussian priors of a recalibration).
 //   relative: the true value lies within nominal (1 -+ value), e.g. Kf +-10 % (datasheet);
 //   factor:   within nominal / value .. nominal * value, e.g. cv within a factor 3;
 //   none:     not a nominal value (an added effect's strength, which starts from its "off" value).

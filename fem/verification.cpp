@@ -109,7 +109,7 @@ VerificationCase thick_cylinder_case(const materials::RubberSpec& rubber, double
   if (!sp.summary.completed) return c;
   // Inner radius at the node (A, 0).
   const double la_fe = (A + sp.solid->displacement(sp.x, 0).x()) / A;
-  // 3e-3: the bound; K/mu = 1000 contributes ~5e-4, the discretisation far less.
+  // 3e-3: the required bound; K/mu = 1000 contributes ~5e-4, the discretisation far less.
   c.rows.push_back({"inner stretch at p = " + fmt("%.5f", p) + " MPa", "-", la_fe, la, 3e-3, "incompressible closed form"});
   c.rows.push_back({"pressure at the computed inner stretch", "MPa", p, thick_cylinder_pressure(rubber.mu(), A, B, la_fe),
                     3e-3, "incompressible closed form"});

@@ -1,5 +1,5 @@
 #pragma once
-// Verification problems with closed-form solutions (issue 2, cases 1-3), shared by the test suite and
+// Verification problems with closed-form solutions, shared by the test suite and
 // `diaphragm verify`. Each runs the full nonlinear solver (mesh, element, Newton, load stepping) and returns
 // computed and analytic values side by side.
 #include "fem/solve.hpp"

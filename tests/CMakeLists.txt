@@ -29,7 +29,7 @@ foreach(t test_app test_calib test_verification test_dynamics test_diagnose)
     add_dependencies(${t} diaphragm)
   endif()
 endforeach()
-# Acceptance (issue 8): the dynamic model does not link the FE. Two checks that can fail:
+# Acceptance: the dynamic model does not link the FE. Two checks that can fail:
 #  - configure time: the link closure of diaphragm_dynamics (and test_dynamics) names no FE target, CGAL or
 #    SuiteSparse library (cmake/LinkClosure.cmake);
 #  - test time: the built test executable needs no such shared library (ldd), and the same check on the

@@ -1,5 +1,5 @@
 #pragma once
-// The discrepancy workflow (issue 13): where do model and measurement disagree, which missing effect explains
+// The discrepancy workflow: where do model and measurement disagree, which missing effect explains
 // it, and how much does adding it close the gap.
 //
 //  1. Gap: each experiment simulated with the parameters as given; per signal the RMS residual over the
@@ -78,7 +78,7 @@ struct ExperimentGap {
 };
 struct GapReport {
   std::vector<ExperimentGap> experiments;
-  double x2 = 0;           // percent, mean over experiments: the issue's gap measure
+  double x2 = 0;           // percent, mean over experiments: the workflow's gap measure
   double noise_floor = 0;  // percent, mean over experiments of x2's floor
 };
 

@@ -80,7 +80,7 @@ TEST(Calibration, RecoversTheThicknessOfAnAnnulusFromItsForce) {
   // Known answer: the force of the 1 mm annulus as target, start 0.8 mm. The last linearisation is on a
   // fresh mesh of the calibrated geometry, the same mesh as the truth's once the thickness agrees to the
   // mesher's resolution, so the answer is exact up to the stopping test: |r| < 0.01 of a 1e-4 relative
-  // tolerance, 1e-6 in force, about 1e-6 in thickness (F ~ t^1..3). 1e-3 is the requirement.
+  // tolerance, 1e-6 in force, about 1e-6 in thickness (F ~ t^1..3). 1e-3 is the required bound.
   const double F = truth_force();
   const calib::CalibrationPlan plan = calib::load_calibration_text(plan_text(F, 1.4), "ring.toml");
   ASSERT_EQ(plan.continuous(), 1u);

@@ -1,4 +1,4 @@
-// Every sweep of the example converges across the design range (issues 9 and 25): RD walls 0.4-1.0 mm, CD
+// Every sweep of the example converges across the design range: RD walls 0.4-1.0 mm, CD
 // thicknesses 0.3-1.0 mm, liquid pressures 0-0.05 MPa, over the whole stroke or, where the RD's convolution
 // creases, up to where its branch stops past the crease's onset; no state with its surface through itself.
 // A coarse version of the benchmark's matrix (bench/solver_bench.sh matrix runs mesh levels 1-4 and the

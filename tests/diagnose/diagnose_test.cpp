@@ -1,4 +1,4 @@
-// The discrepancy workflow on data in which an effect is hidden (issue 13): a seeded generator makes measured
+// The discrepancy workflow on data in which an effect is hidden: a seeded generator makes measured
 // datasets from the model with one hidden effect at a realistic size plus measurement noise; the workflow,
 // told nothing, must name it, recover its parameter within its 95 % interval, and bring the gap within 1.5
 // times the noise floor and below half of the gap before. A control dataset (nominal values a few percent off,

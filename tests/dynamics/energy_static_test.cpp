@@ -48,7 +48,7 @@ std::map<std::string, double> period_energies(const ParameterSet& P, const Ampli
 // The paper's model (no back-EMF, kp1 kp2 = 1.07) balances per port: the source feeds only the coil
 // resistance (the coil force costs no electrical power), and the coil force's work is dissipated by viscous and
 // static friction plus what the non-reciprocal liquid absorbs: (kp1 kp2 - 1) times the work it does on the CD.
-// Tolerance 0.5 % (issue); achieved ~1e-7 (the integrator's tolerance) after 6 periods.
+// Tolerance 0.5 % (required); achieved ~1e-7 (the integrator's tolerance) after 6 periods.
 TEST(EnergyBalance, PaperModelBalancesPerPort) {
   const PaperValues p = paper_values(paper_parameters());
   for (double f : {1.0, 10.0}) {
@@ -67,8 +67,8 @@ TEST(EnergyBalance, PaperModelBalancesPerPort) {
   }
 }
 
-// Issue: electrical input = resistive + viscous + friction losses. True for a power-conserving amplifier: a
-// coil with back-EMF Ke = Kf (V s/m = N/A) and a reciprocal liquid, kp2 = 1/kp1. 0.5 % (issue).
+// Required: electrical input = resistive + viscous + friction losses. True for a power-conserving amplifier: a
+// coil with back-EMF Ke = Kf (V s/m = N/A) and a reciprocal liquid, kp2 = 1/kp1. 0.5 % (required).
 TEST(EnergyBalance, ConservativeAmplifierTurnsInputIntoLosses) {
   ParameterSet P = paper_parameters();
   P.set("kp2", 1 / P.get("kp1"));
@@ -83,7 +83,7 @@ TEST(EnergyBalance, ConservativeAmplifierTurnsInputIntoLosses) {
   }
 }
 
-// Issue: a constant voltage gives x2 = (Kf U/R)/kp2 / (k2 + k1 kp1/kp2) when friction is off. After 2 s the
+// Required: a constant voltage gives x2 = (Kf U/R)/kp2 / (k2 + k1 kp1/kp2) when friction is off. After 2 s the
 // slowest transient (46.6 1/s) has decayed by e^-93; the integrator's atol (1e-10 mm) bounds the rest: 1e-8.
 TEST(StaticLimit, ConstantVoltage) {
   const PaperValues p = paper_values(paper_parameters());

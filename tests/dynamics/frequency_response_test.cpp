@@ -35,10 +35,10 @@ TEST(FitFundamental, RecoversASinusoidOverWholePeriods) {
   EXPECT_NEAR(F.b, -0.7, 1e-12);
 }
 
-// Issue: friction off, the simulated steady-state amplitude and phase equal the analytic transfer function of
+// Required: friction off, the simulated steady-state amplitude and phase equal the analytic transfer function of
 // the reduced one-DOF model within 0.1 % and 0.1 deg at every frequency. Achieved: ~1e-7 and ~1e-5 deg (the
 // integrator's rtol 1e-8 and the steady-state tolerance 1e-6 bound the error), so a regression shows long
-// before the issue's tolerance is reached; we assert 1e-5 and 1e-3 deg, well inside it.
+// before the required tolerance is reached; we assert 1e-5 and 1e-3 deg, well inside it.
 TEST(FrequencyResponse, FrictionOffMatchesTheAnalyticTransferFunction) {
   const DynamicModel m = make_amplifier_model(kParams, {.friction = false});
   const LinearAnalysis lin = reduced_transfer_function(kParams);
@@ -60,7 +60,7 @@ TEST(FrequencyResponse, FrictionOffMatchesTheAnalyticTransferFunction) {
   EXPECT_EQ(r.points.front().magnitude_db, 0.0);
 }
 
-// Issue: halving the integrator's tolerances changes the Bode result by less than 0.01 dB. The paper model
+// Required: halving the integrator's tolerances changes the Bode result by less than 0.01 dB. The paper model
 // with friction (the stiff case); phases too (0.01 deg). Also CVODE restarted at every friction kink gives the
 // same result: root-finding is not needed for accuracy (static_friction.hpp).
 TEST(FrequencyResponse, ToleranceStudy) {
@@ -103,7 +103,7 @@ TEST(FrequencyResponse, SteadyStateIsDetectedNotAssumed) {
   EXPECT_FALSE(sine_steady_state(m, SineInput(1, 2, 10), {}, st).steady);
 }
 
-// With friction the two phase definitions differ by degrees at 0.1 Hz (issue); at 10 Hz much less.
+// With friction the two phase definitions differ by degrees at 0.1 Hz (required); at 10 Hz much less.
 TEST(FrequencyResponse, PhaseDefinitionsDifferWithFriction) {
   const DynamicModel m = make_amplifier_model(kParams);
   FrequencySweepOptions sweep;
@@ -134,7 +134,7 @@ TEST(FrequencyResponse, ReferenceOutsideTheListIsRunSeparately) {
   EXPECT_NEAR(r.points[0].magnitude_db, -1.536, 0.01);  // the 1 Hz value of the 9-frequency sweep
 }
 
-// Issue: a frequency <= 0 is a clear error naming the key.
+// Required: a frequency <= 0 is a clear error naming the key.
 TEST(FrequencyResponse, BadFrequenciesAreNamed) {
   const DynamicModel m = make_amplifier_model(kParams);
   FrequencySweepOptions sweep;

@@ -155,7 +155,7 @@ TEST(LoadStepping, LandsOnStations) {
 }
 
 TEST(Newton, QuadraticConvergenceOnThickSphere) {
-  // Issue 2, case 4: near the solution the residual falls quadratically. One large step of the sphere
+  // Near the solution the residual falls quadratically. One large step of the sphere
   // problem; for consecutive iterations in the asymptotic range (residual below 1e-2 of the first and
   // above the round-off floor), log r_{k+1} / log r_k >= 1.7 in units of the first residual.
   auto rubber = diaphragm::materials::rubber_from_shore("HNBR70", 70, 0.25);

@@ -1,6 +1,6 @@
 // The natural state (fem/prestrain.hpp): the material sees F_e = F P0^a. Tangent and residual against central
 // differences of the residual and of the energy with a prestrain that varies and rotates from point to point;
-// a ring moulded at one radius and held at another against the closed-form hoop stress (issue 25, test 6).
+// a ring moulded at one radius and held at another against the closed-form hoop stress.
 #include "fem/axisymmetric_solid.hpp"
 #include "materials/rubber.hpp"
 #include "mesh/structured.hpp"

@@ -1,4 +1,4 @@
-// Rigid shaft, liquid volume and pressure, frictionless contact (issue 4 physics) on problems with known
+// Rigid shaft, liquid volume and pressure, frictionless contact on problems with known
 // answers.
 #include "fem/solve.hpp"
 #include "fem/wetted_volume.hpp"
@@ -95,7 +95,7 @@ TEST(WettedVolume, GradientMatchesFiniteDifferences) {
 }
 
 TEST(Shaft, ForceControlReproducesDisplacementControl) {
-  // The same F-x curve either way: drive to x, read F; then apply F, read x (tolerance 0.5% per the issue;
+  // The same F-x curve either way: drive to x, read F; then apply F, read x (tolerance 0.5% required;
   // both solve the same equations to 1e-11, so the agreement is far closer).
   for (double x : {-0.8, 0.5, 1.5}) {
     SolvedProblem d = solved(annulus(x, 0));
@@ -110,7 +110,7 @@ TEST(Shaft, ForceControlReproducesDisplacementControl) {
 TEST(Shaft, MaxwellReciprocityOfForceAndVolume) {
   // Conservative system with energy Pi(x, p) = W(x) - p V(x) (V the liquid volume, F = dPi/dx the shaft
   // force on the diaphragm): dF/dp at fixed x = -dV/dx at fixed p, both the effective area A.
-  // Central differences with steps 5% of the state; 1% tolerance (the issue's) covers their O(h^2) error.
+  // Central differences with steps 5% of the state; 1% tolerance (the required bound) covers their O(h^2) error.
   const double x = 1.0, p = 0.05, dx = 0.05, dp = 0.0025;
   auto F = [&](double xx, double pp) {
     SolvedProblem s = solved(annulus(xx, pp));

@@ -1,5 +1,5 @@
 // Reading geometry from TOML (mesh/geometry_config.hpp): every form read into the mesh structs, and every
-// input error the issue lists as one line naming file, line and the full key.
+// input error the requirements list as one line naming file, line and the full key.
 #include "mesh/geometry_config.hpp"
 
 #include <gtest/gtest.h>
@@ -190,7 +190,7 @@ TEST(GeometryConfig, ShippedExamplesRead) {
   }
 }
 
-// --- errors the issue lists ------------------------------------------------------------------------------------
+// --- errors the requirements list ------------------------------------------------------------------------------------
 
 TEST(GeometryConfigErrors, SelfIntersectingProfile) {
   // A bow tie: the third edge crosses the first.

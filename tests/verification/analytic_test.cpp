@@ -1,4 +1,4 @@
-// Issue 2 verification cases 1-3, 6 and 7 against closed-form solutions. Tolerances and their reasons are
+// Verification cases 1-3, 6 and 7 against closed-form solutions. Tolerances and their reasons are
 // stated beside each check.
 #include "fem/verification.hpp"
 #include "mesh/structured.hpp"
@@ -47,7 +47,7 @@ TEST(Verification, UniaxialTensionDisplacementElementsToo) {
   EXPECT_LE(c.rows[0].relative_error(), 1e-6);
 }
 
-// Case 2, tolerance 0.3% (the issue's): the K/mu = 1000 compressibility error is ~5e-4, the discretisation
+// Case 2, tolerance 0.3% (the required bound): the K/mu = 1000 compressibility error is ~5e-4, the discretisation
 // error of 8 quadratic elements through the wall ~1e-5.
 TEST(Verification, ThickCylinderInternalPressure) { expect_rows(thick_cylinder_case(hnbr(), 1.5, 8, {})); }
 

@@ -1,4 +1,4 @@
-// Issue 4 verification: the characterisation path (mesh -> sweep -> coefficients) against independent
+// Verification: the characterisation path (mesh -> sweep -> coefficients) against independent
 // references, and the rolling diaphragm rolling over its whole stroke.
 #include "calib/characterisation.hpp"
 #include "fem/crease.hpp"
@@ -31,7 +31,7 @@ materials::RubberSpec hnbr() { return materials::rubber_from_shore("HNBR70", 70,
 TEST(Characterisation, FlatAnnulusWithRigidCentreAgainstAFineStructuredMesh) {
   // Annulus R 2..10 mm, 1 mm thick, bonded to the shaft inside, clamped outside, liquid below; shaft at
   // 0.5 mm. CGAL mesh at the default-like size through the characterisation sweep, against a structured mesh
-  // with 20x smaller elements solved directly: force and displaced volume within 1% (the issue's bound; the
+  // with 20x smaller elements solved directly: force and displaced volume within 1% (the required bound; the
   // singular corners make the force converge like h^1.5, ~0.45% apart here).
   using mesh::Role;
   mesh::Profile prof{{segment({2, 0}, {10, 0}, mesh::bit(Role::wetted)), segment({10, 0}, {10, 1}, mesh::bit(Role::clamp)),
@@ -128,7 +128,7 @@ TEST(Characterisation, RollingDiaphragmRollsUntilItsConcaveFaceCreases) {
 TEST(Characterisation, ForceControlSweepTracesTheDisplacementControlCurve) {
   // The annulus of the test above, swept both ways: in displacement control to x = +-0.6 mm, then in force
   // control to the forces found there. The force-controlled sweep must land on the same curve: at equal
-  // force, the displacements agree within 0.5% (the issue's bound; both solve the same equations to the
+  // force, the displacements agree within 0.5% (the required bound; both solve the same equations to the
   // Newton tolerance).
   using mesh::Role;
   mesh::Profile prof{{segment({2, 0}, {10, 0}, mesh::bit(Role::wetted)), segment({10, 0}, {10, 1}, mesh::bit(Role::clamp)),

@@ -1,4 +1,4 @@
-// The creasing threshold (issue 25, test 4), the way Hong, Zhao & Suo (Appl. Phys. Lett. 95, 111901, 2009)
+// The creasing threshold, the way Hong, Zhao & Suo (Appl. Phys. Lett. 95, 111901, 2009)
 // found it: a block compressed along its free surface, with a crease of depth L prescribed at a symmetry
 // plane; past their strain 0.35 the crease has less energy than the smooth surface, so the force that holds
 // it at depth L changes sign there.

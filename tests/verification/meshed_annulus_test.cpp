@@ -1,4 +1,4 @@
-// Issue 3's last check: the solver runs on meshes from the CGAL mesher and converges under refinement.
+// The last check of the solver foundation: the solver runs on meshes from the CGAL mesher and converges under refinement.
 // A flat annulus R in [2, 10] mm, 1 mm thick (HNBR 70, K/mu = 1000, P2/P1), clamped at its outer edge
 // (u_r = u_z = 0) and bonded at its inner edge to a rigid shaft pushed 0.5 mm axially (displacement
 // control); the shaft force is the reaction. There is no closed form at finite strain, so the reference is

@@ -48,7 +48,7 @@ TEST(QuadVerification, UniaxialTensionCylinder) {
   expect_rows(c);
 }
 
-// Case 2, 0.3% (the issue's): the compressibility error ~5e-4 dominates the discretisation's.
+// Case 2, 0.3% (the required bound): the compressibility error ~5e-4 dominates the discretisation's.
 TEST(QuadVerification, ThickCylinderInternalPressure) { expect_rows(thick_cylinder_case(hnbr(), 1.5, 8, {}, kQuad)); }
 
 // Case 3, 0.3%: as case 2; curved boundaries exact at the nodes (isoparametric Q2, mid-side nodes on the arcs).

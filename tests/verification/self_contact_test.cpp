@@ -1,4 +1,4 @@
-// Self-contact against problems with known answers (issue 25): a hairpin pressed flat and reopened, Hertz
+// Self-contact against problems with known answers: a hairpin pressed flat and reopened, Hertz
 // contact of two spheres of one mesh, and a thin tube rolling between coaxial cylinders under pressure.
 #include "calib/diaphragm_sweep.hpp"
 #include "fem/solve.hpp"
