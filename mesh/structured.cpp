@@ -1,6 +1,7 @@
 #include "mesh/structured.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 
 namespace diaphragm::mesh {
@@ -53,6 +54,29 @@ Mesh annular_sector_mesh(double a, double b, double theta0, double theta1, int n
       },
       shape);
   m.tag_names = {"start", "outer", "end", "inner"};  // bottom, right, top, left in parameter space
+  return m;
+}
+
+Mesh merged(const Mesh& a, const Mesh& b, const std::string& suffix) {
+  Mesh m = a;
+  const int off = static_cast<int>(a.nodes.size());
+  m.nodes.insert(m.nodes.end(), b.nodes.begin(), b.nodes.end());
+  for (auto t : b.triangles) {
+    for (int& n : t) n += off;
+    m.triangles.push_back(t);
+  }
+  for (auto q : b.quads) {
+    for (int& n : q) n += off;
+    m.quads.push_back(q);
+  }
+  for (auto e : b.edges) {
+    for (int& n : e.nodes) n += off;
+    std::uint32_t tags = 0;
+    for (std::size_t k = 0; k < b.tag_names.size(); ++k)
+      if ((e.tags >> k) & 1u) tags |= 1u << m.add_tag(b.tag_names[k] + suffix);
+    e.tags = tags;
+    m.edges.push_back(e);
+  }
   return m;
 }
 

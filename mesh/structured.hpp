@@ -6,6 +6,8 @@
 
 #include <functional>
 
+#include <string>
+
 namespace diaphragm::mesh {
 
 // Map from parameter (u, v) in [0, 1]^2 to (R, Z); must preserve orientation.
@@ -21,5 +23,8 @@ Mesh rectangle_mesh(double r0, double r1, double z0, double z1, int nr, int nz, 
 // Tags: "inner" (rho = a), "outer" (rho = b), "start" (theta0), "end" (theta1).
 Mesh annular_sector_mesh(double a, double b, double theta0, double theta1, int nrho, int ntheta,
                          CellShape shape = CellShape::triangle);
+
+// Two meshes as one section (disconnected bodies, e.g. two blocks pressed together); b's tags get `suffix`.
+Mesh merged(const Mesh& a, const Mesh& b, const std::string& suffix);
 
 }  // namespace diaphragm::mesh

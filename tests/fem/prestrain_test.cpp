@@ -3,6 +3,7 @@
 // a ring moulded at one radius and held at another against the closed-form hoop stress.
 #include "fem/axisymmetric_solid.hpp"
 #include "materials/rubber.hpp"
+#include "fd_tangent.hpp"
 #include "mesh/structured.hpp"
 
 #include <gtest/gtest.h>
@@ -55,31 +56,15 @@ Vector random_state(const AxisymmetricSolid& solid) {
 
 }  // namespace
 
-// Central differences with h = cbrt(eps) scale: truncation and round-off ~1e-11 relative; a wrong or missing
-// term of L^T A L is O(1) relative, so 1e-6 catches it.
+// Against central differences (fd_tangent.hpp: 1e-6 catches a wrong or missing term of L^T A L).
 TEST(Prestrain, TangentMatchesFiniteDifferences) {
   for (ElementType el : {ElementType::TaylorHoodP2P1, ElementType::DisplacementP2}) {
     AxisymmetricSolid solid(block(el));
     solid.set_prestrain_scale(0.7);
     solid.set_parameter(0.6);
     const Vector x = random_state(solid);
-    const auto pres = solid.pressure_equations();
-    const double mu = solid.model().material->shear_modulus();
-    Vector r, rp, rm;
-    SparseMatrix J;
-    ASSERT_TRUE(solid.linearize(x, r, J));
-    const Eigen::MatrixXd Jd(J);
-    Eigen::MatrixXd Jfd(J.rows(), J.cols());
-    const double h0 = std::cbrt(std::numeric_limits<double>::epsilon());
-    for (Eigen::Index j = 0; j < x.size(); ++j) {
-      const double h = h0 * (pres[j] ? mu : 1.0);
-      Vector xp = x, xm = x;
-      xp[j] += h, xm[j] -= h;
-      ASSERT_TRUE(solid.residual(xp, rp));
-      ASSERT_TRUE(solid.residual(xm, rm));
-      Jfd.col(j) = (rp - rm) / (2 * h);
-    }
-    EXPECT_LT((Jd - Jfd).cwiseAbs().maxCoeff() / Jd.cwiseAbs().maxCoeff(), 1e-6) << to_string(el);
+    EXPECT_LT(test::tangent_error(solid, x, solid.pressure_equations(), solid.model().material->shear_modulus()), 1e-6)
+        << to_string(el);
   }
 }
 

@@ -18,31 +18,10 @@ using namespace diaphragm::fem;
 
 namespace {
 
+using mesh::merged;
+
 materials::RubberSpec hnbr() { return materials::rubber_from_shore("HNBR70", 70, 0.25); }
 
-// Two meshes as one (disconnected bodies of one section); b's tags get `suffix`.
-mesh::Mesh merged(const mesh::Mesh& a, const mesh::Mesh& b, const std::string& suffix) {
-  mesh::Mesh m = a;
-  const int off = static_cast<int>(a.nodes.size());
-  m.nodes.insert(m.nodes.end(), b.nodes.begin(), b.nodes.end());
-  for (auto t : b.triangles) {
-    for (int& n : t) n += off;
-    m.triangles.push_back(t);
-  }
-  for (auto q : b.quads) {
-    for (int& n : q) n += off;
-    m.quads.push_back(q);
-  }
-  for (auto e : b.edges) {
-    for (int& n : e.nodes) n += off;
-    std::uint32_t tags = 0;
-    for (std::size_t k = 0; k < b.tag_names.size(); ++k)
-      if ((e.tags >> k) & 1u) tags |= 1u << m.add_tag(b.tag_names[k] + suffix);
-    e.tags = tags;
-    m.edges.push_back(e);
-  }
-  return m;
-}
 
 // A mesh of two lone quadratic edges (no elements): slave a-b-m and master c-d-n, facing each other.
 mesh::Mesh two_edges() {

@@ -21,6 +21,8 @@ using namespace diaphragm::fem;
 
 namespace {
 
+using mesh::merged;
+
 materials::RubberSpec hnbr() { return materials::rubber_from_shore("HNBR70", 70, 0.25); }
 
 mesh::Edge seg(mesh::Vec2 a, mesh::Vec2 b, mesh::Role r) { return {a, b, 0.0, std::nullopt, false, mesh::bit(r)}; }
@@ -223,25 +225,6 @@ TEST(SelfContactRollingTube, ThinTubeBetweenCylindersCarriesThePressureOnTheMean
 
 namespace {
 
-// Two meshes as one section (disconnected bodies); b's tags get `suffix`.
-mesh::Mesh merged(const mesh::Mesh& a, const mesh::Mesh& b, const std::string& suffix) {
-  mesh::Mesh m = a;
-  const int off = static_cast<int>(a.nodes.size());
-  m.nodes.insert(m.nodes.end(), b.nodes.begin(), b.nodes.end());
-  for (auto t : b.triangles) {
-    for (int& n : t) n += off;
-    m.triangles.push_back(t);
-  }
-  for (auto e : b.edges) {
-    for (int& n : e.nodes) n += off;
-    std::uint32_t tags = 0;
-    for (std::size_t k = 0; k < b.tag_names.size(); ++k)
-      if ((e.tags >> k) & 1u) tags |= 1u << m.add_tag(b.tag_names[k] + suffix);
-    e.tags = tags;
-    m.edges.push_back(e);
-  }
-  return m;
-}
 
 // Two spheres of radius R touching at the origin on the axis, each cut to a dome of radius c and depth h
 // (mesh::structured_mesh, u along r, v along z): half the cells along r over its first 30% (the contact's
