@@ -152,6 +152,8 @@ AmplifierPair read_amplifier(ConfigTable& root, const std::vector<mesh::Geometry
       if (p.driven.empty()) t->fail("driven", "missing: name the diaphragm on the load's shaft (" + join(names) + ")");
       if (p.driver == p.driven) t->fail("driven", "must differ from the driver '" + p.driver + "'");
     }
+    // The coupled amplifier's tables: read by calib/amplifier_study.hpp (`diaphragm amplifier`).
+    for (const char* s : {"chamber", "map", "response"}) (void)t->subtable(s);
     t->finish();
   }
   if (auto t = root.subtable("coefficients")) {

@@ -105,6 +105,7 @@ SweepRow measure(fem::AxisymmetricSolid& solid, const fem::Vector& x, const std:
   row.x_mm = solid.shaft_displacement(x);
   row.F_N = solid.shaft_force(x);
   row.V_mm3 = -solid.liquid_volume_change(x);
+  if (const auto w = solid.stored_energy(x)) row.stored_energy_mJ = *w;
   const auto qs = solid.quadrature_stresses(x);
   const auto qx = solid.quadrature_points();
   double best = -1, best_excl = -1, best_p = -1e300;

@@ -9,6 +9,7 @@
 #include "mesh/rigid.hpp"
 
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -57,6 +58,9 @@ struct SweepRow {
   double p_MPa = 0;  // liquid pressure at the station
   double x_mm = 0, F_N = 0;
   double V_mm3 = 0;  // liquid volume displaced by the diaphragm (shaft pushing into the liquid: > 0)
+  // The energy stored in the rubber (fem::AxisymmetricSolid::stored_energy), N mm = mJ: dW = F dx - p dV on
+  // an equilibrium path, what the amplifier's energy balance checks (calib/amplifier.hpp). NaN: not known.
+  double stored_energy_mJ = std::numeric_limits<double>::quiet_NaN();
   double max_von_mises_MPa = 0, max_principal_MPa = 0;
   double max_r_mm = 0, max_z_mm = 0;  // reference position of the von Mises maximum
   bool max_at_singular_corner = false;

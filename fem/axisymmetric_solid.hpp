@@ -52,6 +52,9 @@ class AxisymmetricSolid final : public ParametrizedOperator {
   bool parameter_derivative(const Vector& x, Vector& drdt) const override;
   // Total potential energy (solid_energy.cpp), N mm; nothing for loads without a potential or an inverted element.
   std::optional<double> potential_energy(const Vector& x) const override;
+  // The energy stored in the rubber (strain energy, with the contact and self-contact penalties' share), N mm:
+  // the potential energy less the loads' potentials. Nothing where potential_energy gives nothing.
+  std::optional<double> stored_energy(const Vector& x) const;
   bool augment(const Vector& x) override;
   void begin_step(const Vector& x) override;
   void accept_step() override;

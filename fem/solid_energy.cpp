@@ -15,6 +15,16 @@
 namespace diaphragm::fem {
 
 std::optional<double> AxisymmetricSolid::potential_energy(const Vector& x) const {
+  const std::optional<double> stored = stored_energy(x);
+  if (!stored) return std::nullopt;
+  const Vector u = full_state(x);
+  double external = 0;
+  if (wetted_) external += liquid_factor() * model_.liquid->pressure * wetted_->volume(u);
+  if (shaft_dof_ >= 0 && model_.shaft->force_control) external += shaft_factor() * model_.shaft->value * u[shaft_dof_];
+  return *stored - external;
+}
+
+std::optional<double> AxisymmetricSolid::stored_energy(const Vector& x) const {
   if (!model_.pressures.empty() || !model_.tractions.empty() || !model_.forces.empty()) return std::nullopt;
   const Vector u = full_state(x);
   const ElementLayout layout = element_layout();
@@ -44,9 +54,6 @@ std::optional<double> AxisymmetricSolid::potential_energy(const Vector& x) const
       }
     }
   }
-  double external = 0;
-  if (wetted_) external += liquid_factor() * model_.liquid->pressure * wetted_->volume(u);
-  if (shaft_dof_ >= 0 && model_.shaft->force_control) external += shaft_factor() * model_.shaft->value * u[shaft_dof_];
   // Contact: (w / eps) Phi(lambda - eps g), Phi the antiderivative of the pressure law (contact.hpp).
   double contact = 0;
   const double delta = model_.contact.smoothing * eps_ * gap_tol_;
@@ -60,7 +67,7 @@ std::optional<double> AxisymmetricSolid::potential_energy(const Vector& x) const
     const double s = lambda_[i] - eps_ * evaluate_gap(part, y).gap;
     contact += cn.weight / eps_ * smoothed_contact_potential(s, delta);
   }
-  return strain - external + contact + self_contact_energy(u);
+  return strain + contact + self_contact_energy(u);
 }
 
 }  // namespace diaphragm::fem

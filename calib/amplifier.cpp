@@ -1,0 +1,367 @@
+#include "calib/amplifier.hpp"
+
+#include "common/format.hpp"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace diaphragm::calib {
+
+double ReplenishmentShaft::volume_per_degree_mm3() const {
+  return thread_pitch_mm / 360.0 * M_PI / 4 * diameter_mm * diameter_mm;
+}
+
+namespace {
+
+constexpr int kMaxIterations = 80;
+
+// A scalar root by Newton's method with backtracking on |g|: g(y) returns nothing where the responses are
+// unknown. Converged when |g| <= tol. Used for monotone g (the chamber's volume balance in p, the driven
+// diaphragm's force balance in x2), where a backtracked Newton step always makes progress.
+template <class G>
+bool newton_1d(G g, double& y, double tol, int& iterations, std::string& why) {
+  double gy = 0, dg = 0;
+  if (!g(y, gy, dg)) {
+    why = "the start is outside the responses' domain";
+    return false;
+  }
+  for (int it = 0; it < kMaxIterations; ++it) {
+    if (std::abs(gy) <= tol) return true;
+    ++iterations;
+    if (!(dg != 0) || !std::isfinite(dg)) {
+      why = "zero slope";
+      return false;
+    }
+    const double step = -gy / dg;
+    bool moved = false;
+    for (double a = 1; a > 1e-6; a *= 0.5) {
+      double ga = 0, da = 0;
+      if (g(y + a * step, ga, da) && std::abs(ga) < std::abs(gy)) {
+        y += a * step, gy = ga, dg = da;
+        moved = true;
+        break;
+      }
+    }
+    if (!moved) {
+      why = "no step reduces the residual inside the responses' domain (towards " + num(y + step) + ")";
+      return false;
+    }
+  }
+  if (std::abs(gy) <= tol) return true;
+  why = "no convergence in " + std::to_string(kMaxIterations) + " iterations";
+  return false;
+}
+
+std::string where(const DiaphragmResponse& r, const char* name, double x, double p) {
+  const auto s = r.stroke();
+  const auto q = r.pressures();
+  std::string w = std::string(name) + " at x = " + num(x, 4) + " mm, p = " + num(p, 4) + " MPa";
+  if (x < s.first || x > s.second) w += " (its sweeps span x " + num(s.first) + ".." + num(s.second) + " mm)";
+  else if (p < q.first || p > q.second) w += " (its sweeps span p " + num(q.first) + ".." + num(q.second) + " MPa)";
+  else w += " (no two sweeps reach that stroke)";
+  return w;
+}
+
+}  // namespace
+
+AmplifierState solve_static(const DiaphragmResponse& driver, const DiaphragmResponse& driven, const Chamber& chamber,
+                            const OperatingPoint& op, const AmplifierState* guess) {
+  AmplifierState s;
+  s.x1_mm = op.x1_mm;
+  const double C = chamber.compliance();
+  const double x1 = op.x1_mm;
+  std::string last_unknown;
+  const double p = guess && guess->ok ? guess->p_MPa : 0.0;
+  const double x2_free = guess && guess->ok ? guess->x2_mm : 0.0;
+
+  // The volume balance g(p) at a fixed x2 (held) or with x2 following the force balance (free), and dg/dp.
+  auto balance_held = [&](double x2, double q, double& g, double& dg) {
+    const auto a = driver.at(x1, q);
+    const auto b = driven.at(-x2, q);
+    if (!a || !b) {
+      last_unknown = !a ? where(driver, "the driver", x1, q) : where(driven, "the driven diaphragm", -x2, q);
+      return false;
+    }
+    g = a->V + b->V + op.dV0_mm3 - C * q;
+    dg = a->V_p + b->V_p - C;
+    return true;
+  };
+  auto finish = [&](double x2, double q, bool held) {
+    const auto a = driver.at(x1, q);
+    const auto b = driven.at(-x2, q);
+    s.x2_mm = x2, s.p_MPa = q, s.on_stop = held;
+    s.F1_N = a->F, s.F2_N = b->F;
+    s.FAR = s.F1_N != 0 ? s.F2_N / s.F1_N : std::numeric_limits<double>::quiet_NaN();
+    s.past_crease = a->past_crease || b->past_crease;
+    s.W1_mJ = a->W, s.W2_mJ = b->W;
+    s.liquid_energy_mJ = 0.5 * C * q * q;
+    s.ok = true;
+  };
+  // The volume scale of the tolerance: what the driver displaces over a millimetre.
+  double vscale = 1;
+  if (const auto a = driver.at(x1, p)) vscale = std::max(1.0, std::abs(a->V_x));
+  const double vtol = 1e-12 * vscale * (1 + std::abs(x1)) + 1e-12 * std::abs(op.dV0_mm3);
+
+  if (op.x2_stop_mm) {
+    // On the stop: valid when the stop pushes (F2 >= load); else shaft 2 is short of it and free.
+    const double x2 = *op.x2_stop_mm;
+    double q = p;
+    std::string why;
+    auto g = [&](double y, double& gy, double& dg) { return balance_held(x2, y, gy, dg); };
+    if (newton_1d(g, q, vtol, s.iterations, why)) {
+      const auto b = driven.at(-x2, q);
+      if (b && b->F >= op.load_N - 1e-12 * (1 + std::abs(op.load_N))) {
+        finish(x2, q, true);
+        return s;
+      }
+    }
+    // Not on the stop (or unknown there): shaft 2 may be short of it, free.
+  }
+  // Free: Newton on (x2, p) for the force balance of shaft 2 and the volume balance, backtracking on the
+  // scaled residual (N and mm^3 over the driver's mm^3/mm, i.e. N against mm).
+  last_unknown.clear();
+  auto residual = [&](double x2, double q, Eigen::Vector2d& g, Eigen::Matrix2d& J) {
+    const auto a = driver.at(x1, q);
+    const auto b = driven.at(-x2, q);
+    if (!a || !b) {
+      last_unknown = !a ? where(driver, "the driver", x1, q) : where(driven, "the driven diaphragm", -x2, q);
+      return false;
+    }
+    g << b->F - op.load_N, a->V + b->V + op.dV0_mm3 - C * q;
+    J << -b->F_x, b->F_p, -b->V_x, a->V_p + b->V_p - C;
+    return true;
+  };
+  const double ftol = 1e-11 * (1 + std::abs(op.load_N));
+  auto merit = [&](const Eigen::Vector2d& g) { return std::hypot(g[0], g[1] / vscale); };
+  double x2 = x2_free, q = p;
+  Eigen::Vector2d g;
+  Eigen::Matrix2d J;
+  bool converged = false;
+  if (residual(x2, q, g, J)) {
+    for (int it = 0; it < kMaxIterations; ++it) {
+      if (std::abs(g[0]) <= ftol && std::abs(g[1]) <= vtol) {
+        converged = true;
+        break;
+      }
+      ++s.iterations;
+      const Eigen::Vector2d d = J.fullPivLu().solve(-g);
+      if (!d.allFinite()) break;
+      bool moved = false;
+      for (double a = 1; a > 1e-6; a *= 0.5) {
+        Eigen::Vector2d ga;
+        Eigen::Matrix2d Ja;
+        if (residual(x2 + a * d[0], q + a * d[1], ga, Ja) && merit(ga) < merit(g)) {
+          x2 += a * d[0], q += a * d[1], g = ga, J = Ja;
+          moved = true;
+          break;
+        }
+      }
+      if (!moved) break;
+    }
+  }
+  if (converged) {
+    if (op.x2_stop_mm && x2 > *op.x2_stop_mm + 1e-9) {
+      s.why = "on the stop the stop would pull, yet free shaft 2 passes it (x2 = " + num(x2) + " mm > " +
+              num(*op.x2_stop_mm) + " mm): the responses are not monotone here";
+      return s;
+    }
+    finish(x2, q, false);
+    return s;
+  }
+  const std::string why = "no convergence of the free state";
+  s.why = "the state lies outside the characterised responses: " + (last_unknown.empty() ? why : last_unknown);
+  return s;
+}
+
+std::vector<MapPoint> far_map(const DiaphragmResponse& driver, const DiaphragmResponse& driven, const Chamber& chamber,
+                              const MapOptions& o) {
+  std::vector<MapPoint> out;
+  std::vector<double> x1 = o.x1_mm;
+  // Outwards from the stroke nearest 0, each state the next one's guess.
+  std::size_t start = 0;
+  for (std::size_t i = 0; i < x1.size(); ++i)
+    if (std::abs(x1[i]) < std::abs(x1[start])) start = i;
+  for (double angle : o.angles_deg)
+    for (double x2s : o.x2_set_mm) {
+      std::vector<MapPoint> col(x1.size());
+      auto run = [&](std::size_t i, const AmplifierState* guess) {
+        OperatingPoint op;
+        op.x1_mm = x1[i], op.x2_stop_mm = x2s, op.load_N = o.load_N, op.dV0_mm3 = o.shaft.volume_mm3(angle);
+        col[i].x2_set_mm = x2s, col[i].angle_deg = angle;
+        col[i].state = solve_static(driver, driven, chamber, op, guess);
+        if (!col[i].state.ok) col[i].state = solve_static(driver, driven, chamber, op, nullptr);
+      };
+      run(start, nullptr);
+      for (std::size_t i = start + 1; i < x1.size(); ++i) run(i, &col[i - 1].state);
+      for (std::size_t i = start; i-- > 0;) run(i, &col[i + 1].state);
+      out.insert(out.end(), col.begin(), col.end());
+    }
+  return out;
+}
+
+std::vector<double> polyfit(const std::vector<double>& x, const std::vector<double>& y, int order) {
+  const int n = static_cast<int>(x.size());
+  order = std::max(0, std::min(order, n - 1));
+  Eigen::MatrixXd A(n, order + 1);
+  Eigen::VectorXd b(n);
+  for (int i = 0; i < n; ++i) {
+    double v = 1;
+    for (int k = 0; k <= order; ++k) A(i, k) = v, v *= x[i];
+    b[i] = y[i];
+  }
+  const Eigen::VectorXd c = A.colPivHouseholderQr().solve(b);
+  return std::vector<double>(c.data(), c.data() + c.size());
+}
+
+double polyval(const std::vector<double>& c, double x) {
+  double v = 0;
+  for (std::size_t k = c.size(); k-- > 0;) v = v * x + c[k];
+  return v;
+}
+
+CriticalCurve critical_curve(const DiaphragmResponse& driver, const DiaphragmResponse& driven, const Chamber& chamber,
+                             double level, const std::vector<double>& x1s, double x2_lo, double x2_hi, int order,
+                             double load_N, double dV0) {
+  CriticalCurve c;
+  c.level = level;
+  constexpr int kScan = 48;
+  for (double x1 : x1s) {
+    auto far = [&](double x2, const AmplifierState* guess, AmplifierState& st) {
+      OperatingPoint op;
+      op.x1_mm = x1, op.x2_stop_mm = x2, op.load_N = load_N, op.dV0_mm3 = dV0;
+      st = solve_static(driver, driven, chamber, op, guess);
+      return st.ok && st.on_stop && std::isfinite(st.FAR);
+    };
+    // The scan from the lowest stop setting up: the first bracket where FAR falls through the level.
+    AmplifierState prev, cur;
+    bool have_prev = false;
+    double x2_prev = x2_lo;
+    for (int k = 0; k <= kScan; ++k) {
+      const double x2 = x2_lo + (x2_hi - x2_lo) * k / kScan;
+      if (!far(x2, have_prev ? &prev : nullptr, cur)) {
+        have_prev = false;
+        continue;
+      }
+      if (have_prev && (prev.FAR - level) * (cur.FAR - level) <= 0 && prev.FAR != cur.FAR) {
+        double a = x2_prev, b = x2, fa = prev.FAR - level;
+        AmplifierState mid = prev;
+        for (int it = 0; it < 60 && b - a > 1e-10; ++it) {
+          const double m = 0.5 * (a + b);
+          if (!far(m, &mid, mid)) break;
+          if ((mid.FAR - level) * fa <= 0) b = m;
+          else a = m, fa = mid.FAR - level;
+        }
+        c.x1_mm.push_back(x1), c.x2_mm.push_back(0.5 * (a + b));
+        break;
+      }
+      prev = cur, have_prev = true, x2_prev = x2;
+    }
+  }
+  if (!c.x1_mm.empty()) {
+    c.poly = polyfit(c.x1_mm, c.x2_mm, order);
+    double s = 0;
+    for (std::size_t i = 0; i < c.x1_mm.size(); ++i) s += std::pow(polyval(c.poly, c.x1_mm[i]) - c.x2_mm[i], 2);
+    c.rms_mm = std::sqrt(s / c.x1_mm.size());
+  }
+  return c;
+}
+
+VolumeInverse volume_for_increments(const DiaphragmResponse& driver, const DiaphragmResponse& driven,
+                                    const Chamber& chamber, double x1, double x2_stop, double dF1, double dF2) {
+  VolumeInverse v;
+  v.dF1_target_N = dF1, v.dF2_target_N = dF2;
+  OperatingPoint op;
+  op.x1_mm = x1, op.x2_stop_mm = x2_stop;
+  const AmplifierState base = solve_static(driver, driven, chamber, op);
+  if (!base.ok) {
+    v.why = base.why;
+    return v;
+  }
+  auto forces = [&](double dV, double& f1, double& f2) {
+    OperatingPoint o = op;
+    o.dV0_mm3 = dV;
+    const AmplifierState s = solve_static(driver, driven, chamber, o, &base);
+    if (!s.ok) return false;
+    f1 = s.F1_N - base.F1_N, f2 = s.F2_N - base.F2_N;
+    return true;
+  };
+  // Each force rises monotonically with dV0 (more liquid, more pressure): bisection on [0, V] once bracketed.
+  auto solve_for = [&](bool first, double target, double& dV) {
+    double lo = 0, hi = 1;
+    double f1 = 0, f2 = 0;
+    for (int k = 0; k < 40; ++k, hi *= 2) {
+      if (!forces(hi, f1, f2)) return false;
+      if ((first ? f1 : f2) >= target) break;
+      lo = hi;
+    }
+    for (int it = 0; it < 80 && hi - lo > 1e-9 * hi; ++it) {
+      const double m = 0.5 * (lo + hi);
+      if (!forces(m, f1, f2)) return false;
+      ((first ? f1 : f2) < target ? lo : hi) = m;
+    }
+    dV = 0.5 * (lo + hi);
+    return true;
+  };
+  double f1 = 0, f2 = 0;
+  if (!solve_for(true, dF1, v.dV0_from_F1_mm3) || !solve_for(false, dF2, v.dV0_from_F2_mm3)) {
+    v.why = "the forces leave the characterised responses before reaching the increments";
+    return v;
+  }
+  forces(v.dV0_from_F1_mm3, f1, f2);
+  v.dF2_at_F1_fit_N = f2;
+  forces(v.dV0_from_F2_mm3, f1, f2);
+  v.dF1_at_F2_fit_N = f1;
+  // The compromise: minimise (dF1(V)/dF1 - 1)^2 + (dF2(V)/dF2 - 1)^2 by golden section between the two.
+  double a = std::min(v.dV0_from_F1_mm3, v.dV0_from_F2_mm3), b = std::max(v.dV0_from_F1_mm3, v.dV0_from_F2_mm3);
+  auto cost = [&](double V) {
+    double g1 = 0, g2 = 0;
+    if (!forces(V, g1, g2)) return 1e300;
+    return std::pow(g1 / dF1 - 1, 2) + std::pow(g2 / dF2 - 1, 2);
+  };
+  const double phi = 0.5 * (std::sqrt(5.0) - 1);
+  double c = b - phi * (b - a), d = a + phi * (b - a), fc = cost(c), fd = cost(d);
+  for (int it = 0; it < 100 && b - a > 1e-9 * std::max(1.0, b); ++it) {
+    if (fc < fd) b = d, d = c, fd = fc, c = b - phi * (b - a), fc = cost(c);
+    else a = c, c = d, fc = fd, d = a + phi * (b - a), fd = cost(d);
+  }
+  v.dV0_both_mm3 = 0.5 * (a + b);
+  forces(v.dV0_both_mm3, v.dF1_at_both_N, v.dF2_at_both_N);
+  const double hi = std::max(v.dV0_from_F1_mm3, v.dV0_from_F2_mm3), lo = std::min(v.dV0_from_F1_mm3, v.dV0_from_F2_mm3);
+  v.one_explains_both = hi <= 1.2 * lo;
+  v.ok = true;
+  return v;
+}
+
+std::optional<double> compliance_for_force(const DiaphragmResponse& driver, const DiaphragmResponse& driven,
+                                           Chamber chamber, double x1, double x2_stop, double F2_target) {
+  OperatingPoint op;
+  op.x1_mm = x1, op.x2_stop_mm = x2_stop;
+  auto F2 = [&](double C, double& f) {
+    chamber.extra_compliance_mm3_per_MPa = C;
+    const AmplifierState s = solve_static(driver, driven, chamber, op);
+    f = s.F2_N;
+    return s.ok;
+  };
+  double f = 0;
+  const double C0 = chamber.extra_compliance_mm3_per_MPa;
+  (void)C0;
+  if (!F2(0, f) || f <= F2_target) return std::nullopt;
+  double lo = 1, hi = 1;
+  // F2 falls as the chamber grows softer: bracket on a log scale, then bisect on log C.
+  for (int k = 0; k < 60; ++k, hi *= 2) {
+    if (!F2(hi, f)) return std::nullopt;
+    if (f <= F2_target) break;
+    lo = hi;
+  }
+  for (int it = 0; it < 80 && hi / lo > 1 + 1e-10; ++it) {
+    const double m = std::sqrt(lo * hi);
+    if (!F2(m, f)) return std::nullopt;
+    (f > F2_target ? lo : hi) = m;
+  }
+  return std::sqrt(lo * hi);
+}
+
+}  // namespace diaphragm::calib
