@@ -58,6 +58,7 @@ int run(int argc, char** argv) {
       add_diagnose_command(app),
       add_grid_study_command(app),
       add_calibrate_command(app),
+      add_amplifier_command(app),
   };
 
   try {

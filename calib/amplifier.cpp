@@ -74,7 +74,16 @@ AmplifierState solve_static(const DiaphragmResponse& driver, const DiaphragmResp
   const double C = chamber.compliance();
   const double x1 = op.x1_mm;
   std::string last_unknown;
-  const double p = guess && guess->ok ? guess->p_MPa : 0.0;
+  double p = guess && guess->ok ? guess->p_MPa : 0.0;
+  if (!(guess && guess->ok) && !driver.at(x1, p)) {
+    // The driver is not known at p = 0 there (its p = 0 sweep stopped short): start inside its pressures.
+    const auto [lo, hi] = driver.pressures();
+    for (double f : {0.5, 0.25, 0.75, 0.125, 0.875})
+      if (driver.at(x1, lo + f * (hi - lo))) {
+        p = lo + f * (hi - lo);
+        break;
+      }
+  }
   const double x2_free = guess && guess->ok ? guess->x2_mm : 0.0;
 
   // The volume balance g(p) at a fixed x2 (held) or with x2 following the force balance (free), and dg/dp.
@@ -93,9 +102,12 @@ AmplifierState solve_static(const DiaphragmResponse& driver, const DiaphragmResp
     const auto a = driver.at(x1, q);
     const auto b = driven.at(-x2, q);
     s.x2_mm = x2, s.p_MPa = q, s.on_stop = held;
-    s.F1_N = a->F, s.F2_N = b->F;
+    s.F1_N = a->F;
+    s.F2_N = held ? b->F : op.load_N;  // free: the load, exactly (the balance holds it to round-off)
     s.FAR = s.F1_N != 0 ? s.F2_N / s.F1_N : std::numeric_limits<double>::quiet_NaN();
     s.past_crease = a->past_crease || b->past_crease;
+    s.extrapolated = a->extrapolated || b->extrapolated;
+    s.unstable = a->unstable || b->unstable;
     s.W1_mJ = a->W, s.W2_mJ = b->W;
     s.liquid_energy_mJ = 0.5 * C * q * q;
     s.ok = true;
@@ -105,11 +117,13 @@ AmplifierState solve_static(const DiaphragmResponse& driver, const DiaphragmResp
   if (const auto a = driver.at(x1, p)) vscale = std::max(1.0, std::abs(a->V_x));
   const double vtol = 1e-12 * vscale * (1 + std::abs(x1)) + 1e-12 * std::abs(op.dV0_mm3);
 
+  std::string held_why;
   if (op.x2_stop_mm) {
     // On the stop: valid when the stop pushes (F2 >= load); else shaft 2 is short of it and free.
     const double x2 = *op.x2_stop_mm;
     double q = p;
     std::string why;
+    last_unknown.clear();
     auto g = [&](double y, double& gy, double& dg) { return balance_held(x2, y, gy, dg); };
     if (newton_1d(g, q, vtol, s.iterations, why)) {
       const auto b = driven.at(-x2, q);
@@ -117,6 +131,9 @@ AmplifierState solve_static(const DiaphragmResponse& driver, const DiaphragmResp
         finish(x2, q, true);
         return s;
       }
+      held_why = "the stop would pull (F2 = " + (b ? num(b->F, 4) : std::string("?")) + " N)";
+    } else {
+      held_why = last_unknown.empty() ? why : last_unknown;
     }
     // Not on the stop (or unknown there): shaft 2 may be short of it, free.
   }
@@ -164,8 +181,10 @@ AmplifierState solve_static(const DiaphragmResponse& driver, const DiaphragmResp
   }
   if (converged) {
     if (op.x2_stop_mm && x2 > *op.x2_stop_mm + 1e-9) {
-      s.why = "on the stop the stop would pull, yet free shaft 2 passes it (x2 = " + num(x2) + " mm > " +
-              num(*op.x2_stop_mm) + " mm): the responses are not monotone here";
+      s.why = "shaft 2 free would pass its stop (x2 = " + num(x2, 4) + " mm > " + num(*op.x2_stop_mm) +
+              " mm) and on the stop " + held_why;
+      if (held_why.rfind("the stop would pull", 0) != 0)
+        s.why = "on the stop the state lies outside the characterised responses: " + held_why;
       return s;
     }
     finish(x2, q, false);
@@ -339,29 +358,30 @@ std::optional<double> compliance_for_force(const DiaphragmResponse& driver, cons
                                            Chamber chamber, double x1, double x2_stop, double F2_target) {
   OperatingPoint op;
   op.x1_mm = x1, op.x2_stop_mm = x2_stop;
-  auto F2 = [&](double C, double& f) {
+  // F2 falls as the chamber grows softer. A state outside the responses lies on the stiff side here (the
+  // pressure is too high for the sweeps), so it counts as above the target. Doubling, then bisection on log C.
+  auto above = [&](double C, bool& known) {
     chamber.extra_compliance_mm3_per_MPa = C;
     const AmplifierState s = solve_static(driver, driven, chamber, op);
-    f = s.F2_N;
-    return s.ok;
+    known = s.ok;
+    return !s.ok || s.F2_N > F2_target;
   };
-  double f = 0;
-  const double C0 = chamber.extra_compliance_mm3_per_MPa;
-  (void)C0;
-  if (!F2(0, f) || f <= F2_target) return std::nullopt;
-  double lo = 1, hi = 1;
-  // F2 falls as the chamber grows softer: bracket on a log scale, then bisect on log C.
-  for (int k = 0; k < 60; ++k, hi *= 2) {
-    if (!F2(hi, f)) return std::nullopt;
-    if (f <= F2_target) break;
-    lo = hi;
+  bool known = false;
+  if (!above(0, known)) return std::nullopt;  // the diaphragms alone give less
+  double lo = 0, hi = 1;
+  bool lo_known = known;
+  for (int k = 0;; ++k, hi *= 2) {
+    if (k > 60) return std::nullopt;
+    if (!above(hi, known)) break;
+    lo = hi, lo_known = known;
   }
-  for (int it = 0; it < 80 && hi / lo > 1 + 1e-10; ++it) {
-    const double m = std::sqrt(lo * hi);
-    if (!F2(m, f)) return std::nullopt;
-    (f > F2_target ? lo : hi) = m;
+  for (int it = 0; it < 100 && hi - lo > 1e-10 * hi; ++it) {
+    const double m = lo > 0 ? std::sqrt(lo * hi) : 0.5 * hi;
+    if (above(m, known)) lo = m, lo_known = known;
+    else hi = m;
   }
-  return std::sqrt(lo * hi);
+  if (!lo_known) return std::nullopt;  // the target lies where the responses are not known
+  return 0.5 * (lo + hi);
 }
 
 }  // namespace diaphragm::calib

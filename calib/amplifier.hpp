@@ -33,8 +33,8 @@ struct Chamber {
 
 // The replenishment shaft: turning it by `angle` pushes angle / 360 x pitch x pi d^2 / 4 into the chamber.
 struct ReplenishmentShaft {
-  double thread_pitch_mm = 0.5;
-  double diameter_mm = 4.0;
+  double thread_pitch_mm = 1.0;  // assumed (M10 x 1 fine thread): the paper gives neither
+  double diameter_mm = 10.0;
   double volume_per_degree_mm3() const;
   double volume_mm3(double angle_deg) const { return angle_deg * volume_per_degree_mm3(); }
 };
@@ -53,6 +53,8 @@ struct AmplifierState {
   double FAR = 0;                  // F2 / F1 (NaN when F1 = 0)
   bool on_stop = false;
   bool past_crease = false;        // a diaphragm's state interpolated from stations past a crease onset
+  bool extrapolated = false;       // a diaphragm's state extrapolated beyond its sweep's end
+  bool unstable = false;           // a diaphragm's state interpolated from unstable FE equilibria
   double W1_mJ = 0, W2_mJ = 0;     // energy stored in the diaphragms
   double liquid_energy_mJ = 0;     // C p^2 / 2
   int iterations = 0;

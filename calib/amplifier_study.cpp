@@ -103,9 +103,9 @@ AmplifierPlan read_amplifier_plan(ConfigTable& root, const std::string& config_p
     if (c.bulk_modulus_MPa > 0 && c.liquid_volume_mm3 <= 0)
       t->fail("liquid_volume", "a compressible liquid (bulk_modulus > 0) needs the chamber's liquid volume (mm^3)");
     p.map.shaft.thread_pitch_mm = t->get_number(
-        "thread_pitch", 0.5, "the replenishment shaft's thread pitch (mm; the paper gives none)", Range::positive());
+        "thread_pitch", 1.0, "the replenishment shaft's thread pitch (mm; the paper gives none)", Range::positive());
     p.map.shaft.diameter_mm = t->get_number(
-        "shaft_diameter", 4.0, "the replenishment shaft's sealed diameter (mm; the paper gives none)",
+        "shaft_diameter", 10.0, "the replenishment shaft's sealed diameter (mm; the paper gives none)",
         Range::positive());
     t->finish();
   }
@@ -129,8 +129,8 @@ AmplifierPlan read_amplifier_plan(ConfigTable& root, const std::string& config_p
       p.curve_orders.push_back(static_cast<int>(orders.size() == 1 ? orders[0] : i < orders.size() ? orders[i] : 3));
     if (orders.size() != 1 && orders.size() != p.far_levels.size())
       t->fail("curve_order", "give one order, or one per FAR level (" + std::to_string(p.far_levels.size()) + ")");
-    const std::vector<double> cx = t->get_numbers("check_x1", {6, 4, 6}, "the FE coupled check's strokes (mm)");
-    const std::vector<double> cy = t->get_numbers("check_x2_set", {0, 0.4, 0.8}, "... and stop settings (mm)");
+    const std::vector<double> cx = t->get_numbers("check_x1", {3, 4, 5}, "the FE coupled check's strokes (mm)");
+    const std::vector<double> cy = t->get_numbers("check_x2_set", {0.2, 0.4, 0.6}, "... and stop settings (mm)");
     if (cx.size() != cy.size()) t->fail("check_x2_set", "needs as many values as check_x1 (" + std::to_string(cx.size()) + ")");
     for (std::size_t i = 0; i < cx.size(); ++i) p.check_points.push_back({cx[i], cy[i]});
     const std::string ex = t->get_string("experiments", "", "a static dataset to compare with (TOML, relative to this file)");
@@ -155,6 +155,8 @@ AmplifierPlan read_amplifier_plan(ConfigTable& root, const std::string& config_p
                                          Range::positive());
     p.pressure_margin = t->get_number("pressure_margin", 1.3, "the estimated grid's top over the estimate",
                                       Range::closed(1, 10));
+    p.extrapolate_mm = t->get_number("extrapolate", 0.5, "how far beyond its last station a sweep's response is "
+                                     "continued along its end tangent (mm; flagged in the map)", Range::non_negative());
     p.driver_step_mm = t->get_number("driver_step", 0.25, "stations of the driver's sweeps (mm)", Range::positive());
     p.driven_step_mm = t->get_number("driven_step", 0.1, "stations of the driven's sweeps (mm)", Range::positive());
     if (auto r = t->optional_pair("driver_stroke", "the driver's swept x1 (mm)")) p.driver_stroke = *r;
@@ -229,7 +231,7 @@ ResponseData run_response_sweeps(const Case& c, const AmplifierPlan& plan,
   int done = 0;
   std::vector<SweepResult> first;
   const std::vector<ResponseJob> j0 = response_jobs(c, plan, grid.empty() ? probe : grid);
-  const int total_guess = static_cast<int>(grid.empty() ? 2 * 7 : j0.size());
+  const int total_guess = static_cast<int>(grid.empty() ? 2 * 8 : j0.size());
   run_jobs(c, plan, j0, first, progress, done, total_guess);
   std::vector<ResponseJob> jobs = j0;
   std::vector<SweepResult> results = first;
@@ -258,7 +260,8 @@ ResponseData run_response_sweeps(const Case& c, const AmplifierPlan& plan,
     e.p_max_MPa = e.volume_mm3 / C;
     const double top = round3(plan.pressure_margin * e.p_max_MPa);
     grid = {round3(-0.1 * top), 0.0, plan.probe_pressure_MPa};
-    for (double f : {0.25, 0.5, 0.75, 1.0})
+    // Denser near the top, where the stiffening diaphragms need a little more than the linear estimate.
+    for (double f : {0.25, 0.5, 0.75, 0.9, 1.0})
       if (round3(f * top) > plan.probe_pressure_MPa * 1.5) grid.push_back(round3(f * top));
     std::sort(grid.begin(), grid.end());
     grid.erase(std::unique(grid.begin(), grid.end()), grid.end());
@@ -298,7 +301,7 @@ ResponseData run_response_sweeps(const Case& c, const AmplifierPlan& plan,
 namespace {
 
 // One diaphragm's FE state at (x, p): pressurised at x = 0, then stroked to x. F, V, or nothing.
-std::optional<std::pair<double, double>> fe_point(const DiaphragmSetup& base, double x, double p) {
+std::optional<std::pair<double, double>> fe_point(const DiaphragmSetup& base, double x, double p, double step) {
   DiaphragmSetup setup = base;
   setup.solver.threads = 1;
   if (std::abs(x) < 1e-9) {
@@ -310,7 +313,9 @@ std::optional<std::pair<double, double>> fe_point(const DiaphragmSetup& base, do
     return std::make_pair(s.rows.back().F_N, s.rows.back().V_mm3);
   }
   StrokeSweepOptions o;
-  o.x_min = std::min(0.0, x), o.x_max = std::max(0.0, x), o.step = std::abs(x), o.pressure = p;
+  // The response sweeps' station spacing, so that the stepping follows the same path (past a bifurcation,
+  // longer steps can land on another branch).
+  o.x_min = std::min(0.0, x), o.x_max = std::max(0.0, x), o.step = std::min(std::abs(x), step), o.pressure = p;
   const SweepResult s = sweep_stroke(setup, o);
   if (!s.completed) return std::nullopt;
   const SweepRow* r = row_at(s, x);
@@ -342,7 +347,8 @@ CoupledCheck coupled_fe_check(const Case& c, const AmplifierPlan& plan, const Di
   auto g = [&](double p, double& out) {
     std::optional<std::pair<double, double>> ra, rb;
     // The two FE solves are independent: side by side.
-    parallel_for(2, 2, [&](std::size_t i) { (i == 0 ? ra : rb) = i == 0 ? fe_point(a, x1, p) : fe_point(b, -x2, p); });
+    parallel_for(2, 2, [&](std::size_t i) { (i == 0 ? ra : rb) = i == 0 ? fe_point(a, x1, p, plan.driver_step_mm) : fe_point(b, -x2, p, plan.driven_step_mm);
+    });
     k.fe_solves += 2;
     if (!ra || !rb) return false;
     F1 = ra->first, F2 = rb->first;
@@ -377,6 +383,164 @@ CoupledCheck coupled_fe_check(const Case& c, const AmplifierPlan& plan, const Di
   k.rel_p = std::abs(k.surface.p_MPa - p1) / std::abs(p1);
   k.ok = true;
   return k;
+}
+
+}  // namespace diaphragm::calib
+
+namespace diaphragm::calib {
+
+namespace {
+
+// The average over stop settings (or strokes) of the least-squares slope of a force against the other
+// stroke, over the map's points on the stop at angle 0: how the paper reads its Figs. 16-17.
+double average_slope(const std::vector<MapPoint>& map, bool against_x1, std::array<double, 2> range, bool F1) {
+  std::map<double, std::vector<std::pair<double, double>>> lines;
+  for (const auto& m : map) {
+    if (m.angle_deg != 0 || !m.state.ok || !m.state.on_stop) continue;
+    const double fixed = against_x1 ? m.x2_set_mm : m.state.x1_mm;
+    if (fixed < range[0] - 1e-9 || fixed > range[1] + 1e-9) continue;
+    const double var = against_x1 ? m.state.x1_mm : m.x2_set_mm;
+    lines[fixed].emplace_back(var, F1 ? m.state.F1_N : m.state.F2_N);
+  }
+  double sum = 0;
+  int n = 0;
+  for (const auto& [k, pts] : lines) {
+    if (pts.size() < 2) continue;
+    std::vector<double> x, y;
+    for (const auto& [a, b] : pts) x.push_back(a), y.push_back(b);
+    sum += polyfit(x, y, 1)[1];
+    ++n;
+  }
+  return n > 0 ? sum / n : ReferenceValues::none;
+}
+
+const MapPoint* find_point(const std::vector<MapPoint>& map, double x1, double x2, double angle) {
+  for (const auto& m : map)
+    if (std::abs(m.state.x1_mm - x1) < 1e-9 && std::abs(m.x2_set_mm - x2) < 1e-9 && std::abs(m.angle_deg - angle) < 1e-9)
+      return &m;
+  return nullptr;
+}
+
+}  // namespace
+
+AmplifierAnalysis analyse_amplifier(const AmplifierPlan& plan, const DiaphragmResponse& driver,
+                                    const DiaphragmResponse& driven) {
+  AmplifierAnalysis a;
+  a.map = far_map(driver, driven, plan.chamber, plan.map);
+  a.p_min_MPa = 1e300, a.p_max_MPa = -1e300;
+  for (const auto& m : a.map) {
+    if (!m.state.ok) {
+      ++a.unknown_points;
+      continue;
+    }
+    a.p_min_MPa = std::min(a.p_min_MPa, m.state.p_MPa), a.p_max_MPa = std::max(a.p_max_MPa, m.state.p_MPa);
+  }
+  if (a.p_min_MPa > a.p_max_MPa) a.p_min_MPa = a.p_max_MPa = 0;
+  const double x2_lo = plan.map.x2_set_mm.front(), x2_hi = plan.map.x2_set_mm.back();
+  for (std::size_t i = 0; i < plan.far_levels.size(); ++i)
+    a.curves.push_back(critical_curve(driver, driven, plan.chamber, plan.far_levels[i], plan.map.x1_mm, x2_lo, x2_hi,
+                                      plan.curve_orders[i], plan.map.load_N));
+
+  const StaticExperiments* ex = plan.experiments ? &*plan.experiments : nullptr;
+  // The initial volume: increments per 180 degrees at (x1, x2_set).
+  const double iv_x1 = ex && ex->initial_volume ? ex->initial_volume->x1_mm : plan.map.x1_mm.back();
+  const double iv_x2 = ex && ex->initial_volume ? ex->initial_volume->x2_set_mm : x2_lo;
+  {
+    OperatingPoint op;
+    op.x1_mm = iv_x1, op.x2_stop_mm = iv_x2, op.load_N = plan.map.load_N;
+    const AmplifierState s0 = solve_static(driver, driven, plan.chamber, op);
+    op.dV0_mm3 = plan.map.shaft.volume_mm3(180);
+    const AmplifierState s1 = solve_static(driver, driven, plan.chamber, op, &s0);
+    if (s0.ok && s1.ok) a.dF1_per_180_N = s1.F1_N - s0.F1_N, a.dF2_per_180_N = s1.F2_N - s0.F2_N;
+  }
+  if (!ex) return a;
+
+  // The chamber compliance that explains the largest measured F2 at angle 0.
+  const StaticExperiments::Point* top = nullptr;
+  for (const auto& p : ex->points)
+    if (p.angle_deg == 0 && std::isfinite(p.F2_N) && (!top || p.F2_N > top->F2_N)) top = &p;
+  Chamber fitted = plan.chamber;
+  if (top) {
+    a.fitted_compliance_mm3_per_MPa = compliance_for_force(driver, driven, plan.chamber, top->x1_mm, top->x2_set_mm, top->F2_N);
+    a.fitted_at = "x1 = " + num(top->x1_mm) + " mm, x2_set = " + num(top->x2_set_mm) + " mm, F2 = " + num(top->F2_N) + " N";
+    if (a.fitted_compliance_mm3_per_MPa) fitted.extra_compliance_mm3_per_MPa = *a.fitted_compliance_mm3_per_MPa;
+  }
+  const bool have_fit = a.fitted_compliance_mm3_per_MPa.has_value();
+  auto state = [&](const Chamber& ch, double x1, double x2, double angle) {
+    OperatingPoint op;
+    op.x1_mm = x1, op.x2_stop_mm = x2, op.load_N = plan.map.load_N, op.dV0_mm3 = plan.map.shaft.volume_mm3(angle);
+    return solve_static(driver, driven, ch, op);
+  };
+  auto value = [](const AmplifierState& s, double v) { return s.ok ? v : ReferenceValues::none; };
+  for (const auto& p : ex->points) {
+    const AmplifierState m = state(plan.chamber, p.x1_mm, p.x2_set_mm, p.angle_deg);
+    const AmplifierState f = have_fit ? state(fitted, p.x1_mm, p.x2_set_mm, p.angle_deg) : AmplifierState{};
+    const std::string at = "x1 = " + num(p.x1_mm) + ", x2_set = " + num(p.x2_set_mm) + " mm" +
+                           (p.angle_deg != 0 ? ", " + num(p.angle_deg) + " deg" : "");
+    const std::string note = p.note + (m.ok && !m.on_stop ? (p.note.empty() ? "" : "; ") + std::string("the model's CD is short of its stop") : "");
+    if (std::isfinite(p.FAR))
+      a.comparison.push_back({"FAR", "FAR at " + at, "", p.FAR, value(m, m.FAR), value(f, f.FAR), note});
+    if (std::isfinite(p.F1_N))
+      a.comparison.push_back({"force", "F1 at " + at, "N", p.F1_N, value(m, m.F1_N), value(f, f.F1_N), ""});
+    if (std::isfinite(p.F2_N))
+      a.comparison.push_back({"force", "F2 at " + at, "N", p.F2_N, value(m, m.F2_N), value(f, f.F2_N), ""});
+  }
+  // Slopes, the map's and with the fitted chamber.
+  const auto& sl = ex->slopes;
+  std::vector<MapPoint> fitted_map;
+  if (have_fit) {
+    MapOptions o = plan.map;
+    o.angles_deg = {0};
+    fitted_map = far_map(driver, driven, fitted, o);
+  }
+  auto slope_row = [&](const char* what, double measured, bool vs_x1, bool F1, std::array<double, 2> r) {
+    if (!std::isfinite(measured)) return;
+    const std::string over = vs_x1 ? "x2_set " + num(r[0]) + ".." + num(r[1]) + " mm" : "x1 " + num(r[0]) + ".." + num(r[1]) + " mm";
+    a.comparison.push_back({"slope", std::string(what) + " (average over " + over + ", CD on its stop)", "N/mm", measured,
+                            average_slope(a.map, vs_x1, r, F1),
+                            have_fit ? average_slope(fitted_map, vs_x1, r, F1) : ReferenceValues::none, ""});
+  };
+  slope_row("dF1/dx1", sl.F1_vs_x1, true, true, sl.x2_set_range);
+  slope_row("dF2/dx1", sl.F2_vs_x1, true, false, sl.x2_set_range);
+  slope_row("dF1/dx2_set", sl.F1_vs_x2, false, true, sl.x1_set_range);
+  slope_row("dF2/dx2_set", sl.F2_vs_x2, false, false, sl.x1_set_range);
+  // Critical curves: the measured polynomial against the model's points at x1 = 2, 4, 6 mm.
+  std::vector<CriticalCurve> fitted_curves;
+  for (const auto& c : ex->curves) {
+    const CriticalCurve* mine = nullptr;
+    for (const auto& k : a.curves)
+      if (std::abs(k.level - c.level) < 1e-9) mine = &k;
+    const CriticalCurve fc = have_fit ? critical_curve(driver, driven, fitted, c.level, plan.map.x1_mm, x2_lo, x2_hi, 3,
+                                                       plan.map.load_N)
+                                      : CriticalCurve{};
+    auto at = [](const CriticalCurve& k, double x1) {
+      for (std::size_t i = 0; i < k.x1_mm.size(); ++i)
+        if (std::abs(k.x1_mm[i] - x1) < 1e-9) return k.x2_mm[i];
+      return ReferenceValues::none;
+    };
+    for (double x1 : {2.0, 4.0, 6.0})
+      a.comparison.push_back({"critical curve", "x2 where FAR = " + num(c.level) + " at x1 = " + num(x1) + " mm", "mm",
+                              polyval(c.poly, x1), mine ? at(*mine, x1) : ReferenceValues::none,
+                              have_fit ? at(fc, x1) : ReferenceValues::none,
+                              mine && std::isnan(at(*mine, x1)) ? "the model's FAR does not reach the level there" : ""});
+  }
+  if (ex->initial_volume) {
+    const auto& iv = *ex->initial_volume;
+    double f1 = ReferenceValues::none, f2 = ReferenceValues::none;
+    if (have_fit) {
+      const AmplifierState s0 = state(fitted, iv.x1_mm, iv.x2_set_mm, 0), s1 = state(fitted, iv.x1_mm, iv.x2_set_mm, 180);
+      if (s0.ok && s1.ok) f1 = s1.F1_N - s0.F1_N, f2 = s1.F2_N - s0.F2_N;
+    }
+    a.comparison.push_back({"initial volume", "dF1 per 180 deg at x1 = " + num(iv.x1_mm) + " mm", "N", iv.dF1_per_180_N,
+                            a.dF1_per_180_N, f1, "the shaft's pitch and diameter are assumed ([amplifier.chamber])"});
+    a.comparison.push_back({"initial volume", "dF2 per 180 deg at x1 = " + num(iv.x1_mm) + " mm", "N", iv.dF2_per_180_N,
+                            a.dF2_per_180_N, f2, ""});
+    // The volume the increments ask for: with the fitted chamber where there is one (the rig's), else as configured.
+    a.inverse = volume_for_increments(driver, driven, have_fit ? fitted : plan.chamber, iv.x1_mm, iv.x2_set_mm,
+                                      iv.dF1_per_180_N, iv.dF2_per_180_N);
+    a.inverse_with_fitted_chamber = have_fit;
+  }
+  return a;
 }
 
 }  // namespace diaphragm::calib

@@ -55,6 +55,7 @@ struct AmplifierPlan {
   std::vector<double> pressures;
   double probe_pressure_MPa = 0.01;
   double pressure_margin = 1.3;
+  double extrapolate_mm = 0.5;  // how far a sweep that stopped short (a crease) is continued along its tangent
   double driver_step_mm = 0.25, driven_step_mm = 0.1;
   std::array<double, 2> driver_stroke{0, 0}, driven_stroke{0, 0};  // mm, in the amplifier's x1, x2
   // The FE coupled check: (x1, x2_set) points, dV0 = 0.
@@ -116,5 +117,37 @@ struct CoupledCheck {
 };
 CoupledCheck coupled_fe_check(const Case& c, const AmplifierPlan& plan, const DiaphragmResponse& driver,
                               const DiaphragmResponse& driven, double x1_mm, double x2_set_mm);
+
+// ---- the analysis: the map and what is read from it ----
+
+// One line of the comparison with measured data: the measured value, the model's (frictionless, no
+// hysteresis, the chamber as configured) and the model's with the chamber compliance that explains the
+// largest measured F2 (when the data hold one).
+struct ComparisonRow {
+  std::string group;  // "FAR", "slope", "critical curve", "initial volume"
+  std::string what;   // "FAR at x1 = 6, x2_set = 0 mm"
+  std::string unit;
+  double measured = ReferenceValues::none, model = ReferenceValues::none, model_fitted = ReferenceValues::none;
+  std::string note;
+};
+
+struct AmplifierAnalysis {
+  std::vector<MapPoint> map;            // every angle, stop setting and x1 (far_map)
+  std::vector<CriticalCurve> curves;    // per FAR level, at angle 0
+  double p_min_MPa = 0, p_max_MPa = 0;  // over the map's solved points
+  int unknown_points = 0;               // map points outside the responses (ok = false)
+  // The initial volume at (x1, x2_set) of the data (default 6, 0): the model's increments per 180 degrees
+  // with the configured shaft, and the volume that would explain the measured ones.
+  double dF1_per_180_N = ReferenceValues::none, dF2_per_180_N = ReferenceValues::none;
+  std::optional<VolumeInverse> inverse;
+  bool inverse_with_fitted_chamber = false;  // the inverse used the fitted chamber compliance
+  // The extra chamber compliance with which the model's F2 equals the largest measured F2 (at angle 0).
+  std::optional<double> fitted_compliance_mm3_per_MPa;
+  std::string fitted_at;  // "x1 = 6 mm, x2_set = 0 mm, F2 = 44.1 N"
+  std::vector<ComparisonRow> comparison;
+};
+
+AmplifierAnalysis analyse_amplifier(const AmplifierPlan& plan, const DiaphragmResponse& driver,
+                                    const DiaphragmResponse& driven);
 
 }  // namespace diaphragm::calib

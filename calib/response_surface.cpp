@@ -79,6 +79,7 @@ std::vector<ResponseSample> response_samples(const std::vector<SweepResult>& swe
       ResponseSample a;
       a.x_mm = r.x_mm, a.p_MPa = s.pressure, a.F_N = r.F_N, a.V_mm3 = r.V_mm3;
       a.W_mJ = r.stored_energy_mJ;
+      a.max_von_mises_MPa = r.max_von_mises_excl_MPa;
       a.past_crease = beyond_crease_onset(s, r);
       a.unstable = r.unstable_modes > 0;
       out.push_back(a);
@@ -89,59 +90,76 @@ std::vector<ResponseSample> response_samples(const std::vector<SweepResult>& swe
   return out;
 }
 
-SampledResponse::SampledResponse(const std::vector<ResponseSample>& samples) {
+SampledResponse::SampledResponse(const std::vector<ResponseSample>& samples, double extrapolate_mm)
+    : extrapolate_(extrapolate_mm) {
   std::map<double, std::vector<const ResponseSample*>> by_p;
-  for (const auto& s : samples)
-    if (!s.unstable) by_p[s.p_MPa].push_back(&s);
+  for (const auto& s : samples) by_p[s.p_MPa].push_back(&s);
   for (const auto& [p, rows] : by_p) {
-    if (rows.size() < 2) continue;
     std::vector<double> x, F, V, W;
-    std::vector<std::pair<double, double>> crease;
+    std::vector<char> crease, unstable;
     for (const ResponseSample* r : rows) {
       if (!x.empty() && r->x_mm <= x.back() + 1e-12) continue;  // a repeated station
       x.push_back(r->x_mm), F.push_back(r->F_N), V.push_back(r->V_mm3), W.push_back(r->W_mJ);
+      crease.push_back(r->past_crease), unstable.push_back(r->unstable);
     }
-    for (std::size_t i = 0; i < rows.size(); ++i)
-      if (rows[i]->past_crease) {
-        // Past the onset on its side of x = 0: from the station before it outwards.
-        const double lo = rows[i]->x_mm > 0 ? (i > 0 ? rows[i - 1]->x_mm : rows[i]->x_mm) : -1e300;
-        const double hi = rows[i]->x_mm > 0 ? 1e300 : (i + 1 < rows.size() ? rows[i + 1]->x_mm : rows[i]->x_mm);
-        crease.emplace_back(lo, hi);
-      }
+    if (x.size() < 2) continue;
     p_.push_back(p);
     F_.emplace_back(x, F), V_.emplace_back(x, V), W_.emplace_back(x, W);
-    crease_.push_back(crease);
+    x_.push_back(x), crease_.push_back(crease), unstable_.push_back(unstable);
   }
   if (p_.size() < 2)
     throw InputError("samples", "a response surface needs stroke sweeps at two pressures or more, each with two "
                                 "stations or more");
 }
 
+// Whether the stations either side of x on level k (the spline piece it lies on) carry the flag.
+bool SampledResponse::flagged(std::size_t k, double x, const std::vector<std::vector<char>>& flags) const {
+  const auto& t = x_[k];
+  const auto it = std::upper_bound(t.begin(), t.end(), x);
+  const std::size_t i = it == t.begin() ? 0 : std::min<std::size_t>(static_cast<std::size_t>(it - t.begin()) - 1, t.size() - 1);
+  return flags[k][i] || (i + 1 < t.size() && x > t[i] && flags[k][i + 1]);
+}
+
 std::optional<ResponseValue> SampledResponse::at(double x, double p) const {
   constexpr double tol = 1e-9;
   std::vector<double> pk, F, Fx, V, Vx, W;
-  bool crease = false;
+  bool crease = false, extrapolated = false, unstable = false;
   std::size_t below = p_.size(), above = p_.size();  // the nearest levels either side of p that reach x
   for (std::size_t k = 0; k < p_.size(); ++k) {
-    if (x < F_[k].front() - tol || x > F_[k].back() + tol) continue;
+    const double lo = F_[k].front(), hi = F_[k].back();
+    if (x < lo - extrapolate_ - tol || x > hi + extrapolate_ + tol) continue;
     pk.push_back(p_[k]);
-    F.push_back(F_[k](x)), Fx.push_back(F_[k].derivative(x));
-    V.push_back(V_[k](x)), Vx.push_back(V_[k].derivative(x));
-    W.push_back(W_[k](x));
+    if (x < lo - tol || x > hi + tol) {
+      // Along the end tangent, not the end cubic (which bends away fast).
+      const double e = x < lo ? lo : hi;
+      F.push_back(F_[k](e) + F_[k].derivative(e) * (x - e)), Fx.push_back(F_[k].derivative(e));
+      V.push_back(V_[k](e) + V_[k].derivative(e) * (x - e)), Vx.push_back(V_[k].derivative(e));
+      W.push_back(W_[k](e) + W_[k].derivative(e) * (x - e));
+      if (p_[k] <= p) extrapolated = true;  // refined below to the levels bracketing p
+    } else {
+      F.push_back(F_[k](x)), Fx.push_back(F_[k].derivative(x));
+      V.push_back(V_[k](x)), Vx.push_back(V_[k].derivative(x));
+      W.push_back(W_[k](x));
+    }
     if (p_[k] <= p) below = k;
     if (p_[k] >= p && above == p_.size()) above = k;
   }
   if (pk.size() < 2 || p < pk.front() - tol || p > pk.back() + tol) return std::nullopt;
+  extrapolated = false;
   for (std::size_t k : {below, above})
-    if (k < p_.size())
-      for (const auto& [lo, hi] : crease_[k])
-        if (x >= lo - tol && x <= hi + tol) crease = true;
+    if (k < p_.size()) {
+      crease = crease || flagged(k, x, crease_);
+      unstable = unstable || flagged(k, x, unstable_);
+      if (x < F_[k].front() - tol || x > F_[k].back() + tol) extrapolated = true;
+    }
   const CubicSpline sF(pk, F), sFx(pk, Fx), sV(pk, V), sVx(pk, Vx), sW(pk, W);
   ResponseValue v;
   v.F = sF(p), v.F_x = sFx(p), v.F_p = sF.derivative(p);
   v.V = sV(p), v.V_x = sVx(p), v.V_p = sV.derivative(p);
   v.W = sW(p);
   v.past_crease = crease;
+  v.extrapolated = extrapolated;
+  v.unstable = unstable;
   return v;
 }
 
@@ -179,8 +197,7 @@ std::vector<HoldOutError> hold_out_errors(const std::vector<ResponseSample>& sam
   std::vector<const ResponseSample*> held;
   // Every second station of each pressure's sweep (the ends stay, so the domain is the same).
   std::map<double, std::vector<const ResponseSample*>> by_p;
-  for (const auto& s : samples)
-    if (!s.unstable) by_p[s.p_MPa].push_back(&s);
+  for (const auto& s : samples) by_p[s.p_MPa].push_back(&s);
   for (const auto& [p, rows] : by_p)
     for (std::size_t i = 0; i < rows.size(); ++i) {
       if (i % 2 == 1 && i + 1 < rows.size()) held.push_back(rows[i]);

@@ -19,6 +19,8 @@ struct ResponseValue {
   double F_x = 0, F_p = 0;         // N/mm, N/MPa (mm^2)
   double V_x = 0, V_p = 0;         // mm^3/mm, mm^3/MPa
   bool past_crease = false;        // interpolated from a station past the onset of a crease
+  bool extrapolated = false;       // beyond a sweep's last station (SampledResponse's extrapolation)
+  bool unstable = false;           // interpolated from a station whose tangent had negative modes
 };
 
 class DiaphragmResponse {
@@ -64,23 +66,26 @@ class CubicSpline {
 // One FE sample: a station of a stroke sweep at a held pressure.
 struct ResponseSample {
   double x_mm = 0, p_MPa = 0, F_N = 0, V_mm3 = 0, W_mJ = 0;
+  double max_von_mises_MPa = 0;  // outside the exclusion radius of the singular corners
   bool past_crease = false;  // at or past the onset of a crease on its side (beyond_crease_onset)
   bool unstable = false;     // the tangent had negative modes there
 };
 
 // The samples of stroke sweeps (any pressures, each its own stroke range), in a deterministic order: by
-// pressure, then stroke. Unstable stations are kept out of the surface (they are not states the amplifier
-// rests in) but listed.
+// pressure, then stroke. Unstable stations (equilibria whose tangent has negative modes: plain stepping past
+// a bifurcation, e.g. the RD's crease) are kept and flagged, as the surfaces flag what they interpolate from them.
 std::vector<ResponseSample> response_samples(const std::vector<SweepResult>& sweeps);
 
 // Interpolation of stroke sweeps at a few pressures: along x a cubic spline per pressure through that sweep's
 // stations (F, V, W), across p a cubic spline through the pressures whose sweep reaches x; derivatives in x
 // from the first, in p from the second. Known where at least two pressures reach x, between the lowest and the
-// highest of them. Deterministic (no fitting by iteration).
+// highest of them. Deterministic (no fitting by iteration). With extrapolate_mm > 0 a sweep also counts as
+// reaching x up to that far beyond its end stations, continued along its end tangent (a sweep that stopped
+// short of the stroke, at a crease); such values are flagged.
 class SampledResponse : public DiaphragmResponse {
  public:
   // Throws InputError("samples", ...) with fewer than two pressures of two stations each.
-  explicit SampledResponse(const std::vector<ResponseSample>& samples);
+  explicit SampledResponse(const std::vector<ResponseSample>& samples, double extrapolate_mm = 0);
   std::optional<ResponseValue> at(double x_mm, double p_MPa) const override;
   std::pair<double, double> stroke() const override;
   std::pair<double, double> pressures() const override;
@@ -90,8 +95,12 @@ class SampledResponse : public DiaphragmResponse {
 
  private:
   std::vector<double> p_;
+  double extrapolate_ = 0;
   std::vector<CubicSpline> F_, V_, W_;
-  std::vector<std::vector<std::pair<double, double>>> crease_;  // per level: stroke intervals past a crease
+  // Per level: the stations and their flags (past a crease onset, unstable).
+  std::vector<std::vector<double>> x_;
+  std::vector<std::vector<char>> crease_, unstable_;
+  bool flagged(std::size_t level, double x, const std::vector<std::vector<char>>& flags) const;
 };
 
 // How well a sampled surface predicts FE points it was not built from: every second station of each sweep
