@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -52,6 +53,15 @@ std::string response_hash(const calib::Case& c, const calib::AmplifierPlan& p) {
     t += format(" x1max %.17g angle %.17g dV/deg %.17g C %.17g", p.map.x1_mm.back(), angle,
                 p.map.shaft.volume_per_degree_mm3(), p.chamber.compliance());
   return "fnv1a64:" + hash_hex(t);
+}
+
+std::vector<calib::ResponseSample> as_written(std::vector<calib::ResponseSample> s) {
+  auto round = [](double& v) { v = std::strtod(format("%.9g", v).c_str(), nullptr); };
+  for (auto& a : s) {
+    round(a.x_mm), round(a.p_MPa), round(a.F_N), round(a.V_mm3), round(a.W_mJ);
+    a.max_von_mises_MPa = std::strtod(format("%.6g", a.max_von_mises_MPa).c_str(), nullptr);
+  }
+  return s;
 }
 
 int amplifier(const Args& args) {
@@ -102,8 +112,10 @@ int amplifier(const Args& args) {
     calib::ResponseData data = calib::run_response_sweeps(c, plan, [&](const std::string& l) { progress.say("  " + l); });
     run.estimate = data.estimate;
     run.sweep_failures = data.failures;
-    run.driver_samples = calib::response_samples(data.driver);
-    run.driven_samples = calib::response_samples(data.driven);
+    // As written to the response CSVs (9 digits, far below the FE's accuracy): a run that reuses them then
+    // computes exactly what this one does.
+    run.driver_samples = as_written(calib::response_samples(data.driver));
+    run.driven_samples = as_written(calib::response_samples(data.driven));
   }
   for (const auto& f : run.sweep_failures) progress.say("  note: " + f);
   std::unique_ptr<calib::SampledResponse> driver, driven;

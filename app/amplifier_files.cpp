@@ -154,7 +154,8 @@ void against_x1(const OutputFolder& out, const AmplifierRun& run) {
     for (double x : o.x1_mm) {
       const calib::MapPoint* m = at(a.map, x, s, 0);
       if (!m || !m->state.ok) continue;
-      if (std::isfinite(m->state.FAR) && std::abs(m->state.F1_N) > 0.05) sf.x.push_back(x), sf.y.push_back(m->state.FAR);
+      // FAR only where the motor pushes (x1 > 0): at and below 0 F1 is ~0 and the ratio means nothing.
+      if (x > 0 && std::isfinite(m->state.FAR)) sf.x.push_back(x), sf.y.push_back(m->state.FAR);
       s1.x.push_back(x), s1.y.push_back(m->state.F1_N);
       s2.x.push_back(x), s2.y.push_back(m->state.F2_N);
     }
@@ -170,12 +171,69 @@ void against_x1(const OutputFolder& out, const AmplifierRun& run) {
     }
     ++color;
   }
+  // Room above the curves for the legend (top left, where the curves start low).
+  for (plot::Panel* q : {&pf, &p1, &p2}) {
+    double lo = 0, hi = 0;
+    for (const auto& se : q->series)
+      for (double y : se.y) lo = std::min(lo, y), hi = std::max(hi, y);
+    q->y.range = std::make_pair(lo, hi + 0.45 * (hi - lo));
+  }
   plot::Figure fig;
   fig.panels = {pf, p1, p2};
   fig.columns = 1;
   fig.height_px = 1020;
   plot::write_png(fig, out.path("far_vs_x1.png"));
   plot::write_svg(fig, out.path("far_vs_x1.svg"));
+}
+
+// The measurements beside the model as configured (dashed) and with the fitted chamber compliance (solid).
+void comparison_plot(const OutputFolder& out, const AmplifierRun& run) {
+  const auto& ex = *run.plan->experiments;
+  const auto& o = run.plan->map;
+  std::vector<double> sets;
+  for (const auto& q : ex.points)
+    if (q.angle_deg == 0 && std::isfinite(q.FAR) && std::find(sets.begin(), sets.end(), q.x2_set_mm) == sets.end())
+      sets.push_back(q.x2_set_mm);
+  std::sort(sets.begin(), sets.end());
+  plot::Panel p;
+  p.title = "FAR beside the measurements (markers): model dashed; with the chamber compliance fitted to F2 at one "
+            "point solid";
+  p.x.label = "x1 (mm)";
+  p.y.label = "FAR";
+  p.legend = plot::LegendPosition::top_left;
+  int color = 0;
+  double top = 0;
+  for (double s : sets) {
+    plot::Series model, fitted, meas;
+    model.color = fitted.color = meas.color = color;
+    model.dash = plot::Dash::dashed;
+    fitted.label = "x2 set " + num(s) + " mm";
+    for (double x : o.x1_mm) {
+      const calib::MapPoint* m = at(run.analysis.map, x, s, 0);
+      if (x <= 0) continue;  // F1 ~ 0: the ratio means nothing
+      if (m && m->state.ok && std::isfinite(m->state.FAR))
+        model.x.push_back(x), model.y.push_back(m->state.FAR), top = std::max(top, m->state.FAR);
+      const calib::MapPoint* f = at(run.analysis.fitted_map, x, s, 0);
+      if (f && f->state.ok && std::isfinite(f->state.FAR))
+        fitted.x.push_back(x), fitted.y.push_back(f->state.FAR), top = std::max(top, f->state.FAR);
+    }
+    meas.style = plot::Style::markers;
+    meas.marker_size = 1.4;
+    for (const auto& q : ex.points)
+      if (q.angle_deg == 0 && q.x2_set_mm == s && std::isfinite(q.FAR))
+        meas.x.push_back(q.x1_mm), meas.y.push_back(q.FAR), top = std::max(top, q.FAR);
+    p.series.push_back(model);
+    if (!fitted.x.empty()) p.series.push_back(fitted);
+    p.series.push_back(meas);
+    ++color;
+  }
+  p.y.range = std::make_pair(0.0, 1.45 * top);
+  p.x.range = std::make_pair(o.x1_mm.front(), o.x1_mm.back());
+  plot::Figure fig;
+  fig.panels = {p};
+  fig.height_px = 440;
+  plot::write_png(fig, out.path("comparison.png"));
+  plot::write_svg(fig, out.path("comparison.svg"));
 }
 
 void critical_curves_plot(const OutputFolder& out, const AmplifierRun& run) {
@@ -471,6 +529,7 @@ void write_amplifier_files(const OutputFolder& out, const AmplifierRun& run) {
   against_x1(out, run);
   critical_curves_plot(out, run);
   initial_volume_plot(out, run);
+  if (plan.experiments) comparison_plot(out, run);
 
   // report.md
   std::ostringstream r;
@@ -635,7 +694,7 @@ void write_amplifier_files(const OutputFolder& out, const AmplifierRun& run) {
     for (const auto& q : a.comparison)
       r << "| " << q.what << (q.unit.empty() ? "" : " (" + q.unit + ")") << " | " << cell4(q.measured) << " | "
         << cell4(q.model) << " | " << cell4(q.model_fitted) << " | " << q.note << " |\n";
-    r << "\nWhat the model cannot represent, and the data contain:\n\n";
+    r << "\n![beside the measurements](comparison.png)\n\nWhat the model cannot represent, and the data contain:\n\n";
     for (const auto& n : ex.not_modelled) r << "- " << n << "\n";
     r << "\n";
   }

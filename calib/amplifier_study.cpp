@@ -195,6 +195,9 @@ SweepResult run_response_job(const Case& c, const ResponseJob& job) {
   so.x_min = job.x_min, so.x_max = job.x_max, so.step = job.step, so.pressure = job.pressure_MPa;
   DiaphragmSetup setup = d->setup;
   setup.solver.threads = 1;  // the jobs are the parallelism
+  // A stall ends the sweep with its converged stations (the surface uses them and flags what lies beyond):
+  // rerunning it on the stable path costs five times a sweep and moves the end by a station or two.
+  setup.solver.stable_path_on_stall = false;
   return sweep_stroke(setup, so);
 }
 
@@ -304,6 +307,7 @@ namespace {
 std::optional<std::pair<double, double>> fe_point(const DiaphragmSetup& base, double x, double p, double step) {
   DiaphragmSetup setup = base;
   setup.solver.threads = 1;
+  setup.solver.stable_path_on_stall = false;  // as the response sweeps (the same path)
   if (std::abs(x) < 1e-9) {
     if (std::abs(p) < 1e-12) return std::make_pair(0.0, 0.0);
     PressureRampOptions o;
@@ -361,7 +365,8 @@ CoupledCheck coupled_fe_check(const Case& c, const AmplifierPlan& plan, const Di
     k.why = "an FE solve near the surface model's pressure did not converge";
     return k;
   }
-  const double vtol = 1e-5 * std::max(1.0, std::abs(driver.at(x1, p0) ? driver.at(x1, p0)->V : 1.0));
+  // 1e-4 of the displaced volume: the pressure to ~1e-4 relative, far inside the 2 % the check is read against.
+  const double vtol = 1e-4 * std::max(1.0, std::abs(driver.at(x1, p0) ? driver.at(x1, p0)->V : 1.0));
   for (int it = 0; it < 12 && std::abs(g1) > vtol; ++it) {
     if (g1 == g0) break;
     const double p2 = p1 - g1 * (p1 - p0) / (g1 - g0);
@@ -487,7 +492,7 @@ AmplifierAnalysis analyse_amplifier(const AmplifierPlan& plan, const DiaphragmRe
   }
   // Slopes, the map's and with the fitted chamber.
   const auto& sl = ex->slopes;
-  std::vector<MapPoint> fitted_map;
+  std::vector<MapPoint>& fitted_map = a.fitted_map;
   if (have_fit) {
     MapOptions o = plan.map;
     o.angles_deg = {0};

@@ -143,6 +143,7 @@ struct AmplifierAnalysis {
   bool inverse_with_fitted_chamber = false;  // the inverse used the fitted chamber compliance
   // The extra chamber compliance with which the model's F2 equals the largest measured F2 (at angle 0).
   std::optional<double> fitted_compliance_mm3_per_MPa;
+  std::vector<MapPoint> fitted_map;  // the map at angle 0 with that chamber (empty without)
   std::string fitted_at;  // "x1 = 6 mm, x2_set = 0 mm, F2 = 44.1 N"
   std::vector<ComparisonRow> comparison;
 };
