@@ -84,7 +84,7 @@ StaticExperiments read_static_experiments(const std::string& path) {
   return x;
 }
 
-AmplifierPlan read_amplifier_plan(ConfigTable& root, const std::string& config_path) {
+AmplifierPlan read_amplifier_plan(ConfigTable& root, const std::string& config_path, bool load_experiments) {
   AmplifierPlan p;
   std::optional<ConfigTable> amp = root.subtable("amplifier");
   auto sub = [&](const char* name) -> std::optional<ConfigTable> {
@@ -134,7 +134,7 @@ AmplifierPlan read_amplifier_plan(ConfigTable& root, const std::string& config_p
     if (cx.size() != cy.size()) t->fail("check_x2_set", "needs as many values as check_x1 (" + std::to_string(cx.size()) + ")");
     for (std::size_t i = 0; i < cx.size(); ++i) p.check_points.push_back({cx[i], cy[i]});
     const std::string ex = t->get_string("experiments", "", "a static dataset to compare with (TOML, relative to this file)");
-    if (!ex.empty()) {
+    if (!ex.empty() && load_experiments) {
       fs::path f = ex;
       if (f.is_relative()) f = fs::path(config_path).parent_path() / f;
       if (!fs::exists(f)) t->fail("experiments", "no such file: " + f.string());

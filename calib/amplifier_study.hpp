@@ -65,8 +65,9 @@ struct AmplifierPlan {
 };
 
 // [amplifier.chamber], [amplifier.map], [amplifier.response] of root; ConfigError naming the key. The
-// experiments file is relative to the configuration's folder.
-AmplifierPlan read_amplifier_plan(ConfigTable& root, const std::string& config_path);
+// experiments file is relative to the configuration's folder; it is read when load_experiments (the
+// characterisation checks the tables without it).
+AmplifierPlan read_amplifier_plan(ConfigTable& root, const std::string& config_path, bool load_experiments = true);
 
 // One FE sweep of the response grid: which diaphragm, at which pressure, over which stroke (sweep frame).
 struct ResponseJob {

@@ -1,4 +1,6 @@
 #include "calib/case_config.hpp"
+
+#include "calib/amplifier_study.hpp"
 #include "calib/moulded_state.hpp"
 
 #include "dynamics/effects.hpp"
@@ -152,7 +154,7 @@ AmplifierPair read_amplifier(ConfigTable& root, const std::vector<mesh::Geometry
       if (p.driven.empty()) t->fail("driven", "missing: name the diaphragm on the load's shaft (" + join(names) + ")");
       if (p.driver == p.driven) t->fail("driven", "must differ from the driver '" + p.driver + "'");
     }
-    // The coupled amplifier's tables: read by calib/amplifier_study.hpp (`diaphragm amplifier`).
+    // The coupled amplifier's tables are read (and checked) by calib/amplifier_study.hpp, from read_case.
     for (const char* s : {"chamber", "map", "response"}) (void)t->subtable(s);
     t->finish();
   }
@@ -361,6 +363,9 @@ Case read_case(ConfigTable& root) {
   AmplifierPair pair = read_amplifier(root, geos, paired);
   if (paired) c.amplifier = pair;
   c.reference = read_reference(root, geos, paired, c.material, c.reference_notes);
+  // The amplifier's tables are not part of the case, but a file that `characterise` accepts must be one
+  // `amplifier` accepts: checked here, every key, and dropped.
+  (void)read_amplifier_plan(root, root.file(), false);
   (void)root.subtable("grid_study");  // a study's plan: read by calib/grid_study.hpp, not part of the case
   (void)root.subtable("calibrate");   // a calibration's problem: read by calib/calibration.hpp
   root.finish();
