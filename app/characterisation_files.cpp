@@ -645,7 +645,7 @@ std::string characterisation_summary(const calib::Case& c, const calib::Result& 
       << "\n";
   }
   o << "  wrote " << out_dir << ": characterisation.json, report.md, provenance.json, curves (CSV) and plots"
-    << (r.amplifier ? ", params.json, params.m" : "") << (fields ? ", fields/*.vtu with a .pvd per diaphragm" : "")
+    << (r.amplifier ? ", params.json, params.m" : "") << (fields ? ", fields/*.vtu with a .pvd per diaphragm and pressure" : "")
     << "\n";
   return o.str();
 }

@@ -105,15 +105,40 @@ void StateCapture::operator()(const calib::DiaphragmCase& d, const fem::Axisymme
     shapes_[d.name()].push_back(std::move(shot));
   }
   if (!fields_) return;
-  // Every converged step of a stroke, keyed by its stroke; the stations of a ramp, keyed by pressure.
+  // Every converged step of a stroke, keyed by its stroke (the results keep the stations; a failed run's
+  // diagnostics the whole path); the stations of a ramp, keyed by pressure.
   if (ramp && !row) return;
   const double key = ramp ? row->p_MPa : solid.shaft_displacement(x);
   const std::string file = d.name() + (ramp ? "_p" + format("%+09.6f", key) : "_x" + format("%+010.6f", key)) + ".vtu";
   {
     std::lock_guard<std::mutex> lock(m_);
-    for (const auto& f : fields_of_[d.name()])
-      if (f.file == file) return;
+    for (auto& f : fields_of_[d.name()])
+      if (f.file == file) {
+        f.station = f.station || row;
+        return;
+      }
   }
+  Field f = field(d, solid, x, key, file);
+  f.station = row != nullptr;
+  std::lock_guard<std::mutex> lock(m_);
+  fields_of_[d.name()].push_back(std::move(f));
+}
+
+void StateCapture::station(const calib::DiaphragmCase& d, int sweep, const fem::AxisymmetricSolid& solid,
+                           const fem::Vector& x, const calib::SweepRow& row) {
+  if (!fields_) return;
+  const std::string file = d.name() + "_p" + num(row.p_MPa) + "MPa_x" + format("%+010.6f", row.x_mm) + ".vtu";
+  Field f = field(d, solid, x, row.x_mm, file);
+  std::lock_guard<std::mutex> lock(m_);
+  auto& slot = others_[d.name()][sweep];
+  slot.first = row.p_MPa;
+  for (const auto& g : slot.second)
+    if (g.file == file) return;
+  slot.second.push_back(std::move(f));
+}
+
+StateCapture::Field StateCapture::field(const calib::DiaphragmCase& d, const fem::AxisymmetricSolid& solid,
+                                        const fem::Vector& x, double key, std::string file) {
   std::string vtu = fem::solution_vtu(solid, x);
   // The rigid parts as a dataset of their own (polylines in the (r, z) plane, the shaft's parts moved with
   // it), so that a picture in ParaView shows what the rubber rolls on.
@@ -131,8 +156,14 @@ void StateCapture::operator()(const calib::DiaphragmCase& d, const fem::Axisymme
     }
     rigid = polylines_vtu(lines, names);
   }
+  const std::string rigid_file = rigid.empty() ? "" : "rigid_" + file;
+  return {key, std::move(file), std::move(vtu), rigid_file, std::move(rigid), true};
+}
+
+void StateCapture::forget(const std::string& diaphragm, int sweep) {
   std::lock_guard<std::mutex> lock(m_);
-  fields_of_[d.name()].push_back({key, file, std::move(vtu), rigid.empty() ? "" : "rigid_" + file, std::move(rigid)});
+  auto it = others_.find(diaphragm);
+  if (it != others_.end()) it->second.erase(sweep);
 }
 
 void StateCapture::forget(const std::string& diaphragm) {
@@ -140,6 +171,7 @@ void StateCapture::forget(const std::string& diaphragm) {
   shapes_.erase(diaphragm);
   fields_of_.erase(diaphragm);
 }
+
 
 std::vector<ShapeSnapshot> StateCapture::shapes(const std::string& diaphragm) const {
   std::lock_guard<std::mutex> lock(m_);
@@ -156,7 +188,7 @@ void StateCapture::write_fields(const OutputFolder& out) const {
   for (const auto& name : names) write_fields(out, name);
 }
 
-bool StateCapture::write_fields(const OutputFolder& out, const std::string& name) const {
+bool StateCapture::write_fields(const OutputFolder& out, const std::string& name, bool every_step) const {
   // The diaphragm's sweep is over, so its list is final; map nodes stay where they are while other
   // diaphragms add theirs, so it is read outside the lock.
   const std::vector<Field>* fields = nullptr;
@@ -167,7 +199,8 @@ bool StateCapture::write_fields(const OutputFolder& out, const std::string& name
     fields = &it->second;
   }
   std::vector<const Field*> order;
-  for (const auto& f : *fields) order.push_back(&f);
+  for (const auto& f : *fields)
+    if (f.station || every_step) order.push_back(&f);
   std::sort(order.begin(), order.end(), [](const Field* a, const Field* b) { return a->key < b->key; });
   std::ostringstream pvd;
   pvd << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n";
@@ -181,6 +214,29 @@ bool StateCapture::write_fields(const OutputFolder& out, const std::string& name
   }
   pvd << "  </Collection>\n</VTKFile>\n";
   write_text_atomically(out.path(name + ".pvd"), pvd.str());
+  // The other pressures, one collection each.
+  std::map<int, std::pair<double, std::vector<Field>>> others;
+  {
+    std::lock_guard<std::mutex> lock(m_);
+    auto it = others_.find(name);
+    if (it != others_.end()) others = it->second;
+  }
+  for (auto& [sweep, slot] : others) {
+    auto& list = slot.second;
+    std::sort(list.begin(), list.end(), [](const Field& a, const Field& b) { return a.key < b.key; });
+    std::ostringstream p;
+    p << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n";
+    for (const Field& f : list) {
+      write_text_atomically(out.path("fields/" + f.file), f.vtu);
+      p << "    <DataSet timestep=\"" << num(f.key) << "\" part=\"0\" file=\"fields/" << f.file << "\"/>\n";
+      if (!f.rigid_file.empty()) {
+        write_text_atomically(out.path("fields/" + f.rigid_file), f.rigid_vtu);
+        p << "    <DataSet timestep=\"" << num(f.key) << "\" part=\"1\" file=\"fields/" << f.rigid_file << "\"/>\n";
+      }
+    }
+    p << "  </Collection>\n</VTKFile>\n";
+    write_text_atomically(out.path(name + "_p" + num(slot.first) + "MPa.pvd"), p.str());
+  }
   return true;
 }
 

@@ -30,12 +30,19 @@ class StateCapture {
   explicit StateCapture(bool fields) : fields_(fields) {}
   void operator()(const calib::DiaphragmCase& d, const fem::AxisymmetricSolid& solid, const fem::Vector& x,
                   const calib::SweepRow* row);
-  // The diaphragm's reference sweep starts again (calib::Observer::on_restart): drop what it captured.
+  // A station of another sweep (calib::Observer::on_station): its fields, for that pressure's .pvd.
+  void station(const calib::DiaphragmCase& d, int sweep, const fem::AxisymmetricSolid& solid, const fem::Vector& x,
+               const calib::SweepRow& row);
+  // The diaphragm's reference sweep starts again (calib::Observer::on_restart): drop what it captured; or
+  // another sweep does (on_sweep_restart).
   void forget(const std::string& diaphragm);
-  // fields/*.vtu and one NAME.pvd per diaphragm, ordered by stroke (or pressure); or one diaphragm's, false
-  // when it has none (fields off, or no state captured).
+  void forget(const std::string& diaphragm, int sweep);
+  // fields/*.vtu and, per diaphragm, NAME.pvd (its reference sweep's stations, ordered by stroke; a ramp's
+  // by pressure) and NAME_pP.pvd for each other pressure P; or one diaphragm's, false when it has none
+  // (fields off, or no state captured).
+  // every_step: the reference sweep's every converged step, not only its stations (a failed run's path).
   void write_fields(const OutputFolder& out) const;
-  bool write_fields(const OutputFolder& out, const std::string& diaphragm) const;
+  bool write_fields(const OutputFolder& out, const std::string& diaphragm, bool every_step = false) const;
   // A copy: other diaphragms' sweeps may still be adding theirs.
   std::vector<ShapeSnapshot> shapes(const std::string& diaphragm) const;
 
@@ -44,10 +51,15 @@ class StateCapture {
     double key;  // stroke (mm) or pressure (MPa): the pvd's timestep
     std::string file, vtu;
     std::string rigid_file, rigid_vtu;  // the rigid parts at that state (polylines), the pvd's part 1
+    bool station = true;                // a station of the sweep (else a step between stations)
   };
+  static Field field(const calib::DiaphragmCase& d, const fem::AxisymmetricSolid& solid, const fem::Vector& x,
+                     double key, std::string file);
   bool fields_;
   std::map<std::string, std::vector<ShapeSnapshot>> shapes_;
   std::map<std::string, std::vector<Field>> fields_of_;
+  // The other sweeps' stations: diaphragm -> sweep -> (pressure, fields).
+  std::map<std::string, std::map<int, std::pair<double, std::vector<Field>>>> others_;
   mutable std::mutex m_;  // the maps, when sweeps call concurrently
 };
 

@@ -59,6 +59,9 @@ int characterise(const Args& args) {
   obs.on_state = [&](const calib::DiaphragmCase& d, const fem::AxisymmetricSolid& solid, const fem::Vector& x,
                      const calib::SweepRow* row) { capture(d, solid, x, row); };
   obs.on_restart = [&](const calib::DiaphragmCase& d) { capture.forget(d.name()); };
+  obs.on_station = [&](const calib::DiaphragmCase& d, int sweep, const fem::AxisymmetricSolid& solid,
+                       const fem::Vector& x, const calib::SweepRow& row) { capture.station(d, sweep, solid, x, row); };
+  obs.on_sweep_restart = [&](const calib::DiaphragmCase& d, int sweep) { capture.forget(d.name(), sweep); };
   obs.progress = [&](const std::string& what, int step, double t, double dt, const fem::NewtonSummary& s) {
     progress.attempt(what, step, t, dt, s);
   };

@@ -39,6 +39,11 @@ namespace diaphragm::app {
 
 namespace {
 
+// A voice-coil driver's voltages: beyond a kilovolt the model's states are absurd (the CSV input has the
+// same bound, dynamics/excitation.cpp).
+const Range kVolts = Range::closed(-1000, 1000);
+
+
 namespace fs = std::filesystem;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
@@ -105,8 +110,8 @@ Settings read_settings(ConfigTable& root, const DynamicsArgs& a) {
   if (auto t = root.subtable("input")) {
     kind_given = t->has("kind");
     s.kind = t->get_string("kind", "sweep", "sweep, sine, step or csv", {"sweep", "sine", "step", "csv"});
-    s.sweep.offset_v = t->get_number("offset", s.sweep.offset_v, "sine offset (V)");
-    s.sweep.amplitude_v = t->get_number("amplitude", s.sweep.amplitude_v, "sine amplitude (V)", Range::positive());
+    s.sweep.offset_v = t->get_number("offset", s.sweep.offset_v, "sine offset (V)", kVolts);
+    s.sweep.amplitude_v = t->get_number("amplitude", s.sweep.amplitude_v, "sine amplitude (V)", {0, 1000, true, false});
     s.sweep.frequencies =
         t->get_numbers("frequencies", s.sweep.frequencies, "sweep frequencies (Hz)", Range::positive());
     {
@@ -116,8 +121,8 @@ Settings read_settings(ConfigTable& root, const DynamicsArgs& a) {
       if (std::adjacent_find(f.begin(), f.end()) != f.end()) t->fail("frequencies", "must be distinct");
     }
     if (t->has("frequency")) s.frequency = t->get_number("frequency", 1.0, "sine frequency (Hz)", Range::positive());
-    s.initial_level = t->get_number("initial_level", s.initial_level, "step: voltage before the step (V)");
-    s.level = t->get_number("level", s.level, "step: voltage after the step (V)");
+    s.initial_level = t->get_number("initial_level", s.initial_level, "step: voltage before the step (V)", kVolts);
+    s.level = t->get_number("level", s.level, "step: voltage after the step (V)", kVolts);
     s.step_time = t->get_number("step_time", s.step_time, "step: time of the step (s)", Range::non_negative());
     if (t->has("file")) {
       s.csv_path = relative_to(a.config, t->get_string("file", "", "voltage series t_s,U_V (CSV)"));
@@ -184,9 +189,9 @@ Settings read_settings(ConfigTable& root, const DynamicsArgs& a) {
 
   // The command line overrides the file.
   check_flag("--frequency", a.frequency, Range::positive(), "Hz");
-  check_flag("--amplitude", a.amplitude, Range::positive(), "V");
-  check_flag("--offset", a.offset, Range{}, "V");
-  check_flag("--level", a.level, Range{}, "V");
+  check_flag("--amplitude", a.amplitude, {0, 1000, true, false}, "V");
+  check_flag("--offset", a.offset, kVolts, "V");
+  check_flag("--level", a.level, kVolts, "V");
   check_flag("--step-time", a.step_time, Range::non_negative(), "s");
   check_flag("--duration", a.duration, Range::positive(), "s");
   check_flag("--reference-frequency", a.reference_frequency, Range::positive(), "Hz");

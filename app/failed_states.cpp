@@ -69,7 +69,7 @@ std::string FailedStates::write(const fs::path& dir, const calib::Case& c, const
       // The reference sweep's converged steps are captured for the fields (with fields on): its path to
       // the failure, for ParaView's time slider.
       if (s->sweep == 0 && !with_path.count(s->diaphragm)) {
-        if (capture.write_fields(folder, s->diaphragm)) {
+        if (capture.write_fields(folder, s->diaphragm, true)) {
           with_path.insert(s->diaphragm);
           txt << s->diaphragm << ": every converged step of that sweep up to the failure: " << s->diaphragm
               << ".pvd (fields/)\n";

@@ -165,6 +165,11 @@ Result characterise(const Case& c, const Observer& obs) {
         obs.on_state(d, solid, x, row);
       };
       if (obs.on_restart) on_restart = [&] { obs.on_restart(d); };
+    } else if (obs.on_station && job.sweep > 0) {
+      on_state = [&](const fem::AxisymmetricSolid& solid, const fem::Vector& x, const SweepRow* row) {
+        if (row) obs.on_station(d, job.sweep, solid, x, *row);
+      };
+      if (obs.on_sweep_restart) on_restart = [&] { obs.on_sweep_restart(d, job.sweep); };
     }
     FailedStateCallback on_failed;
     if (obs.on_failed_state)

@@ -79,6 +79,13 @@ struct Observer {
   std::function<void(const DiaphragmCase&, int sweep, const fem::AxisymmetricSolid&, const fem::Vector&,
                      const SweepResult&)>
       on_failed_state;
+  // The stations of the other sweeps (every pressure after the reference), each with its row, from the
+  // thread that ran it (for fields at every pressure); a sweep started again on the stable path calls
+  // on_sweep_restart(d, k) first: its stations so far are void.
+  std::function<void(const DiaphragmCase&, int sweep, const fem::AxisymmetricSolid&, const fem::Vector&,
+                     const SweepRow&)>
+      on_station;
+  std::function<void(const DiaphragmCase&, int sweep)> on_sweep_restart;
   SweepProgress progress;                        // every load-step attempt
   std::function<void(const std::string&)> note;  // one-line notes: meshes, timing per sweep
   // A diaphragm whose sweeps have all completed, fitted and checked without failure: once, from the thread

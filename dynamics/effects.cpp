@@ -51,11 +51,13 @@ const std::vector<ParameterSpec>& specs() {
            known(Kind::relative, 0.10, "datasheet"), "voice_coil"),
       spec("R", "Ohm", 6.8, above(0, 1e3), "coil resistance, u = R I (Eq. 4)", known(Kind::relative, 0.05, "measured"),
            "voice_coil"),
-      spec("L", "H", 2.5e-3, above(0, 1), "coil inductance, u = L dI/dt (Eq. 4)",
+      // Lower bounds where the model turns numerically absurd: below 1 uH (L/R under 1 us at the paper's R) or a
+      // 0.1 g moving mass the integrator fails at t = 0; no voice coil or shaft is that small.
+      spec("L", "H", 2.5e-3, from(1e-6, 1), "coil inductance, u = L dI/dt (Eq. 4)",
            known(Kind::relative, 0.20, "measured"), "voice_coil"),
-      spec("m1", "kg", 0.17189, above(0, 100), "moving mass at the RD end: shaft 1, coil, sensors (Eq. 1)",
+      spec("m1", "kg", 0.17189, from(1e-4, 100), "moving mass at the RD end: shaft 1, coil, sensors (Eq. 1)",
            known(Kind::relative, 0.05, "weighed"), "moving_masses"),
-      spec("m2", "kg", 0.13383, above(0, 100), "moving mass at the CD end: shaft 2, load (Eq. 2)",
+      spec("m2", "kg", 0.13383, from(1e-4, 100), "moving mass at the CD end: shaft 2, load (Eq. 2)",
            known(Kind::relative, 0.05, "weighed"), "moving_masses"),
       spec("Ff1", "N", 2.5, from(0, 1e3), "maximum static friction Ff1' of shaft 1 (Eq. 11)",
            known(Kind::factor, 3, "identified without diaphragms"), "static_friction"),

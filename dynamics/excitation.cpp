@@ -14,6 +14,10 @@
 namespace diaphragm::dynamics {
 
 namespace {
+constexpr double kMaxVoltage = 1000;  // V
+}  // namespace
+
+namespace {
 std::string num(double x) { return diaphragm::num(x, 12); }
 
 std::string trim(const std::string& s) {
@@ -154,6 +158,11 @@ SeriesInput parse_voltage_csv(std::istream& in, const std::string& path) {
       if (c.empty() || end != c.c_str() + c.size() || !std::isfinite(vals[k]))
         fail(std::string("column ") + (k == 0 ? "t_s" : "U_V") + ": not a number: '" + c + "'");
     }
+    // A coil driver's voltage: a kilovolt is far beyond any voice-coil amplifier, and what lies beyond makes
+    // the integrator fail at t = 0 or return displacements of metres (a file in millivolts or wrongly scaled).
+    if (std::abs(vals[1]) > kMaxVoltage)
+      fail("column U_V: " + num(vals[1]) + " V is beyond the +-" + num(kMaxVoltage) +
+           " V a voice-coil driver gives (a file in other units?)");
     if (!t.empty() && !(vals[0] > t.back()))
       fail("t_s must increase strictly, got " + num(vals[0]) + " after " + num(t.back()));
     t.push_back(vals[0]);

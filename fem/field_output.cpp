@@ -33,8 +33,6 @@ void write_solution_vtu(const std::filesystem::path& path, const AxisymmetricSol
 std::string solution_vtu(const AxisymmetricSolid& solid, const Vector& x) {
   const auto& m = solid.mesh();
   const auto ns = solid.nodal_stresses(x);
-  const auto qs = solid.quadrature_stresses(x);
-  const int nq = solid.points_per_element();
   const bool linear = solid.model().element == ElementType::DisplacementP1;
   std::vector<Eigen::Vector2d> disp(m.nodes.size());
   for (std::size_t a = 0; a < m.nodes.size(); ++a) disp[a] = solid.displacement(x, static_cast<int>(a));
@@ -51,12 +49,6 @@ std::string solution_vtu(const AxisymmetricSolid& solid, const Vector& x) {
     for (std::size_t a = 0; a < ns.size(); ++a) v[a] = get(ns[a]);
     return v;
   };
-  std::vector<double> cell_vm(m.element_count());
-  for (std::size_t e = 0; e < cell_vm.size(); ++e) {
-    double sum = 0;
-    for (int q = 0; q < nq; ++q) sum += qs[e * nq + q].von_mises;
-    cell_vm[e] = sum / nq;
-  }
   mesh::VtuWriter w(m);
   w.set_encoding(mesh::VtuWriter::Encoding::zlib);  // a fifth of ascii's size, and ParaView reads it fastest
   w.add_point_vector("displacement_mm", disp);
@@ -67,7 +59,8 @@ std::string solution_vtu(const AxisymmetricSolid& solid, const Vector& x) {
   w.add_point_scalar("cauchy_rz_MPa", field([](const PointStress& p) { return p.srz; }));
   w.add_point_scalar("von_mises_MPa", field([](const PointStress& p) { return p.von_mises; }));
   w.add_point_scalar("max_principal_MPa", field([](const PointStress& p) { return p.max_principal; }));
-  w.add_cell_scalar("mean_von_mises_MPa", cell_vm);
+  // (The elements' integration-point values are not repeated here: the nodal field is what a picture shows,
+  // and every state of every pressure has to fit a quarter of the ascii files' size.)
   return w.to_string();
 }
 

@@ -292,11 +292,8 @@ std::string VtuWriter::to_zlib_string() const {
     head += " format=\"appended\" offset=\"" + std::to_string(data.size()) + "\"/>\n";
     append_compressed(data, bytes, n);
   };
-  auto doubles = [&](const std::string& name, int comps, const std::vector<double>& v) {
-    array("Float64", name, comps, v.data(), v.size() * sizeof(double));
-  };
-  // Fields in single precision (7 digits: what a picture or a probe needs; the CSVs carry the results), the
-  // points in double.
+  // Fields and points in single precision (7 digits, 1e-6 mm on these sections: what a picture or a probe
+  // needs; the CSVs carry the results), connectivity in 32 bits: a field file is a fifth smaller.
   auto floats = [&](const std::string& name, int comps, const std::vector<double>& v) {
     std::vector<float> f(v.begin(), v.end());
     array("Float32", name, comps, f.data(), f.size() * sizeof(float));
@@ -330,28 +327,28 @@ std::string VtuWriter::to_zlib_string() const {
   head += "</CellData>\n<Points>\n";
   std::vector<double> xyz(3 * pts.size());
   for (std::size_t i = 0; i < pts.size(); ++i) xyz[3 * i] = pts[i].x(), xyz[3 * i + 1] = pts[i].y(), xyz[3 * i + 2] = 0;
-  doubles("Points", 3, xyz);
+  floats("Points", 3, xyz);
   head += "</Points>\n<Cells>\n";
-  std::vector<std::int64_t> conn, offsets;
+  std::vector<std::int32_t> conn, offsets;
   std::vector<std::uint8_t> types;
   for (const auto& t : m.triangles) {
     conn.insert(conn.end(), t.begin(), t.begin() + 6);
-    offsets.push_back(static_cast<std::int64_t>(conn.size()));
+    offsets.push_back(static_cast<std::int32_t>(conn.size()));
     types.push_back(kQuadraticTriangle);
   }
   for (const auto& q : m.quads) {
     conn.insert(conn.end(), q.begin(), q.begin() + 9);
-    offsets.push_back(static_cast<std::int64_t>(conn.size()));
+    offsets.push_back(static_cast<std::int32_t>(conn.size()));
     types.push_back(kBiquadraticQuad);
   }
   for (std::size_t i = 0; i < ne; ++i) {
     const auto& e = m.edges[i].nodes;
     conn.insert(conn.end(), {e[0], e[1], e[2]});
-    offsets.push_back(static_cast<std::int64_t>(conn.size()));
+    offsets.push_back(static_cast<std::int32_t>(conn.size()));
     types.push_back(kQuadraticEdge);
   }
-  array("Int64", "connectivity", 1, conn.data(), conn.size() * sizeof(std::int64_t));
-  array("Int64", "offsets", 1, offsets.data(), offsets.size() * sizeof(std::int64_t));
+  array("Int32", "connectivity", 1, conn.data(), conn.size() * sizeof(std::int32_t));
+  array("Int32", "offsets", 1, offsets.data(), offsets.size() * sizeof(std::int32_t));
   array("UInt8", "types", 1, types.data(), types.size());
   head += "</Cells>\n</Piece>\n</UnstructuredGrid>\n<AppendedData encoding=\"raw\">\n_";
   head += data;

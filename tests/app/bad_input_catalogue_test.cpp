@@ -182,6 +182,16 @@ void json_cases(std::vector<BadInput>& out) {
     out.push_back({"params_duplicate_" + key, cmd, "p.json", join(twice), {}, "dynamic_model." + key,
                    static_cast<int>(i) + 2});
   }
+  // Values inside the type's range but outside the physical one, which made CVODE fail at t = 0.
+  for (const auto& [key, value] : std::vector<std::pair<std::string, std::string>>{{"L", "1e-300"}, {"m1", "1e-12"}})
+    for (std::size_t i = 0; i < lines.size(); ++i) {
+      std::smatch sm;
+      if (!std::regex_match(lines[i], sm, entry) || sm[2].str() != key) continue;
+      auto m = lines;
+      m[i] = sm[1].str() + "\"" + key + "\": " + value + sm[4].str();
+      out.push_back({"params_" + key + "_absurd", cmd, "p.json", join(m), {}, "dynamic_model." + key,
+                     static_cast<int>(i) + 1});
+    }
   auto unknown = lines;
   unknown.insert(unknown.begin() + 2, "    \"bogus_param\": 1,");
   out.push_back({"params_unknown_key", cmd, "p.json", join(unknown), {}, "dynamic_model.bogus_param", 3});
@@ -202,6 +212,7 @@ void csv_cases(std::vector<BadInput>& out) {
       {"header_only", "t_s,U_V\n", "", 0},
       {"inf_time", "t_s,U_V\n0,0\ninf,1\n", "t_s", 3},
       {"huge_span", "t_s,U_V\n0,0\n1e9,1\n", "", 0},
+      {"absurd_voltage", "t_s,U_V\n0,0\n0.1,1e300\n", "U_V", 3},
   };
   for (const auto& [name, text, key, line] : rows) out.push_back({"csv_" + name, cmd, "u.csv", text, {}, key, line});
 }

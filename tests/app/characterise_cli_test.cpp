@@ -265,6 +265,11 @@ TEST(CharacteriseCli, EndToEndOutputsAreCompleteAndByteIdentical) {
   // The rigid parts are each state's second dataset, so that ParaView draws them with the rubber.
   EXPECT_TRUE(has(slurp(a / "rd.pvd"), "part=\"1\" file=\"fields/rigid_rd_x+01.000000.vtu\"")) << slurp(a / "rd.pvd");
   EXPECT_TRUE(has(slurp(a / "fields/rigid_rd_x+01.000000.vtu"), "0:piston")) << "the parts named";
+  // Every pressure has its collection, with every station of its sweep (x = -0.5, 0, 0.5, 1 mm).
+  const std::string p1 = slurp(a / "rd_p0.01MPa.pvd");
+  for (const char* x : {"-00.500000", "+00.000000", "+00.500000", "+01.000000"})
+    EXPECT_TRUE(has(p1, std::string("part=\"0\" file=\"fields/rd_p0.01MPa_x") + x + ".vtu\"")) << p1;
+  EXPECT_TRUE(fs::exists(a / "cd_p0.01MPa.pvd"));
   EXPECT_EQ(files_under(a), files_under(b));
   for (const auto& f : files_under(a)) {
     EXPECT_EQ(slurp(a / f), slurp(b / f)) << f << " differs between two runs";
@@ -380,6 +385,25 @@ TEST(CharacteriseCli, AFailedReferenceSweepAlsoLeavesItsPathToTheFailure) {
   // The p = 0.01 MPa sweep fails too when it runs, but whether it ran before the first failure dropped it
   // depends on the threads: the folder keeps the result's failure only, so that it does not.
   EXPECT_FALSE(fs::exists(failed / "annulus_p0.01MPa_last_converged.vtu")) << txt;
+}
+
+// The main job's fields: every station of both pressures of both diaphragms, in at most a quarter of the
+// 39 MB its ascii fields of one pressure took (9.75 MB), each readable by our reader.
+TEST(CharacteriseCli, TheMainJobsFieldsCoverEveryPressureInAQuarterOfTheAsciiSize) {
+  const fs::path out = scratch_dir("fields_size", true) / "out";
+  const ProgramRun r = run_program("characterise " + kSource + "/examples/hfam.toml --out " + out.string() + " -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::uintmax_t bytes = 0;
+  int sections = 0;
+  for (const auto& e : fs::directory_iterator(out / "fields")) {
+    bytes += fs::file_size(e.path());
+    sections += e.path().filename().string().rfind("rigid_", 0) != 0;
+  }
+  EXPECT_LE(bytes, 9750000u);
+  for (const char* pvd : {"rd.pvd", "rd_p0.01MPa.pvd", "cd.pvd", "cd_p0.01MPa.pvd"}) EXPECT_TRUE(fs::exists(out / pvd)) << pvd;
+  // RD -1..6 mm every 0.5 (15 stations, the p = 0 branch stopping at the crease short of 6), CD -1.2..0.12
+  // every 0.12 (12): at least 2 x (14 + 12) sections.
+  EXPECT_GE(sections, 52);
 }
 
 // The shipped example's RD creases inside its stroke (calibrated wall, stress-free mounted shape): the report

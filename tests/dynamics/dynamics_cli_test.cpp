@@ -102,7 +102,7 @@ TEST_F(DynamicsCli, BadInputIsOneLineAndExitTwo) {
   r = run("dynamics --params " + neg.string());
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(lines(r.err), 1) << r.err;
-  EXPECT_NE(r.err.find("neg.json:7: key 'dynamic_model.m2': must be > 0 (kg), got -0.13383"), std::string::npos)
+  EXPECT_NE(r.err.find("neg.json:7: key 'dynamic_model.m2': must be >= 0.0001 (kg), got -0.13383"), std::string::npos)
       << r.err;
 
   r = run("dynamics --params " + kParams + " --frequency -1");

@@ -101,16 +101,16 @@ TEST(Effects, InitialVolumeOffsetsTheRestPosition) {
 
 // back_emf: with the inductance negligible, I = (U - Ke x1') / R, so the coil adds the electrical damping
 // Kf Ke / R (N/A V s/m / Ohm = N s/m) to shaft 1: the linearised model equals the paper's with cv1 raised by it.
-// 1e-4: the remaining L = 1e-9 H.
+// 1e-4: the remaining L = 1e-6 H (the smallest the parameter file takes; omega L / R ~ 1e-5 at 10 Hz).
 TEST(Effects, BackEmfIsElectricalDampingOnShaftOne) {
   const double Ke = 10;
   const ParameterSet p = with("back_emf", "Ke", Ke);
   const PaperValues v = paper_values(p);
   ParameterSet damped = paper_parameters();
   damped.set("cv1", v.cv1 + v.Kf * Ke / v.R);  // N s/m, the quasi-static limit (L -> 0)
-  damped.set("L", 1e-9);
+  damped.set("L", 1e-6);
   ParameterSet p0 = p;
-  p0.set("L", 1e-9);
+  p0.set("L", 1e-6);
   const LinearAnalysis a = analyse(linearise(make_amplifier_model(p0, {.friction = false})), "");
   const LinearAnalysis b = reduced_transfer_function(damped);
   for (double f : {0.3, 3.0, 10.0}) EXPECT_NEAR(std::abs(a.response(f) / b.response(f)), 1, 1e-4) << f;

@@ -93,7 +93,7 @@ TEST(ParameterFile, MissingKeyIsNamed) {
 
 TEST(ParameterFile, NegativeMassNamesFileLineAndKey) {
   const std::string e = error_of(write("neg.json", replaced(kGood, "\"m1\": 0.17189", "\"m1\": -0.17189")));
-  EXPECT_NE(e.find("neg.json:4: key 'dynamic_model.m1': must be > 0 (kg), got -0.17189"), std::string::npos) << e;
+  EXPECT_NE(e.find("neg.json:4: key 'dynamic_model.m1': must be >= 0.0001 (kg), got -0.17189"), std::string::npos) << e;
 }
 
 TEST(ParameterFile, UnknownKeyIsRejected) {

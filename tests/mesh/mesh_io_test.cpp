@@ -149,7 +149,8 @@ namespace diaphragm::mesh {
 namespace {
 
 // The compressed binary encoding round-trips through our reader: every array of the ascii file, the same
-// numbers (fields in single precision: relative 1e-7; points, connectivity, types exactly), at a third of
+// numbers (fields and points in single precision: relative 1e-7, 6e-8 being float's half ulp; connectivity
+// and types exactly), at a third of
 // the size or less (a mesh with a noisy field; smooth fields compress better).
 TEST(Vtu, CompressedBinaryRoundTripsThroughTheReader) {
   const MeshResult r = generate_mesh(RollingDiaphragm{}.profile(), MeshOptions{});
@@ -168,7 +169,7 @@ TEST(Vtu, CompressedBinaryRoundTripsThroughTheReader) {
     ASSERT_TRUE(Z.count(name)) << name;
     const auto& vz = Z.at(name);
     ASSERT_EQ(va.size(), vz.size()) << name;
-    const bool single = name == "field_MPa" || name == "cell_MPa";
+    const bool single = name == "field_MPa" || name == "cell_MPa" || name == "Points";
     for (std::size_t i = 0; i < va.size(); ++i)
       EXPECT_NEAR(vz[i], va[i], single ? 1e-7 * std::max(1.0, std::abs(va[i])) : 1e-12 * std::max(1.0, std::abs(va[i])))
           << name << "[" << i << "]";
