@@ -15,11 +15,11 @@ namespace diaphragm::app {
 namespace {
 
 ShapeSnapshot snapshot(const fem::AxisymmetricSolid& solid, const fem::Vector& x,
-                       const std::vector<mesh::RigidPart>& parts, double x_mm, double p_MPa) {
+                       const std::vector<mesh::RigidPart>& parts, double x_mm, double p_MPa,
+                       const std::vector<fem::PointStress>& ns) {
   ShapeSnapshot s;
   s.x_mm = x_mm, s.p_MPa = p_MPa;
   const auto& m = solid.mesh();
-  const auto ns = solid.nodal_stresses(x);
   const std::vector<Eigen::Vector2d> p = solid.deformed_nodes(x);
   // Each 6-node triangle as its four linear sub-triangles, through the deformed mid-side nodes.
   static constexpr int sub[4][3] = {{0, 3, 5}, {3, 1, 4}, {5, 4, 2}, {3, 4, 5}};
@@ -99,8 +99,11 @@ void StateCapture::operator()(const calib::DiaphragmCase& d, const fem::Axisymme
   // Sweeps of different diaphragms call concurrently (calib::characterise): the snapshots and the VTU text
   // are made outside the lock, only the maps are shared. One diaphragm's calls come from one sweep, in order.
   const bool ramp = d.options.load_case == calib::LoadCase::pressure;
+  // The nodal stresses once, for the shape and the fields.
+  std::vector<fem::PointStress> ns;
+  if (row || fields_) ns = solid.nodal_stresses(x);
   if (row) {
-    ShapeSnapshot shot = snapshot(solid, x, d.setup.rigid, row->x_mm, row->p_MPa);
+    ShapeSnapshot shot = snapshot(solid, x, d.setup.rigid, row->x_mm, row->p_MPa, ns);
     std::lock_guard<std::mutex> lock(m_);
     shapes_[d.name()].push_back(std::move(shot));
   }
@@ -118,7 +121,7 @@ void StateCapture::operator()(const calib::DiaphragmCase& d, const fem::Axisymme
         return;
       }
   }
-  Field f = field(d, solid, x, key, file);
+  Field f = field(d, solid, x, key, file, &ns);
   f.station = row != nullptr;
   std::lock_guard<std::mutex> lock(m_);
   fields_of_[d.name()].push_back(std::move(f));
@@ -138,8 +141,9 @@ void StateCapture::station(const calib::DiaphragmCase& d, int sweep, const fem::
 }
 
 StateCapture::Field StateCapture::field(const calib::DiaphragmCase& d, const fem::AxisymmetricSolid& solid,
-                                        const fem::Vector& x, double key, std::string file) {
-  std::string vtu = fem::solution_vtu(solid, x);
+                                        const fem::Vector& x, double key, std::string file,
+                                        const std::vector<fem::PointStress>* nodal) {
+  std::string vtu = nodal ? fem::solution_vtu(solid, x, *nodal) : fem::solution_vtu(solid, x);
   // The rigid parts as a dataset of their own (polylines in the (r, z) plane, the shaft's parts moved with
   // it), so that a picture in ParaView shows what the rubber rolls on.
   std::string rigid;

@@ -54,7 +54,7 @@ class StateCapture {
     bool station = true;                // a station of the sweep (else a step between stations)
   };
   static Field field(const calib::DiaphragmCase& d, const fem::AxisymmetricSolid& solid, const fem::Vector& x,
-                     double key, std::string file);
+                     double key, std::string file, const std::vector<fem::PointStress>* nodal = nullptr);
   bool fields_;
   std::map<std::string, std::vector<ShapeSnapshot>> shapes_;
   std::map<std::string, std::vector<Field>> fields_of_;

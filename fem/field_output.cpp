@@ -31,8 +31,11 @@ void write_solution_vtu(const std::filesystem::path& path, const AxisymmetricSol
 }
 
 std::string solution_vtu(const AxisymmetricSolid& solid, const Vector& x) {
+  return solution_vtu(solid, x, solid.nodal_stresses(x));
+}
+
+std::string solution_vtu(const AxisymmetricSolid& solid, const Vector& x, const std::vector<PointStress>& ns) {
   const auto& m = solid.mesh();
-  const auto ns = solid.nodal_stresses(x);
   const bool linear = solid.model().element == ElementType::DisplacementP1;
   std::vector<Eigen::Vector2d> disp(m.nodes.size());
   for (std::size_t a = 0; a < m.nodes.size(); ++a) disp[a] = solid.displacement(x, static_cast<int>(a));

@@ -12,6 +12,8 @@ namespace diaphragm::fem {
 void write_solution_vtu(const std::filesystem::path& path, const AxisymmetricSolid& solid, const Vector& x);
 // The same file's text, for writers that keep fields until a run has finished.
 std::string solution_vtu(const AxisymmetricSolid& solid, const Vector& x);
+// The same with the nodal stresses already recovered (solid.nodal_stresses(x)), when the caller has them.
+std::string solution_vtu(const AxisymmetricSolid& solid, const Vector& x, const std::vector<PointStress>& nodal);
 
 // The stresses at the quadrature points themselves (no recovery), as a VTU point cloud at the points'
 // reference positions with their displacement: for checking maxima and singular corners.
