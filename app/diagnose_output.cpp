@@ -300,7 +300,11 @@ plot::Figure ranking_figure(const Diagnosis& d) {
         (d.rounds.size() > 1 ? "round " + std::to_string(k + 1) + ": " : std::string()) + "against " + round.reference;
     // Room on the right for the legend.
     p.x = {"rank", false, std::make_pair(0.5, static_cast<double>(round.candidates.size()) + 4.5)};
-    p.y = {"gap of x2 (%)", true, {}};
+    // A log axis only where the gaps span more than a decade: within one, its ticks carry no labels to read.
+    double lo = d.before.noise_floor, hi = d.before.noise_floor;
+    for (const auto& c : round.candidates) lo = std::min(lo, c.model.gap.x2), hi = std::max(hi, c.model.gap.x2);
+    lo = std::min(lo, d.recalibrated.gap.x2), hi = std::max(hi, d.recalibrated.gap.x2);
+    p.y = {"gap of x2 (%)", lo > 0 && hi > 10 * lo, {}};
     p.legend = plot::LegendPosition::top_right;
     for (std::size_t i = 0; i < round.candidates.size(); ++i) {
       const auto& c = round.candidates[i];
