@@ -175,17 +175,65 @@ void draw_field(const FieldLayer& f, double bx0, double bx1, double y0, double y
   plmtex("r", 5.0, 0.5, 0.5, escape(f.label).c_str());
 }
 
+// Keeps a legend off the data: the legend's box from PLplot's own metrics (character height in mm, the
+// viewport's size; its sample width of a tenth of the viewport), and where series points fall under it, the
+// y range's end on the legend's side moved out until they clear it (at most four times the range: beyond
+// that the legend is better where it is). The automatic range only; call with the viewport set.
+void legend_headroom(const Panel& p, double xa, double xb, double& ya, double& yb) {
+  if (p.y.range || p.legend == LegendPosition::none) return;
+  const bool top = p.legend == LegendPosition::top_left || p.legend == LegendPosition::top_right;
+  const bool right = p.legend == LegendPosition::top_right || p.legend == LegendPosition::bottom_right;
+  plschr(0, kTextScale);
+  PLFLT def = 0, ht = 0;
+  plgchr(&def, &ht);  // mm
+  PLFLT sx0, sx1, sy0, sy1, vx0, vx1, vy0, vy1;
+  plgspa(&sx0, &sx1, &sy0, &sy1);  // the subpage, mm
+  plgvpd(&vx0, &vx1, &vy0, &vy1);  // the viewport, normalised in the subpage
+  const double w_mm = (vx1 - vx0) * (sx1 - sx0), h_mm = (vy1 - vy0) * (sy1 - sy0);
+  int rows = 0;
+  double longest = 0;
+  for (const Series& s : p.series)
+    if (!s.label.empty()) {
+      ++rows;
+      // PLplot does not give a string's length: an average glyph of the sans font is ~0.7 of its height (generously).
+      std::size_t chars = 0;
+      for (unsigned char c : s.label) chars += (c & 0xC0) != 0x80;  // UTF-8 code points
+      longest = std::max(longest, 0.7 * ht * static_cast<double>(chars));
+    }
+  if (rows == 0 || w_mm <= 0 || h_mm <= 0 || !(yb > ya) || !(xb > xa)) return;
+  // Rows two character heights apart (pllegend's text_spacing, as drawn below) and the box's margins.
+  const double h = (2.0 * rows + 0.8) * ht / h_mm + 0.02, w = 0.1 + (longest + 4 * ht) / w_mm + 0.04;
+  if (h >= 0.8) return;
+  // The extreme of the points under the legend's band, towards the legend.
+  double edge = top ? -std::numeric_limits<double>::infinity() : std::numeric_limits<double>::infinity();
+  for (const Series& s : p.series)
+    for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
+      const double X = (transform(s.x[i], p.x.log) - xa) / (xb - xa), Y = transform(s.y[i], p.y.log);
+      if (!std::isfinite(X) || !std::isfinite(Y)) continue;
+      if (right ? X >= 1 - w : X <= w) edge = top ? std::max(edge, Y) : std::min(edge, Y);
+    }
+  if (!std::isfinite(edge)) return;
+  if (top && (edge - ya) / (yb - ya) > 1 - h) {
+    const double raised = ya + (edge - ya) / (1 - h);
+    if (raised - ya <= 4 * (yb - ya)) yb = raised;
+  } else if (!top && (edge - ya) / (yb - ya) < h) {
+    const double lowered = yb - (yb - edge) / (1 - h);
+    if (yb - lowered <= 4 * (yb - ya)) ya = lowered;
+  }
+}
+
 // x0..y1 in normalised device coordinates; px is one pixel's width in them.
 void draw_panel(const Panel& p, double x0, double x1, double y0, double y1, double px) {
   // Room for the colour bar, its numbers and its label (about 125 px at the text size used), so that a wide
   // panel's bar stays clear of the panel to its right.
   const double bar = p.field ? std::min(0.4 * (x1 - x0), 125 * px) : 0.0;
   const auto [xa, xb] = axis_range(p, true);
-  const auto [ya, yb] = axis_range(p, false);
+  auto [ya, yb] = axis_range(p, false);
   if (p.equal_aspect && xb > xa)
     plvpas(x0, x1 - bar, y0, y1, (yb - ya) / (xb - xa));
   else
     plvpor(x0, x1 - bar, y0, y1);
+  legend_headroom(p, xa, xb, ya, yb);
   plwind(xa, xb, ya, yb);
   if (p.field) {
     PLFLT vx0, vx1, vy0, vy1;
