@@ -8,6 +8,7 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <tuple>
 
 namespace diaphragm::app {
 
@@ -34,6 +35,12 @@ std::vector<ValidStroke> valid_strokes(const std::string& params_path) {
       v.fit_lo = d["force_fit"]["window_mm"][0], v.fit_hi = d["force_fit"]["window_mm"][1];
     if (d.contains("sweep") && d["sweep"].contains("x_range_mm"))
       v.swept_lo = d["sweep"]["x_range_mm"][0], v.swept_hi = d["sweep"]["x_range_mm"][1];
+    // The lumped model's x2 is shaft 2 pushed out of the liquid (x1 = kp1 x2, Eq. 15); the characterisation's
+    // x pushes each shaft into it: the driven diaphragm's ranges in x2 are its sweep's, mirrored.
+    if (v.shaft == "x2") {
+      std::tie(v.fit_lo, v.fit_hi) = std::make_pair(-v.fit_hi, -v.fit_lo);
+      std::tie(v.swept_lo, v.swept_hi) = std::make_pair(-v.swept_hi, -v.swept_lo);
+    }
     out.push_back(v);
   }
   return out;

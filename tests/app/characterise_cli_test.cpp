@@ -656,3 +656,18 @@ TEST(CharacteriseCli, DiagnoseWarnsWhenTheMeasuredStrokeLeavesTheCharacterisedRa
   EXPECT_TRUE(has(slurp(dir / "d" / "report.md"), "**Warning**: experiment ")) << slurp(dir / "d" / "report.md");
   EXPECT_TRUE(has(slurp(dir / "d" / "diagnosis.json"), "\"stroke_warnings\""));
 }
+
+// The lumped model's x2 is shaft 2 pushed out of the liquid; the characterisation sweeps each shaft into it.
+// The dynamic model's warning gives the driven diaphragm's ranges in x2, mirrored: the small case's CD swept
+// -0.06..0.12 mm is x2 -0.12..0.06 mm.
+TEST(CharacteriseCli, DynamicsComparesX2WithTheDrivenSweepMirrored) {
+  const fs::path dir = scratch_dir("x2_mirrored", true);
+  ASSERT_EQ(run_program("characterise " + kSource + "/tests/data/characterise_small.toml -q --no-fields --out " +
+                        (dir / "c").string())
+                .code,
+            0);
+  const ProgramRun d = run_program("dynamics --params " + (dir / "c" / "params.json").string() +
+                                   " --frequencies 1 --out " + (dir / "d").string() + " -q");
+  ASSERT_EQ(d.code, 0) << d.err;
+  EXPECT_TRUE(has(d.err, "beyond the cd's FE sweep (the model extrapolates the diaphragm there) -0.12..0.06 mm")) << d.err;
+}
