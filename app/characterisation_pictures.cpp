@@ -99,32 +99,60 @@ void StateCapture::operator()(const calib::DiaphragmCase& d, const fem::Axisymme
   // Sweeps of different diaphragms call concurrently (calib::characterise): the snapshots and the VTU text
   // are made outside the lock, only the maps are shared. One diaphragm's calls come from one sweep, in order.
   const bool ramp = d.options.load_case == calib::LoadCase::pressure;
-  // The nodal stresses once, for the shape and the fields.
-  std::vector<fem::PointStress> ns;
-  if (row || fields_) ns = solid.nodal_stresses(x);
-  if (row) {
+  if (!row && (!fields_ || ramp)) return;
+  if (!row) {
+    // A step between stations: its fields are written only for a failed run's diagnostics, so only the state
+    // is kept here (materialize() makes its fields if the sweep fails, while its solid still exists).
+    const double key = solid.shaft_displacement(x);
+    std::lock_guard<std::mutex> lock(m_);
+    pending_[d.name()].push_back({key, x});
+    return;
+  }
+  // A station: the nodal stresses once, for the shape and the fields.
+  const std::vector<fem::PointStress> ns = solid.nodal_stresses(x);
+  {
     ShapeSnapshot shot = snapshot(solid, x, d.setup.rigid, row->x_mm, row->p_MPa, ns);
     std::lock_guard<std::mutex> lock(m_);
     shapes_[d.name()].push_back(std::move(shot));
   }
   if (!fields_) return;
-  // Every converged step of a stroke, keyed by its stroke (the results keep the stations; a failed run's
-  // diagnostics the whole path); the stations of a ramp, keyed by pressure.
-  if (ramp && !row) return;
+  // Keyed by stroke (a ramp's by pressure).
   const double key = ramp ? row->p_MPa : solid.shaft_displacement(x);
-  const std::string file = d.name() + (ramp ? "_p" + format("%+09.6f", key) : "_x" + format("%+010.6f", key)) + ".vtu";
+  const std::string file = field_file(d.name(), key, ramp);
   {
     std::lock_guard<std::mutex> lock(m_);
-    for (auto& f : fields_of_[d.name()])
-      if (f.file == file) {
-        f.station = f.station || row;
-        return;
-      }
+    for (const auto& f : fields_of_[d.name()])
+      if (f.file == file) return;
   }
   Field f = field(d, solid, x, key, file, &ns);
-  f.station = row != nullptr;
   std::lock_guard<std::mutex> lock(m_);
   fields_of_[d.name()].push_back(std::move(f));
+}
+
+std::string StateCapture::field_file(const std::string& name, double key, bool ramp) {
+  return name + (ramp ? "_p" + format("%+09.6f", key) : "_x" + format("%+010.6f", key)) + ".vtu";
+}
+
+void StateCapture::materialize(const calib::DiaphragmCase& d, const fem::AxisymmetricSolid& solid) {
+  if (!fields_) return;
+  std::vector<Pending> todo;
+  {
+    std::lock_guard<std::mutex> lock(m_);
+    todo.swap(pending_[d.name()]);
+  }
+  for (const Pending& p : todo) {
+    const std::string file = field_file(d.name(), p.key, false);
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      bool have = false;
+      for (const auto& f : fields_of_[d.name()]) have = have || f.file == file;
+      if (have) continue;
+    }
+    Field f = field(d, solid, p.x, p.key, file);
+    f.station = false;
+    std::lock_guard<std::mutex> lock(m_);
+    fields_of_[d.name()].push_back(std::move(f));
+  }
 }
 
 void StateCapture::station(const calib::DiaphragmCase& d, int sweep, const fem::AxisymmetricSolid& solid,
@@ -174,6 +202,7 @@ void StateCapture::forget(const std::string& diaphragm) {
   std::lock_guard<std::mutex> lock(m_);
   shapes_.erase(diaphragm);
   fields_of_.erase(diaphragm);
+  pending_.erase(diaphragm);
 }
 
 

@@ -37,6 +37,9 @@ class StateCapture {
   // another sweep does (on_sweep_restart).
   void forget(const std::string& diaphragm);
   void forget(const std::string& diaphragm, int sweep);
+  // The reference sweep failed (calib::Observer::on_failed_state, its solid still there): the fields of its
+  // steps between stations, kept as states until now, for the diagnostics' whole path.
+  void materialize(const calib::DiaphragmCase& d, const fem::AxisymmetricSolid& solid);
   // fields/*.vtu and, per diaphragm, NAME.pvd (its reference sweep's stations, ordered by stroke; a ramp's
   // by pressure) and NAME_pP.pvd for each other pressure P; or one diaphragm's, false when it has none
   // (fields off, or no state captured).
@@ -55,7 +58,13 @@ class StateCapture {
   };
   static Field field(const calib::DiaphragmCase& d, const fem::AxisymmetricSolid& solid, const fem::Vector& x,
                      double key, std::string file, const std::vector<fem::PointStress>* nodal = nullptr);
+  struct Pending {
+    double key;
+    fem::Vector x;
+  };
+  static std::string field_file(const std::string& name, double key, bool ramp);
   bool fields_;
+  std::map<std::string, std::vector<Pending>> pending_;  // steps between stations, as states
   std::map<std::string, std::vector<ShapeSnapshot>> shapes_;
   std::map<std::string, std::vector<Field>> fields_of_;
   // The other sweeps' stations: diaphragm -> sweep -> (pressure, fields).

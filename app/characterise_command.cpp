@@ -84,7 +84,10 @@ int characterise(const Args& args) {
   FailedStates failed_states;
   obs.on_failed_state = [&](const calib::DiaphragmCase& d, int sweep, const fem::AxisymmetricSolid& solid,
                             const fem::Vector& x,
-                            const calib::SweepResult& so_far) { failed_states.add(d, sweep, solid, x, so_far); };
+                            const calib::SweepResult& so_far) {
+    if (sweep == 0) capture.materialize(d, solid);
+    failed_states.add(d, sweep, solid, x, so_far);
+  };
   const calib::Result r = calib::characterise(c, obs);
   const std::filesystem::path failed_dir = failed_folder(out);
   if (!r.ok()) {

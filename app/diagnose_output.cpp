@@ -275,7 +275,10 @@ plot::Figure traces_figure(const Diagnosis& d, std::size_t i) {
     plot::Panel p, r;
     p.x = r.x = {e.periodic ? "time in the period (s)" : "time (s)", false, {}};
     p.y = {q + " (" + unit + ")", false, {}};
-    r.y = {q + " residual, measured - model (" + unit + ")", false, {}};
+    // Short enough for the panel's height (a long rotated label runs into the figure's title); the panel's
+    // title says what the residual is.
+    r.y = {q + " residual (" + unit + ")", false, {}};
+    r.title = "measured - model";
     p.series = {meas, mb, ma};
     r.series = {rb, ra};
     p.legend = plot::LegendPosition::top_right;
