@@ -378,13 +378,27 @@ std::string report(const Diagnosis& d, const std::string& params_path, const Pro
   r << prov.tool << ", parameter file `" << params_path << "`, " << d.experiments.size() << " experiments ("
     << "inputs, hashes and options in `provenance.json`).\n\n";
   for (const auto& w : measured_stroke_warnings(d, params_path)) r << "**Warning**: " << w << ".\n\n";
-  r << "**Verdict: " << (d.effects_added.empty() ? "none" : "");
+  r << "**Verdict: " << (d.effects_added.empty() ? d.verdict : "");
   for (std::size_t k = 0; k < d.effects_added.size(); ++k) r << (k ? " + " : "") << "`" << d.effects_added[k] << "`";
   r << "**. ";
-  if (d.effects_added.empty())
-    r << "Recalibrating the nominal parameters within their uncertainties explains the data; no candidate effect "
-         "is needed.\n\n";
-  else
+  if (d.verdict == "none")
+    r << "Recalibrating the nominal parameters within their uncertainties explains the data (every fitted "
+         "signal within " << num(d.explained_multiple) << " times its noise floor); no candidate effect is needed.\n\n";
+  else if (d.verdict == "unexplained") {
+    r << "No candidate explains what recalibration leaves: the recalibrated gap of " << d.worst_signal << " is "
+      << format("%.1f", d.worst_ratio) << " times its noise floor (x2: " << pct(d.recalibrated.gap.x2) << " against "
+      << pct(d.before.noise_floor) << ").";
+    const diagnose::Candidate* best = nullptr;
+    if (!d.rounds.empty())
+      for (const auto& c : d.rounds.front().candidates)
+        if (!best || c.model.gap.x2 < best->model.gap.x2) best = &c;
+    if (best)
+      r << " The best candidate, `" << best->id << "`, brings x2 to " << pct(best->model.gap.x2) << " (" << best->reason
+        << ").";
+    r << " Where the disagreement lies points to the kind of effect missing:";
+    for (const auto& f : d.findings_recalibrated) r << " " << f;
+    r << "\n\n";
+  } else
     r << "The model as given misses " << (d.effects_added.size() > 1 ? "these effects" : "this effect")
       << "; with it added and the model recalibrated the gap closes to the noise.\n\n";
   r << "![overview](overview.png)\n\n";
@@ -516,6 +530,8 @@ std::vector<std::string> stroke_warnings_of(const Diagnosis& d, const std::strin
 std::string summary_text(const Diagnosis& d) {
   std::string s = "diagnose " + d.dataset + ": " + std::to_string(d.experiments.size()) + " experiments\n";
   s += "  missing effect: " + d.missing_effect;
+  if (d.verdict == "unexplained")
+    s += " (recalibrated, " + d.worst_signal + " stays " + format("%.1f", d.worst_ratio) + " times its noise floor)";
   if (d.effects_added.size() > 1) {
     s += " (added:";
     for (const auto& e : d.effects_added) s += " " + e;
@@ -536,6 +552,8 @@ void write_diagnosis_files(const OutputFolder& out, const Diagnosis& d, const st
   nlohmann::ordered_json j;
   j["dataset"] = d.dataset;
   j["missing_effect"] = d.missing_effect;
+  j["verdict"] = d.verdict;
+  j["recalibrated_worst_gap_over_noise"] = d.worst_ratio;
   j["effects_added"] = d.effects_added;
   j["gap_before"] = round_to(d.before.x2, 5);
   j["gap_recalibrated"] = round_to(d.recalibrated.gap.x2, 5);

@@ -549,7 +549,29 @@ void Workflow::run() {
     for (const auto& [name, ratio] : gap_ratios(reference.gap)) visible = visible || ratio > 1.1;
     if (!visible || excess < 3 * std::sqrt(2.0 * static_cast<double>(residuals_))) break;
   }
-  if (!out_.effects_added.empty()) out_.missing_effect = out_.effects_added.front();
+  out_.explained_multiple = o_.explained_multiple;
+  // Against the noise floor, but never one below 0.1 % of the signal: two simulators of one model (another
+  // integrator, its tolerances, the sampling) differ by about that, so a smaller gap is no evidence (data
+  // without noise have a floor near 0).
+  constexpr double kNumericalFloor = 0.1;  // percent
+  for (const std::string& name : signal_names()) {
+    double gap = 0, floor = 0;
+    int n = 0;
+    for (const auto& e : out_.recalibrated.gap.experiments)
+      if (const SignalGap* sg = e.signal(name); sg && sg->fitted) gap += sg->gap, floor += sg->noise_floor, ++n;
+    if (n == 0) continue;
+    const double ratio = gap / std::max(floor, n * kNumericalFloor);
+    if (ratio > out_.worst_ratio) out_.worst_ratio = ratio, out_.worst_signal = name;
+  }
+  if (!out_.effects_added.empty()) {
+    out_.verdict = "named";
+    out_.missing_effect = out_.effects_added.front();
+  } else if (out_.worst_ratio <= o_.explained_multiple) {
+    out_.verdict = out_.missing_effect = "none";
+  } else {
+    // No candidate is named, and the recalibrated model is not within the noise: never "explained".
+    out_.verdict = out_.missing_effect = "unexplained";
+  }
   out_.final_model = reference;
   out_.model_after = reference.fit.at.model;
   out_.updated = dynamics::canonical(reference.fit.params);

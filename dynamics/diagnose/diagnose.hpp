@@ -53,6 +53,10 @@ struct DiagnoseOptions {
   double bic_margin = 10;
   double explained_fraction = 1.0 / 3;
   int max_effects = 2;
+  // "none" needs every fitted signal's recalibrated gap within this multiple of its noise floor; beyond it,
+  // with no candidate named, the verdict is "unexplained". 2: twice the data's own scatter, which a model
+  // that fits to the noise does not reach (the suite's explained models score 1.0-1.5).
+  double explained_multiple = 2.0;
   // Screening: a candidate first fitted alone (the other parameters held at the reference's values) goes on to
   // the full calibration only when that improves the misfit by at least max(2, this fraction of the
   // reference's excess chi-square); the full fit can only do better, but a candidate that cannot explain the
@@ -138,7 +142,14 @@ struct Diagnosis {
   ModelFit recalibrated;
   std::vector<Round> rounds;
   std::vector<std::string> effects_added;
-  std::string missing_effect = "none";  // the first effect added, or "none"
+  // The verdict, one of three: "named" (effects added and the gap shrank), "none" (the recalibrated model is
+  // within DiagnoseOptions::explained_multiple of the noise floor on every fitted signal), "unexplained"
+  // (neither: no candidate pays for itself, yet the gap stays well above the noise).
+  std::string verdict = "none";
+  double worst_ratio = 0;                // the recalibrated model's largest gap / noise floor (at least 0.1 %)
+  double explained_multiple = 2;         // the options' bound the verdict used
+  std::string worst_signal;              // and on which signal
+  std::string missing_effect = "none";  // the first effect added, "none" or "unexplained"
   ModelFit final_model;                 // = recalibrated when none
   dynamics::ParameterSet updated;       // the final model's parameters (given + added effects, recalibrated)
   // [experiment][signal] model coefficients: as given, recalibrated, final (for the report's plots).

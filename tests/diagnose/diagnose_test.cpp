@@ -46,8 +46,9 @@ struct Hidden {
 void PrintTo(const Hidden& h, std::ostream* os) { *os << h.effect << " (" << h.parameter << " = " << h.value << ")"; }
 
 Diagnosis run(const std::string& name, const dynamics::ParameterSet& given, const std::vector<Hidden>& hidden,
-              unsigned seed) {
+              unsigned seed, double x2_delay_s = 0, const diaphragm::diagnose::DiagnoseOptions& options = {}) {
   diaphragm::testing::DatasetSpec spec;
+  spec.x2_delay_s = x2_delay_s;
   spec.truth = perturbed(given);
   for (const auto& h : hidden) {
     spec.truth = dynamics::with_effect(spec.truth, h.effect);
@@ -57,7 +58,7 @@ Diagnosis run(const std::string& name, const dynamics::ParameterSet& given, cons
   spec.name = name;
   const fs::path dir = scratch(name);
   diaphragm::testing::write_dataset(dir.string(), spec);
-  return diaphragm::diagnose::diagnose(diaphragm::diagnose::read_dataset(dir.string()), given);
+  return diaphragm::diagnose::diagnose(diaphragm::diagnose::read_dataset(dir.string()), given, options);
 }
 
 const diaphragm::diagnose::Estimate* estimate(const Diagnosis& d, const std::string& name) {
@@ -113,4 +114,22 @@ TEST(Diagnose, TwoHiddenEffectsAreBothFound) {
   const std::vector<Hidden> both = {{"back_emf", "Ke", 15}, {"sensor_delay", "Td", 0.003}};
   const Diagnosis d = run("two", dynamics::paper_parameters(), both, 13);
   expect_found(d, both);
+}
+
+// A lag on the x2 sensor alone (4 ms: its own electronics) against candidates none of which can produce it
+// (back-EMF, an initial-volume offset): the verdict must not be "none" while the recalibrated gap stays well
+// above the noise; it is "unexplained", on x2, by how much. (With the whole library a compliance between the
+// shafts, which also makes x2 lag, is named instead: telling a sensor's lag from physics is the per-channel
+// candidates' job.)
+TEST(Diagnose, AGapNoCandidateExplainsIsUnexplainedNotNone) {
+  diaphragm::diagnose::DiagnoseOptions o;
+  o.candidates = {"back_emf", "initial_volume"};
+  const Diagnosis d = run("x2_lag", dynamics::paper_parameters(), {}, 14, 0.004, o);
+  EXPECT_TRUE(d.effects_added.empty()) << d.effects_added.front();
+  EXPECT_EQ(d.verdict, "unexplained");
+  EXPECT_EQ(d.missing_effect, "unexplained");
+  EXPECT_EQ(d.worst_signal, "x2_mm");
+  EXPECT_GT(d.worst_ratio, d.explained_multiple);
+  EXPECT_GT(d.recalibrated.gap.x2, d.explained_multiple * d.before.noise_floor);
+  EXPECT_FALSE(d.findings_recalibrated.empty());  // where, for the report
 }

@@ -52,11 +52,12 @@ std::vector<double> write_dataset(const std::string& dir, const DatasetSpec& spe
     std::vector<double> t(static_cast<std::size_t>(n) + 1);
     for (long i = 0; i <= n; ++i) t[static_cast<std::size_t>(i)] = static_cast<double>(i) / rate;
     const dynamics::SineInput drive(spec.offset_v, spec.amplitude_v, f);
-    // States at t (current) and at t - delay (displacements), in time order.
-    std::vector<std::pair<double, std::size_t>> when;  // (time, index * 2 + displacement?)
+    // States at t (current), at t - delay (x1) and at t - delay - x2_delay (x2), in time order.
+    std::vector<std::pair<double, std::size_t>> when;  // (time, index * 3 + channel)
     for (std::size_t i = 0; i < t.size(); ++i) {
-      when.emplace_back(t[i], 2 * i);
-      when.emplace_back(std::max(0.0, t[i] - delay), 2 * i + 1);
+      when.emplace_back(t[i], 3 * i);
+      when.emplace_back(std::max(0.0, t[i] - delay), 3 * i + 1);
+      when.emplace_back(std::max(0.0, t[i] - delay - spec.x2_delay_s), 3 * i + 2);
     }
     std::stable_sort(when.begin(), when.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
     std::vector<double> I(t.size()), x1(t.size()), x2(t.size());
@@ -64,13 +65,10 @@ std::vector<double> write_dataset(const std::string& dir, const DatasetSpec& spe
     for (const auto& [tt, k] : when) {
       if (tt > ode.t()) ode.advance(tt);
       const double* y = ode.state().data();
-      const std::size_t i = k / 2;
-      if (k % 2 == 0) {
-        I[i] = y[0];
-      } else {
-        x1[i] = model.position(y, 0);
-        x2[i] = model.position(y, 1);
-      }
+      const std::size_t i = k / 3;
+      if (k % 3 == 0) I[i] = y[0];
+      else if (k % 3 == 1) x1[i] = model.position(y, 0);
+      else x2[i] = model.position(y, 1);
     }
     std::vector<double> U(t.size());
     for (std::size_t i = 0; i < t.size(); ++i) U[i] = drive.voltage(t[i]);

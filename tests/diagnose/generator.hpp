@@ -21,6 +21,7 @@ struct DatasetSpec {
   double max_rate_hz = 10000;                         // at most (the paper sampled at 10 kHz)
   double noise = 0.005;                               // noise sigma / the channel's RMS (voltage: 0.2 of it)
   std::vector<std::string> signals = {"I_A", "x1_mm", "x2_mm"};
+  double x2_delay_s = 0;  // an extra lag of the x2 sensor alone (its electronics), on top of the model's
   unsigned seed = 1;
   std::string name = "synthetic";
   std::string comment;  // '#' lines at the top of dataset.toml (how the data were made)
