@@ -64,6 +64,15 @@ std::string poly_text(const std::vector<double>& c) {
 
 // ---- pictures ----
 
+// One panel as NAME.png and NAME.svg.
+void write_figure(const OutputFolder& out, const std::string& name, const plot::Panel& p, int height_px) {
+  plot::Figure fig;
+  fig.panels = {p};
+  fig.height_px = height_px;
+  plot::write_png(fig, out.path(name + ".png"));
+  plot::write_svg(fig, out.path(name + ".svg"));
+}
+
 void far_heat_map(const OutputFolder& out, const AmplifierRun& run) {
   const auto& a = run.analysis;
   const auto& o = run.plan->map;
@@ -120,11 +129,7 @@ void far_heat_map(const OutputFolder& out, const AmplifierRun& run) {
   }
   p.x.range = std::make_pair(o.x1_mm.front(), o.x1_mm.back());
   p.y.range = std::make_pair(o.x2_set_mm.front(), o.x2_set_mm.back());
-  plot::Figure fig;
-  fig.panels = {p};
-  fig.height_px = 480;
-  plot::write_png(fig, out.path("far_map.png"));
-  plot::write_svg(fig, out.path("far_map.svg"));
+  write_figure(out, "far_map", p, 480);
 }
 
 // FAR (or a force) against x1 for a few stop settings, the measured points beside.
@@ -229,11 +234,7 @@ void comparison_plot(const OutputFolder& out, const AmplifierRun& run) {
   }
   p.y.range = std::make_pair(0.0, 1.45 * top);
   p.x.range = std::make_pair(o.x1_mm.front(), o.x1_mm.back());
-  plot::Figure fig;
-  fig.panels = {p};
-  fig.height_px = 440;
-  plot::write_png(fig, out.path("comparison.png"));
-  plot::write_svg(fig, out.path("comparison.svg"));
+  write_figure(out, "comparison", p, 440);
 }
 
 void critical_curves_plot(const OutputFolder& out, const AmplifierRun& run) {
@@ -272,11 +273,7 @@ void critical_curves_plot(const OutputFolder& out, const AmplifierRun& run) {
   }
   p.x.range = std::make_pair(o.x1_mm.front(), o.x1_mm.back());
   p.y.range = std::make_pair(o.x2_set_mm.front() - 0.05, o.x2_set_mm.back() + 0.05);
-  plot::Figure fig;
-  fig.panels = {p};
-  fig.height_px = 440;
-  plot::write_png(fig, out.path("critical_curves.png"));
-  plot::write_svg(fig, out.path("critical_curves.svg"));
+  write_figure(out, "critical_curves", p, 440);
 }
 
 void initial_volume_plot(const OutputFolder& out, const AmplifierRun& run) {
@@ -317,11 +314,7 @@ void initial_volume_plot(const OutputFolder& out, const AmplifierRun& run) {
     }
     ++color;
   }
-  plot::Figure fig;
-  fig.panels = {p};
-  fig.height_px = 440;
-  plot::write_png(fig, out.path("initial_volume.png"));
-  plot::write_svg(fig, out.path("initial_volume.svg"));
+  write_figure(out, "initial_volume", p, 440);
 }
 
 // ---- the stress over the operating envelope ----
