@@ -21,6 +21,24 @@ namespace diaphragm::app {
 
 namespace {
 
+// A BIC difference as what it means: three significant digits (5.8e+06, not 5798260.9).
+std::string bic_text(double v) { return std::abs(v) >= 1e4 ? format("%.2e", v) : format("%.1f", v); }
+// The fraction of the misfit a candidate explains: 0..100 %, never "-0 %".
+std::string explained_text(double f) {
+  const double pc = 100 * std::clamp(f, -1.0, 1.0);
+  return std::abs(pc) < 0.5 ? std::string("0 %") : format("%.0f %%", pc);
+}
+// A 95 % interval a reader can use: in the unit and as a percentage of the value, or why there is none.
+std::string interval_text(const diagnose::Estimate& e) {
+  if (e.at_bound) return "not determined (at its bound)";
+  if (!e.determined()) return "not determined by the data";
+  const double half = 0.5 * (e.hi - e.lo);
+  std::string t = "+-" + format("%.2g", half);
+  if (e.value != 0) t += " (" + format("%.2g", 100 * half / std::abs(e.value)) + " %)";
+  return t;
+}
+
+
 namespace fs = std::filesystem;
 using diagnose::Diagnosis;
 using diagnose::PreparedExperiment;
@@ -39,6 +57,8 @@ nlohmann::ordered_json estimate_json(const diagnose::Estimate& e) {
   j["value"] = round_to(e.value, 8);
   j["sigma"] = round_to(e.sigma, 4);
   j["ci95"] = {round_to(e.lo, 6), round_to(e.hi, 6)};
+  j["at_bound"] = e.at_bound;
+  j["determined"] = e.determined();
   if (e.prior_sigma > 0) {
     j["given"] = e.nominal;
     j["prior_sigma"] = round_to(e.prior_sigma, 4);
@@ -422,7 +442,7 @@ std::string report(const Diagnosis& d, const std::string& params_path, const Pro
   r << "Each nominal parameter carries an uncertainty (its Ipopt bounds; a Gaussian prior with half of it as "
        "standard deviation). Recalibrated are those whose full uncertainty range moves the chi-square by more than "
        "1 (the data's Fisher information on the scaled parameter >= 1), unless named with `--recalibrate`.\n\n";
-  r << "| parameter | given | recalibrated | sigma | unit | information | posterior / prior sigma |\n"
+  r << "| parameter | given | recalibrated | 95 % interval | unit | information | posterior / prior sigma |\n"
        "|---|---|---|---|---|---|---|\n";
   for (const auto& id : d.identifiability) {
     const diagnose::Estimate* e = nullptr;
@@ -430,11 +450,27 @@ std::string report(const Diagnosis& d, const std::string& params_path, const Pro
       if (x.name == id.name) e = &x;
     const dynamics::ParameterSpec* s = dynamics::find_parameter(id.name);
     r << "| " << id.name << " | " << format("%.5g", d.given.get(id.name)) << " | "
-      << (e ? format("%.5g", e->value) : std::string("held")) << " | " << (e ? format("%.2g", e->sigma) : std::string())
-      << " | " << s->unit << " | " << format("%.3g", id.information) << " | " << format("%.2f", id.posterior_ratio)
+      << (e ? format("%.5g", e->value) + (e->at_bound ? " (at its bound)" : "") : std::string("held")) << " | "
+      << (e ? interval_text(*e) : std::string()) << " | " << s->unit << " | " << format("%.3g", id.information) << " | " << format("%.2f", id.posterior_ratio)
       << " |\n";
   }
+  if (d.recalibrated.fit.inflation > 1.5)
+    r << "\nThe intervals are the recalibrated model's, widened by its reduced chi-square (" +
+             format("%.3g", d.recalibrated.fit.inflation) +
+             "): a model that misses an effect cannot pin its parameters; the final model's are in `diagnosis.json`.\n";
   r << "\n";
+  {
+    std::vector<std::string> bound;
+    for (const auto& e : d.recalibrated.estimates)
+      if (e.at_bound) bound.push_back(e.name);
+    if (!bound.empty())
+      r << "**At a bound:** " << join(bound) << (bound.size() > 1 ? " end" : " ends")
+        << " on the edge of " << (bound.size() > 1 ? "their" : "its")
+        << " uncertainty: the data pull further than the prior allows, so the value is the bound's and its interval "
+           "says nothing; the verdict then rests on an effect's being needed even with "
+        << (bound.size() > 1 ? "these" : "this") << " at the edge (widen the uncertainty with `--uncertainty` "
+           "if the nominal value may be that far off).\n\n";
+  }
   for (const auto& c : d.correlations) r << "- " << c << ".\n";
   r << "\nThe calibrations are maximum a posteriori fits with Ipopt: the residuals of every experiment's Fourier "
        "coefficients weighted by their noise, the priors, Gauss-Newton Hessian from CVODES forward sensitivities.\n";
@@ -448,7 +484,7 @@ std::string report(const Diagnosis& d, const std::string& params_path, const Pro
     for (std::size_t i = 0; i < round.candidates.size(); ++i) {
       const auto& c = round.candidates[i];
       r << "| " << i + 1 << " | `" << c.id << "` | " << effect_params_text(c) << " | " << pct(c.model.gap.x2) << " | "
-        << format("%.1f", c.delta_bic) << " | " << format("%.0f", 100 * c.explained) << " % | "
+        << bic_text(c.delta_bic) << " | " << explained_text(c.explained) << " | "
         << (c.wins ? (c.id == round.winner ? "**named**" : "wins too") : "no") << " |\n";
     }
     if (k == 0) r << "\n![ranking](ranking.png)\n";
@@ -541,7 +577,7 @@ std::string summary_text(const Diagnosis& d) {
        pct(d.final_model.gap.x2) + "; noise floor " + pct(d.before.noise_floor) + "\n";
   for (const auto& round : d.rounds)
     for (const auto& c : round.candidates)
-      s += "  " + c.id + ": gap " + pct(c.model.gap.x2) + ", delta BIC " + format("%.1f", c.delta_bic) + ": " +
+      s += "  " + c.id + ": gap " + pct(c.model.gap.x2) + ", delta BIC " + bic_text(c.delta_bic) + ": " +
            c.reason + "\n";
   return s;
 }

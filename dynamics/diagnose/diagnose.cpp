@@ -280,6 +280,8 @@ void Workflow::finish(ModelFit& m, const FitProblem& p) const {
     e.hi = e.value + kZ95 * e.sigma;
     e.nominal = given_.has(f.name) ? given_.get(f.name) : 0;
     e.prior_sigma = f.prior_sigma > 0 ? f.prior_sigma * std::abs(f.dtheta_dz(0)) : 0;
+    const double span = f.hi - f.lo;
+    e.at_bound = r.z[i] <= f.lo + 1e-6 * span || r.z[i] >= f.hi - 1e-6 * span;
     m.estimates.push_back(e);
   }
 }
@@ -380,6 +382,13 @@ std::vector<std::pair<std::string, double>> gap_ratios(const GapReport& g) {
   return out;
 }
 
+// A BIC difference to what it means (5.80e+06, not 5798260.9); a fraction of misfit as 0..100 %, never -0.
+std::string bic_text(double v) { return std::abs(v) >= 1e4 ? format("%.2e", v) : format("%.1f", v); }
+std::string percent_text(double f) {
+  const double pc = 100 * std::clamp(f, -1.0, 1.0);
+  return std::abs(pc) < 0.5 ? std::string("0") : format("%.0f", pc);
+}
+
 Candidate Workflow::judge(const std::string& id, ModelFit m, const ModelFit& ref) const {
   Candidate c;
   c.id = id;
@@ -415,18 +424,18 @@ Candidate Workflow::judge(const std::string& id, ModelFit m, const ModelFit& ref
   c.parameters = params;
   c.wins = c.delta_bic >= o_.bic_margin && c.explained >= o_.explained_fraction && c.identifiable && visible;
   if (c.wins)
-    c.reason = "named: BIC " + format("%.1f", c.delta_bic) + " below " + ref.label + ", explains " +
-               format("%.0f", 100 * c.explained) + " % of its excess misfit, " + params;
+    c.reason = "named: BIC " + bic_text(c.delta_bic) + " below " + ref.label + ", explains " +
+               percent_text(c.explained) + " % of its excess misfit, " + params;
   else if (c.delta_bic < o_.bic_margin)
     c.reason = "not named: BIC " +
-               (c.delta_bic >= 0 ? format("%.1f", c.delta_bic) + " below" : format("%.1f", -c.delta_bic) + " above") +
+               (c.delta_bic >= 0 ? bic_text(c.delta_bic) + " below" : bic_text(-c.delta_bic) + " above") +
                " " + ref.label + " (a clear margin is " + format("%.0f", o_.bic_margin) + "); " + params;
   else if (!visible)
     c.reason = "not named: " + ref.label + " already fits every signal to within 10 % of its noise floor; " + params;
   else if (!c.identifiable)
     c.reason = "not named: its parameter is not identifiable (the 95 % interval includes 0): " + params;
   else
-    c.reason = "not named: explains only " + format("%.0f", 100 * c.explained) + " % of " + ref.label +
+    c.reason = "not named: explains only " + percent_text(c.explained) + " % of " + ref.label +
                "'s excess misfit (at least " + format("%.0f", 100 * o_.explained_fraction) + " % needed); " + params;
   c.model = std::move(m);
   return c;
@@ -518,7 +527,7 @@ void Workflow::run() {
                    " (a full calibration needs at least " + format("%.3g", std::max(2.0, o_.screen_fraction * excess)) +
                    "); " + c.parameters;
       }
-      say("    gap " + format("%.2f", c.model.gap.x2) + " %, delta BIC " + format("%.1f", c.delta_bic) + ": " +
+      say("    gap " + format("%.2f", c.model.gap.x2) + " %, delta BIC " + bic_text(c.delta_bic) + ": " +
           (c.wins ? "wins" : "no") + " (" + format("%.1f", seconds) + " s, " + std::to_string(c.model.fit.iterations) +
           " iterations, " + std::to_string(c.model.fit.evaluations) + " evaluations)");
       round.candidates.push_back(std::move(c));
@@ -582,6 +591,12 @@ void Workflow::run() {
 }
 
 }  // namespace
+
+bool Estimate::determined() const {
+  if (at_bound || !(sigma > 0) || !std::isfinite(sigma)) return false;
+  if (prior_sigma > 0) return sigma < prior_sigma;
+  return 2 * 1.959964 * sigma < std::abs(value);
+}
 
 Diagnosis diagnose(const Dataset& data, const dynamics::ParameterSet& given, const DiagnoseOptions& options) {
   dynamics::validate(given);

@@ -91,6 +91,12 @@ struct Estimate {
   double value = 0, sigma = 0, lo = 0, hi = 0;  // 95 % interval [lo, hi]
   double nominal = 0;                           // the given value (0 for an added effect's)
   double prior_sigma = 0;                       // of the nominal value, in its unit (0: no prior)
+  // Ended on a bound of its search range (the uncertainty's edge for a nominal parameter): the data pull it
+  // further than its prior allows, so its value is the bound's, not an estimate, and its interval is not one.
+  bool at_bound = false;
+  // The data determine it: the 95 % interval is narrower than the prior's (or, for an added effect, than
+  // the value itself).
+  bool determined() const;
 };
 
 struct ModelFit {

@@ -141,3 +141,21 @@ TEST_F(DiagnoseCli, BadDataIsOneLineNamingFileRowAndColumn) {
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("option '--candidates': 'warp_drive' is not an added effect"), std::string::npos) << r.err;
 }
+
+// The shipped example's report a reader can use: parameters that end on a bound of their uncertainty are
+// flagged (in the table and in a paragraph saying what it means), intervals are in the unit and as a
+// percentage or "not determined", and numbers are rounded to what they mean (no "-0 %", no BIC to seven
+// digits).
+TEST_F(DiagnoseCli, TheReportFlagsBoundsAndRoundsWhatItPrints) {
+  const fs::path d = scratch("readable");
+  const auto r = run_program("diagnose --params " + kParams + " --data " + std::string(DIAPHRAGM_SOURCE_DIR) +
+                             "/examples/diagnose --out " + d.string() + " -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string rep = diaphragm::testing::slurp(d / "report.md");
+  EXPECT_NE(rep.find("(at its bound)"), std::string::npos) << rep;
+  EXPECT_NE(rep.find("**At a bound:**"), std::string::npos) << rep;
+  EXPECT_NE(rep.find("| 95 % interval |"), std::string::npos);
+  EXPECT_EQ(rep.find("-0 %"), std::string::npos) << rep;
+  EXPECT_EQ(rep.find("5798260"), std::string::npos) << "the BIC difference to seven digits";
+  EXPECT_NE(diaphragm::testing::slurp(d / "diagnosis.json").find("\"at_bound\": true"), std::string::npos);
+}
