@@ -26,10 +26,7 @@ std::string cell4(double v) { return std::isfinite(v) ? num(v, 4) : std::string(
 json jnum(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
 const calib::MapPoint* at(const std::vector<calib::MapPoint>& map, double x1, double x2, double angle) {
-  for (const auto& m : map)
-    if (std::abs(m.state.x1_mm - x1) < 1e-9 && std::abs(m.x2_set_mm - x2) < 1e-9 && std::abs(m.angle_deg - angle) < 1e-9)
-      return &m;
-  return nullptr;
+  return calib::find_point(map, x1, x2, angle);
 }
 
 std::string far_map_csv(const std::vector<calib::MapPoint>& map) {

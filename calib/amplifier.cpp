@@ -221,6 +221,13 @@ std::vector<MapPoint> far_map(const DiaphragmResponse& driver, const DiaphragmRe
   return out;
 }
 
+const MapPoint* find_point(const std::vector<MapPoint>& map, double x1, double x2, double angle) {
+  for (const auto& m : map)
+    if (std::abs(m.state.x1_mm - x1) < 1e-9 && std::abs(m.x2_set_mm - x2) < 1e-9 && std::abs(m.angle_deg - angle) < 1e-9)
+      return &m;
+  return nullptr;
+}
+
 std::vector<double> polyfit(const std::vector<double>& x, const std::vector<double>& y, int order) {
   const int n = static_cast<int>(x.size());
   order = std::max(0, std::min(order, n - 1));

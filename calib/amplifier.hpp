@@ -85,6 +85,8 @@ struct MapPoint {
 // x1 = 0, each state the next one's guess (so the path is the quasi-static one the experiment follows).
 std::vector<MapPoint> far_map(const DiaphragmResponse& driver, const DiaphragmResponse& driven, const Chamber& chamber,
                               const MapOptions& options);
+// The map's point at (x1, x2_set, angle), or null.
+const MapPoint* find_point(const std::vector<MapPoint>& map, double x1_mm, double x2_set_mm, double angle_deg);
 
 // ---- critical curves (Fig. 19, Table 5) ----
 

@@ -366,7 +366,8 @@ CoupledCheck coupled_fe_check(const Case& c, const AmplifierPlan& plan, const Di
     return k;
   }
   // 1e-4 of the displaced volume: the pressure to ~1e-4 relative, far inside the 2 % the check is read against.
-  const double vtol = 1e-4 * std::max(1.0, std::abs(driver.at(x1, p0) ? driver.at(x1, p0)->V : 1.0));
+  const auto at0 = driver.at(x1, p0);
+  const double vtol = 1e-4 * std::max(1.0, std::abs(at0 ? at0->V : 1.0));
   for (int it = 0; it < 12 && std::abs(g1) > vtol; ++it) {
     if (g1 == g0) break;
     const double p2 = p1 - g1 * (p1 - p0) / (g1 - g0);
@@ -417,13 +418,6 @@ double average_slope(const std::vector<MapPoint>& map, bool against_x1, std::arr
     ++n;
   }
   return n > 0 ? sum / n : ReferenceValues::none;
-}
-
-const MapPoint* find_point(const std::vector<MapPoint>& map, double x1, double x2, double angle) {
-  for (const auto& m : map)
-    if (std::abs(m.state.x1_mm - x1) < 1e-9 && std::abs(m.x2_set_mm - x2) < 1e-9 && std::abs(m.angle_deg - angle) < 1e-9)
-      return &m;
-  return nullptr;
 }
 
 }  // namespace

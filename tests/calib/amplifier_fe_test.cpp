@@ -2,6 +2,7 @@
 // against the two FE models coupled directly, the energy balance on FE energies, the map's monotonicity.
 // A coarser mesh than the example's and a short pressure grid keep it to ~20 s on two cores; the physics
 // checked does not depend on the mesh.
+#include "tests/support/program.hpp"
 #include "calib/amplifier_study.hpp"
 #include "calib/case_config.hpp"
 
@@ -16,12 +17,7 @@
 namespace diaphragm::calib {
 namespace {
 
-std::string example() {
-  std::ifstream in(std::string(DIAPHRAGM_SOURCE_DIR) + "/examples/hfam.toml");
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string example() { return diaphragm::testing::slurp(std::string(DIAPHRAGM_SOURCE_DIR) + "/examples/hfam.toml"); }
 
 struct Fixture {
   std::unique_ptr<Case> c;

@@ -25,9 +25,9 @@ Closed closed(double x1, std::optional<double> stop, double L, double dV0, doubl
   const double x2f = (A2 * pf - L) / k2;
   if (stop && x2f > *stop) {
     const double p = (A1 * x1 - A2 * *stop + dV0) / (c1 + c2 + C);
-    return {p, *stop, 2.2 * x1 + A1 * p, -k2 * *stop + A2 * p};
+    return {p, *stop, k1 * x1 + A1 * p, -k2 * *stop + A2 * p};
   }
-  return {pf, x2f, 2.2 * x1 + A1 * pf, L};
+  return {pf, x2f, k1 * x1 + A1 * pf, L};
 }
 
 // Linear diaphragms: every map point (free or on the stop, with initial volume, a load and a soft chamber)

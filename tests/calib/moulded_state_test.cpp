@@ -1,5 +1,6 @@
 // The rolling diaphragm's moulded natural state (calib/moulded_state.hpp): the prestrain field's properties,
 // and the installation solve on the example's RD.
+#include "tests/support/program.hpp"
 #include "calib/case_config.hpp"
 #include "calib/diaphragm_sweep.hpp"
 #include "calib/moulded_state.hpp"
@@ -22,12 +23,7 @@ mesh::RollingDiaphragm example_rd() {
   return rd;
 }
 
-std::string example() {
-  std::ifstream in(std::string(DIAPHRAGM_SOURCE_DIR) + "/examples/hfam.toml");
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string example() { return diaphragm::testing::slurp(std::string(DIAPHRAGM_SOURCE_DIR) + "/examples/hfam.toml"); }
 
 }  // namespace
 

@@ -3,6 +3,7 @@
 // creases, up to where its branch stops past the crease's onset; no state with its surface through itself.
 // A coarse version of the benchmark's matrix (bench/solver_bench.sh matrix runs mesh levels 1-4 and the
 // middle values): the extremes at mesh level 1 (RD) and levels 1 and 2 (CD).
+#include "tests/support/program.hpp"
 #include "calib/case_config.hpp"
 #include "calib/diaphragm_sweep.hpp"
 #include "common/format.hpp"
@@ -21,12 +22,7 @@ using namespace diaphragm;
 
 namespace {
 
-std::string example() {
-  std::ifstream in(std::string(DIAPHRAGM_SOURCE_DIR) + "/examples/hfam.toml");
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string example() { return diaphragm::testing::slurp(std::string(DIAPHRAGM_SOURCE_DIR) + "/examples/hfam.toml"); }
 
 // Sweeps `name` over its configured stroke at pressure p on the stable path; expects every station, or, where
 // the sweep meets a crease, every station up to where its branch stopped past the crease's onset.

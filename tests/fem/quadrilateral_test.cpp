@@ -6,6 +6,7 @@
 #include "fem/shape.hpp"
 #include "fem/verification.hpp"
 #include "mesh/structured.hpp"
+#include "tests/fem/fd_tangent.hpp"
 
 #include <gtest/gtest.h>
 
@@ -37,28 +38,9 @@ Vector perturbed_state(AxisymmetricSolid& solid, double t) {
   return x;
 }
 
-// max |J - J_fd| / max |J| with central differences, h = cbrt(eps) (times mu on pressure dofs): truncation
-// O(h^2) and round-off O(eps / h) are both ~1e-11 relative, so 1e-6 has a wide margin and still catches a
-// wrong or missing term (O(1) relative).
+// The shared finite-difference check (tests/fem/fd_tangent.hpp), mu on the pressure unknowns.
 double tangent_error(AxisymmetricSolid& solid, const Vector& x) {
-  const auto& is_p = solid.pressure_equations();
-  const double mu = solid.model().material->shear_modulus();
-  Vector r, rp, rm;
-  SparseMatrix J;
-  EXPECT_TRUE(solid.linearize(x, r, J));
-  const Eigen::MatrixXd Jd(J);
-  Eigen::MatrixXd Jfd(J.rows(), J.cols());
-  const double h0 = std::cbrt(std::numeric_limits<double>::epsilon());
-  for (Eigen::Index j = 0; j < x.size(); ++j) {
-    const double h = h0 * (is_p[j] ? mu : 1.0);
-    Vector xp = x, xm = x;
-    xp[j] += h;
-    xm[j] -= h;
-    EXPECT_TRUE(solid.residual(xp, rp));
-    EXPECT_TRUE(solid.residual(xm, rm));
-    Jfd.col(j) = (rp - rm) / (2 * h);
-  }
-  return (Jd - Jfd).cwiseAbs().maxCoeff() / Jd.cwiseAbs().maxCoeff();
+  return test::tangent_error(solid, x, solid.pressure_equations(), solid.model().material->shear_modulus());
 }
 
 Model sphere_model(ElementType el, const std::string& vol = "quadratic") {

@@ -1,5 +1,6 @@
 // The foundation's verification cases (analytic_test.cpp) with the 9-node quadrilaterals: the Taylor-Hood
 // Q2/Q1 element must pass them with the triangles' tolerances, whose reasons are restated beside each check.
+#include "tests/support/program.hpp"
 #include "calib/case_config.hpp"
 #include "fem/verification.hpp"
 #include "mesh/structured.hpp"
@@ -132,13 +133,11 @@ TEST(QuadVerification, TheExampleRollingDiaphragmRollsOnQuadrilateralsAsOnTriang
   // grid studies' 2%. Their surface stretch ratios agree to 1% up to 2 mm (1.62 and 1.61), where the
   // mapped mesh leaves the smooth branch for a crease of its own scale sooner (the ratio passes Hong, Zhao &
   // Suo's 2.37 by 2.5 mm there, by 3 mm on the triangles): the onset lies between 2 and 3.5 mm on both.
-  std::ifstream in(std::string(DIAPHRAGM_SOURCE_DIR) + "/examples/hfam.toml");
-  std::stringstream text;
-  text << in.rdbuf();
+  const std::string text = diaphragm::testing::slurp(std::string(DIAPHRAGM_SOURCE_DIR) + "/examples/hfam.toml");
   std::vector<calib::DiaphragmCoefficients> fits;
   for (const char* family : {"triangle", "quadrilateral"}) {
     const calib::Case c = calib::build_case_from_text(
-        text.str(), "hfam.toml",
+        text, "hfam.toml",
         {{"mesh.family", family}, {"characterise.rd.fit", "[-1, 2]"}, {"characterise.rd.x_max", "3.5"},
          {"characterise.rd.pressures", "[0]"}});
     const calib::DiaphragmCase& d = *c.find("rd");
