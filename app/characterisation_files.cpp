@@ -17,7 +17,7 @@ namespace {
 
 // report.md: creases (onset, face, stretches), branches stopped past them, the self-contact reached, and the
 // installation of a moulded part.
-void write_crease_section(std::ostream& rep, const std::string& name, const calib::DiaphragmCoefficients& co,
+void write_crease_section(std::ostream& rep, const std::string& /*name*/, const calib::DiaphragmCoefficients& co,
                           double patch_mm) {
   const auto& s = co.stress;
   if (s.crease) {

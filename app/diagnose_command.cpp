@@ -29,7 +29,7 @@ namespace {
 struct DiagnoseArgs {
   std::string params, data, out;
   std::vector<std::string> candidates, recalibrate, uncertainty;
-  int max_effects = 2, threads = 2;
+  int max_effects = 3, threads = 2;
   bool quiet = false;
 };
 
@@ -156,7 +156,7 @@ Command add_diagnose_command(CLI::App& app) {
       ->delimiter(',');
   c.sub->add_option("--uncertainty", a->uncertainty,
                     "NAME=5% or NAME=x3: a nominal parameter's uncertainty (repeatable)");
-  c.sub->add_option("--max-effects", a->max_effects, "effects to add at most (default 2)")->check(CLI::Range(0, 6));
+  c.sub->add_option("--max-effects", a->max_effects, "effects to add at most (default 3)")->check(CLI::Range(0, 6));
   c.sub->add_option("--threads", a->threads, "threads for the simulations (default 2)")->check(CLI::Range(1, 64));
   c.sub->add_flag("--quiet,-q", a->quiet, "no progress on stderr");
   c.run = [a] { return diagnose_command(*a); };

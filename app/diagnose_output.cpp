@@ -500,6 +500,14 @@ std::string report(const Diagnosis& d, const std::string& params_path, const Pro
            "apart, `"
         << round.winner << "` is chosen by the smaller BIC.\n\n";
     }
+    if (!round.alternatives.empty()) {
+      r << "**Alternatives the data cannot rule out:** `" << round.winner << "`'s parameter moves in step with ";
+      for (std::size_t a = 0; a < round.alternatives.size(); ++a)
+        r << (a ? ", " : "") << round.alternatives[a];
+      r << ": the same data follow from " << (round.alternatives.size() > 1 ? "those" : "that")
+        << " nominal parameter moved beyond its uncertainty. Only that uncertainty decides; an independent "
+           "measurement of it (or a check of the sensor) settles which.\n\n";
+    }
     for (const auto& c : round.candidates) {
       const dynamics::Effect* e = dynamics::find_effect(c.id);
       r << "- **`" << c.id << "`** (" << e->title << "). " << e->explanation << " *" << c.reason << ".*";
@@ -605,7 +613,8 @@ void write_diagnosis_files(const OutputFolder& out, const Diagnosis& d, const st
   for (const auto& r : d.rounds)
     rounds.push_back({{"reference", r.reference},
                       {"winner", r.winner.empty() ? "none" : r.winner},
-                      {"indistinguishable", r.indistinguishable}});
+                      {"indistinguishable", r.indistinguishable},
+                      {"alternatives", r.alternatives}});
   j["rounds"] = rounds;
   j["findings"] = {{"as_given", d.findings_before}, {"recalibrated", d.findings_recalibrated}};
   nlohmann::ordered_json rec = nlohmann::ordered_json::array();

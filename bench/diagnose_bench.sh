@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Benchmark of the discrepancy workflow: `diaphragm diagnose` on the shipped example, nine
-# frequencies (0.1 ... 10 Hz) with every candidate effect. Target: under a minute on 2 cores.
+# frequencies (0.1 ... 10 Hz) with every candidate effect. Target: under 30 s on 2 cores.
 #   bash bench/diagnose_bench.sh [BUILD_DIR] [RUNS]      (default: build, 3 runs)
 # Reports the whole command's wall time (minimum and median over the runs) and the split the program prints on
 # stderr: simulation (runs without derivatives), gradients (runs with CVODES forward sensitivities) and
@@ -27,6 +27,6 @@ median_run="$(echo "$sorted" | awk '{v[NR]=$2} END {print v[int((NR+1)/2)]}')"
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//'), load $(cut -d' ' -f1-3 /proc/loadavg)"
 echo "dataset: examples/diagnose, $(grep -c '^\[\[experiment\]\]' "$here/examples/diagnose/dataset.toml") experiments; $(sed -n 's/^diagnose: .* experiments, \([0-9]*\) samples.*/\1/p' "$out/err$median_run") samples"
 echo "verdict: $(sed -n 's/^  missing effect: //p' "$out/out$median_run")"
-echo "whole command: $(echo "$sorted" | awk '{v[NR]=$1} END {m = (NR % 2) ? v[(NR+1)/2] : (v[NR/2] + v[NR/2+1]) / 2; printf "min %.1f s, median %.1f s", v[1], m}')   [target < 60 s]"
+echo "whole command: $(echo "$sorted" | awk '{v[NR]=$1} END {m = (NR % 2) ? v[(NR+1)/2] : (v[NR/2] + v[NR/2+1]) / 2; printf "min %.1f s, median %.1f s", v[1], m}')   [target < 30 s]"
 echo "split (median run): $(sed -n 's/^time: //p' "$out/err$median_run")"
 grep -E '^  candidate|^    gap|^  \(' "$out/err$median_run" | sed 's/^/  /'

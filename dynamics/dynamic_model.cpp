@@ -19,13 +19,26 @@ constexpr double kVelocityScale = 10.0;  // mm/s
 constexpr double kEnergyScale = 1.0;     // J
 }  // namespace
 
+SensorError Sensors::of(const std::string& name, bool displacement) const {
+  SensorError e;
+  if (auto it = channel.find(name); it != channel.end()) e = it->second;
+  if (displacement) e.delay_s += displacement_delay_s;
+  return e;
+}
+
 DynamicModel::DynamicModel(std::unique_ptr<Transmission> transmission, std::vector<std::unique_ptr<Term>> terms,
-                           bool energy_meters, double sensor_delay_s)
+                           bool energy_meters, Sensors sensors)
     : transmission_(std::move(transmission)),
       terms_(std::move(terms)),
       meters_(energy_meters),
-      sensor_delay_(sensor_delay_s) {
-  if (!(sensor_delay_s >= 0) || !std::isfinite(sensor_delay_s)) throw InputError("Td", "must be >= 0 s");
+      sensors_(std::move(sensors)) {
+  const double td = sensors_.displacement_delay_s;
+  if (!(td >= 0) || !std::isfinite(td)) throw InputError("Td", "must be >= 0 s");
+  for (const auto& [name, e] : sensors_.channel) {
+    if (!(e.delay_s >= 0) || !std::isfinite(e.delay_s)) throw InputError(name, "sensor delay must be >= 0 s");
+    if (!(e.gain > -1) || !std::isfinite(e.gain)) throw InputError(name, "sensor gain error must be > -1");
+    if (!std::isfinite(e.offset)) throw InputError(name, "sensor offset must be finite");
+  }
   if (!transmission_) throw InputError("transmission", "missing");
   n_ = transmission_->dofs();
   if (n_ < 1 || n_ > kMaxDofs)

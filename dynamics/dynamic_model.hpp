@@ -18,6 +18,7 @@
 // State layout: y = [I, q_0..q_{n-1}, q'_0..q'_{n-1}, own states of each term in order, energy meters].
 // Energy meters (optional) integrate powers in J: the source U I first, then the power each term takes out of
 // the system (u_k I - f_k . v), then the transmission's (- sum_b c_b v_b, c_b its force on shaft b).
+#include <map>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -112,14 +113,27 @@ struct ModelEvaluation {
   double transmission_power = 0;          // W taken out by the transmission
 };
 
+// What a channel's sensor adds to the true signal: it reads (1 + gain) y(t - delay) + offset.
+struct SensorError {
+  double delay_s = 0, gain = 0, offset = 0;  // s, -, the channel's unit
+};
+// The rig's sensors: a delay common to the displacement channels and each channel's own error, by signal
+// name ("x2_mm"). A property of the measurement, not of the motion: the states and evaluate() are the true
+// ones, observers (dynamics/observation.hpp, the discrepancy workflow) apply these.
+struct Sensors {
+  double displacement_delay_s = 0;
+  std::map<std::string, SensorError> channel;
+  // The whole error of one channel: its own, its delay plus the common one for a displacement channel.
+  SensorError of(const std::string& name, bool displacement) const;
+};
+
 class DynamicModel {
  public:
   // Throws InputError when the total inductance is not > 0, the mass matrix is not invertible, term names repeat
   // or the transmission has an unsupported number of coordinates.
-  // `sensor_delay_s`: the displacement sensors observe x(t - delay) (a property of the measurement, not of the
-  // motion; the states and evaluate() are the true ones, observers such as the discrepancy workflow apply it).
+  // `sensors`: what the rig's sensors add (Sensors); throws InputError for a negative delay or a gain <= -1.
   DynamicModel(std::unique_ptr<Transmission> transmission, std::vector<std::unique_ptr<Term>> terms,
-               bool energy_meters = false, double sensor_delay_s = 0);
+               bool energy_meters = false, Sensors sensors = {});
 
   int size() const { return size_; }
   int dofs() const { return n_; }
@@ -130,7 +144,8 @@ class DynamicModel {
   // Newton on M q'' = 0). Equals initial_state() unless a term or the transmission offset preloads the shafts
   // (a pre-filled chamber). Throws std::runtime_error when no equilibrium is found.
   std::vector<double> rest_state() const;
-  double sensor_delay() const { return sensor_delay_; }  // s
+  double sensor_delay() const { return sensors_.displacement_delay_s; }  // s, common to x1 and x2
+  const Sensors& sensors() const { return sensors_; }
   const std::vector<std::string>& signal_names() const { return signal_names_; }
   int kink_count() const { return kink_count_; }
   bool energy_meters() const { return meters_; }
@@ -168,7 +183,7 @@ class DynamicModel {
   std::unique_ptr<Transmission> transmission_;
   std::vector<std::unique_ptr<Term>> terms_;
   bool meters_;
-  double sensor_delay_ = 0;
+  Sensors sensors_;
   int n_ = 0, size_ = 0, kink_count_ = 0, meter_offset_ = -1;
   std::vector<int> own_offset_, signal_offset_;
   std::vector<std::string> state_names_, signal_names_;

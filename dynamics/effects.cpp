@@ -43,10 +43,13 @@ Uncertainty known(Kind kind, double value, const char* reason) {
   return u;
 }
 
+std::vector<ParameterSpec> sensor_specs();
+
 const std::vector<ParameterSpec>& specs() {
   // Uncertainties: the workflow's defaults (datasheet, weighed, FE, hand-tuned friction; ks is a numerical
   // smoothing the paper does not give). Ranges: what is physical for a desk-top amplifier, generously.
-  static const std::vector<ParameterSpec> s = {
+  static const std::vector<ParameterSpec> s = [] {
+  std::vector<ParameterSpec> s = {
       spec("Kf", "N/A", 24.55, above(0, 1e3), "VCM force constant B L_U, FU = Kf I (Eq. 3)",
            known(Kind::relative, 0.10, "datasheet"), "voice_coil"),
       spec("R", "Ohm", 6.8, above(0, 1e3), "coil resistance, u = R I (Eq. 4)", known(Kind::relative, 0.05, "measured"),
@@ -91,13 +94,43 @@ const std::vector<ParameterSpec>& specs() {
       spec("Td", "s", 0, from(0, 1), "delay of the displacement sensors: x1, x2 observed at t - Td", {},
            "sensor_delay"),
   };
+  for (auto& x : sensor_specs()) s.push_back(std::move(x));
+  return s;
+  }();
+  return s;
+}
+
+// Each channel's own sensor: a delay (displacements), a gain error and an offset. Names: Td_x2, g_x2, o_x2.
+std::vector<ParameterSpec> sensor_specs() {
+  std::vector<ParameterSpec> s;
+  for (const SensorChannel& c : sensor_channels()) {
+    const std::string tag = c.tag, sig = c.signal;
+    auto add = [&](const std::string& name, const char* unit, Range r, const std::string& what,
+                   const std::string& effect) {
+      ParameterSpec p = spec("", unit, 0, r, "", {}, "");
+      p.name = name;
+      p.description = what;
+      p.effect = effect;
+      s.push_back(std::move(p));
+    };
+    if (c.displacement)
+      add("Td_" + tag, "s", from(0, 1), "delay of the " + sig + " sensor alone: observed at t - Td - Td_" + tag,
+          "sensor_delay_" + tag);
+    add("g_" + tag, "-", from(-0.9, 10), "gain error of the " + sig + " sensor: it reads (1 + g_" + tag + ") times the signal",
+        "sensor_gain_" + tag);
+    add("o_" + tag, c.unit, from(-1e3, 1e3), "offset of the " + sig + " sensor: it reads the signal plus o_" + tag,
+        "sensor_offset_" + tag);
+  }
   return s;
 }
 
 double v(const ParameterSet& p, const char* name) { return p.get(name); }
 
+std::vector<Effect> sensor_effects();
+
 const std::vector<Effect>& effects() {
-  static const std::vector<Effect> e = {
+  static const std::vector<Effect> e = [] {
+  std::vector<Effect> e = {
       {"voice_coil",
        "voice-coil motor: U = R I + L dI/dt, FU = Kf I (Eqs. 3-4)",
        "The coil's resistance and inductance set the current a voltage drives; the force constant turns current "
@@ -216,10 +249,59 @@ const std::vector<Effect>& effects() {
        "degrees, a lag growing in proportion to frequency, while the gain and the current are unaffected.",
        false,
        {"Td"},
-       [](const ParameterSet& p, ModelBuilder& b) { b.sensor_delay_s = v(p, "Td"); },
-       true},
+       [](const ParameterSet& p, ModelBuilder& b) { b.sensors.displacement_delay_s = v(p, "Td"); },
+       true,
+       "",
+       Effect::SensorPart::delay},
   };
+  for (auto& x : sensor_effects()) e.push_back(std::move(x));
   return e;
+  }();
+  return e;
+}
+
+// One effect per error of each channel's own sensor (a conditioning chain, a calibration factor, a zero).
+std::vector<Effect> sensor_effects() {
+  std::vector<Effect> out;
+  for (const SensorChannel& c : sensor_channels()) {
+    const std::string tag = c.tag, sig = c.signal;
+    auto add = [&](const std::string& id, const std::string& param, Effect::SensorPart part, const std::string& title,
+                   const std::string& explanation) {
+      Effect e;
+      e.id = id;
+      e.title = title;
+      e.explanation = explanation;
+      e.parameters = {param};
+      e.measurement = true;
+      e.channel = sig;
+      e.part = part;
+      e.build = [sig, param, part](const ParameterSet& p, ModelBuilder& b) {
+        SensorError& s = b.sensors.channel[sig];
+        const double x = p.get(param);
+        if (part == Effect::SensorPart::delay) s.delay_s = x;
+        if (part == Effect::SensorPart::gain) s.gain = x;
+        if (part == Effect::SensorPart::offset) s.offset = x;
+      };
+      out.push_back(std::move(e));
+    };
+    if (c.displacement)
+      add("sensor_delay_" + tag, "Td_" + tag, Effect::SensorPart::delay,
+          "delay of the " + sig + " sensor alone (not in the paper)",
+          "The " + sig + " channel alone lags the true motion by Td_" + tag +
+              " (its own conditioning electronics or filter); the other channels do not. Its phase lags by 360 f Td "
+              "degrees, growing in proportion to frequency, against the other channels, while no gain changes.");
+    add("sensor_gain_" + tag, "g_" + tag, Effect::SensorPart::gain,
+        "gain error of the " + sig + " sensor (not in the paper)",
+        "The " + sig + " sensor's calibration factor is off: it reads (1 + g_" + tag +
+            ") times the signal, at every frequency and without phase. A model parameter that scales only this "
+            "channel (a ratio or a stiffness) can look the same; the priors decide between them.");
+    add("sensor_offset_" + tag, "o_" + tag, Effect::SensorPart::offset,
+        "offset of the " + sig + " sensor (not in the paper)",
+        "The " + sig + " sensor's zero is off by o_" + tag +
+            ": a constant added to that channel alone; a pre-filled chamber shifts the displacements too, but "
+            "both shafts' and the forces together.");
+  }
+  return out;
 }
 
 }  // namespace
@@ -233,7 +315,7 @@ DynamicModel ModelBuilder::finish() {
   } else {
     t = std::make_unique<RigidLiquid>(chamber.kp1, chamber.kp2, chamber.fill_offset_mm);
   }
-  return DynamicModel(std::move(t), std::move(terms), energy_meters, sensor_delay_s);
+  return DynamicModel(std::move(t), std::move(terms), energy_meters, std::move(sensors));
 }
 
 const std::vector<ParameterSpec>& parameter_catalogue() { return specs(); }
@@ -266,9 +348,21 @@ ParameterSet paper_parameters() {
   return p;
 }
 
-bool is_measurement_parameter(std::string_view name) {
-  const ParameterSpec* s = find_parameter(name);
-  return s && find_effect(s->effect)->measurement;
+bool is_measurement_parameter(std::string_view name) { return measurement_effect_of(name) != nullptr; }
+
+const Effect* measurement_effect_of(std::string_view parameter) {
+  const ParameterSpec* s = find_parameter(parameter);
+  const Effect* e = s ? find_effect(s->effect) : nullptr;
+  return e && e->measurement ? e : nullptr;
+}
+
+const std::vector<SensorChannel>& sensor_channels() {
+  static const std::vector<SensorChannel> c = {{"I_A", "I", "A", false},
+                                               {"x1_mm", "x1", "mm", true},
+                                               {"x2_mm", "x2", "mm", true},
+                                               {"F1_N", "F1", "N", false},
+                                               {"F2_N", "F2", "N", false}};
+  return c;
 }
 
 const std::vector<std::string>& fe_parameter_names() {

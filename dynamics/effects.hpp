@@ -26,7 +26,7 @@ struct ModelBuilder {
     double compliance = 0;      // mm/N: x1 - kp1 x2 - fill = compliance * F2V; 0: incompressible (rigid)
     double fill_offset_mm = 0;  // x1 - kp1 x2 at zero pressure (a pre-filled chamber); 0: as assembled
   } chamber;
-  double sensor_delay_s = 0;  // displacement channels observe x(t - delay)
+  Sensors sensors;  // what the sensors add (dynamic_model.hpp)
   bool friction = true;       // false: no static/Coulomb friction terms ("friction off")
   bool energy_meters = false;
   DynamicModel finish();  // consumes the builder
@@ -40,7 +40,12 @@ struct Effect {
   std::vector<std::string> parameters;  // declared in parameter_catalogue(), in file order
   // Adds the effect's terms (or chamber/sensor settings) with the values of `p` (file units; converts).
   std::function<void(const ParameterSet& p, ModelBuilder& b)> build;
-  bool measurement = false;  // changes what the sensors see, not the motion (sensor_delay)
+  bool measurement = false;  // changes what the sensors see, not the motion (the sensor effects)
+  // A sensor effect's channel ("x2_mm"; "" for the delay common to the displacement channels) and which of its
+  // errors the effect's one parameter is.
+  enum class SensorPart { none, delay, gain, offset };
+  std::string channel{};
+  SensorPart part = SensorPart::none;
 };
 
 // Every declared parameter in file order: Table 6's symbols and ks first (as params.json has always listed
@@ -54,6 +59,17 @@ std::vector<std::string> added_effect_ids();     // the effects not in the paper
 
 // True for a parameter of a measurement effect (it changes what the sensors see, not the motion).
 bool is_measurement_parameter(std::string_view name);
+// The measurement effect a parameter belongs to, or nullptr.
+const Effect* measurement_effect_of(std::string_view parameter);
+// The channels with sensor effects of their own: signal name, the short name in parameter names, the unit,
+// whether it is a displacement (which alone can have a delay of its own: its derivative is the velocity).
+struct SensorChannel {
+  const char* signal;
+  const char* tag;
+  const char* unit;
+  bool displacement;
+};
+const std::vector<SensorChannel>& sensor_channels();
 
 // Table 6 with ks = 2000 N s/m (examples/table6_params.json; the paper does not give ks).
 ParameterSet paper_parameters();

@@ -36,6 +36,7 @@ double channel_value(const DynamicModel& m, Channel c, double t, double U, const
 struct Perturbation {
   std::string name;
   bool measurement = false;
+  const Effect* sensor = nullptr;  // the measurement effect (its channel and part)
   double scale = 1;
   std::unique_ptr<DynamicModel> plus, minus;  // minus null: one-sided (the nominal model)
   double h_plus = 0, h_minus = 0;             // in z
@@ -69,7 +70,8 @@ Observation observe(const ParameterSet& p, const AmplifierOptions& options, cons
   if (!r.times.empty() && r.times.front() < r.t0) throw InputError("times", "must start at t0 or later");
   const DynamicModel model = make_amplifier_model(p, options);
   const int n = model.size();
-  const double delay = model.sensor_delay();
+  std::vector<SensorError> sensor;  // per requested channel
+  for (Channel c : r.channels) sensor.push_back(model.sensors().of(channel_name(c), is_displacement(c)));
 
   // Perturbed models theta_k +- h scale_k; one-sided where theta_k - h scale_k leaves the declared range.
   std::vector<Perturbation> pert;
@@ -84,7 +86,8 @@ Observation observe(const ParameterSet& p, const AmplifierOptions& options, cons
     Perturbation q;
     q.name = r.wrt[k];
     q.scale = r.scale[k];
-    q.measurement = is_measurement_parameter(q.name);
+    q.sensor = measurement_effect_of(q.name);
+    q.measurement = q.sensor != nullptr;
     if (!q.measurement) {
       const double theta = p.get(q.name), h = kStep * q.scale;
       ParameterSet up = p, down = p;
@@ -114,15 +117,14 @@ Observation observe(const ParameterSet& p, const AmplifierOptions& options, cons
     pert.push_back(std::move(q));
   }
 
-  // Every time at which the states are needed: t_j for the current and forces, t_j - delay for displacements.
+  // Every time at which the states are needed: t_j - the channel's delay.
   struct Need {
     double t;
     std::size_t time, channel;
   };
   std::vector<Need> needs;
   for (std::size_t c = 0; c < r.channels.size(); ++c)
-    for (std::size_t j = 0; j < r.times.size(); ++j)
-      needs.push_back({is_displacement(r.channels[c]) ? r.times[j] - delay : r.times[j], j, c});
+    for (std::size_t j = 0; j < r.times.size(); ++j) needs.push_back({r.times[j] - sensor[c].delay_s, j, c});
   std::stable_sort(needs.begin(), needs.end(), [](const Need& a, const Need& b) { return a.t < b.t; });
 
   Observation o;
@@ -135,14 +137,24 @@ Observation observe(const ParameterSet& p, const AmplifierOptions& options, cons
     if (t > ode.t()) ode.advance(t);
     const double U = need.t < r.t0 ? 0.0 : input.voltage(t);
     const Channel ch = r.channels[need.channel];
+    const SensorError& se = sensor[need.channel];
     const double* y = ode.state().data();
-    o.value[need.channel][need.time] = channel_value(model, ch, t, U, y);
+    const double truth = channel_value(model, ch, t, U, y);
+    o.value[need.channel][need.time] = (1 + se.gain) * truth + se.offset;
     for (std::size_t k = 0; k < pert.size(); ++k) {
       const Perturbation& q = pert[k];
       double d = 0;
       if (q.measurement) {
-        // theta = Td: d x(t - Td) / dTd = -x'(t - Td) (0 before the drive starts).
-        if (is_displacement(ch) && need.t > r.t0) d = -model.velocity(y, ch == Channel::x1 ? 0 : 1) * q.scale;
+        // Observed (1 + g) y(t - D) + o: d/dD = -(1 + g) y'(t - D) (0 before the drive starts), d/dg = y,
+        // d/do = 1, each for the channels the parameter belongs to.
+        const Effect& e = *q.sensor;
+        const bool mine = e.channel.empty() ? is_displacement(ch) : e.channel == channel_name(ch);
+        if (mine && e.part == Effect::SensorPart::delay && need.t > r.t0)
+          d = -(1 + se.gain) * model.velocity(y, ch == Channel::x1 ? 0 : 1) * q.scale;
+        else if (mine && e.part == Effect::SensorPart::gain)
+          d = truth * q.scale;
+        else if (mine && e.part == Effect::SensorPart::offset)
+          d = q.scale;
       } else {
         const std::vector<double>& s = ode.sensitivities()[static_cast<std::size_t>(ode_index[k])];
         for (int i = 0; i < n; ++i) {
@@ -150,7 +162,8 @@ Observation observe(const ParameterSet& p, const AmplifierOptions& options, cons
           ym[i] = y[i] - q.h_minus * s[i];
         }
         const DynamicModel& mm = q.minus ? *q.minus : model;
-        d = (channel_value(*q.plus, ch, t, U, yp.data()) - channel_value(mm, ch, t, U, ym.data())) /
+        d = (1 + se.gain) *
+            (channel_value(*q.plus, ch, t, U, yp.data()) - channel_value(mm, ch, t, U, ym.data())) /
             (q.h_plus + q.h_minus);
       }
       o.d[k][need.channel][need.time] = d;

@@ -1,8 +1,8 @@
 #pragma once
-// What the sensors of a test rig see of the model: the coil current, the shaft displacements (delayed by the
-// model's sensor delay) and the liquid's forces, sampled at given times from rest; optionally with their
-// derivatives with respect to named parameters, by forward sensitivities (ode_integrator.hpp) rather than by
-// finite differences of whole runs. The model is built from the parameter set for each call (cheap), so a
+// What the sensors of a test rig see of the model: the coil current, the shaft displacements and the liquid's
+// forces, each through its sensor (dynamic_model.hpp's Sensors: (1 + gain) y(t - delay) + offset), sampled at
+// given times from rest; optionally with their derivatives with respect to named parameters, by forward
+// sensitivities (ode_integrator.hpp) rather than by finite differences of whole runs. The model is built from the parameter set for each call (cheap), so a
 // calibration may call this from several threads at once.
 #include <string>
 #include <vector>
@@ -14,7 +14,7 @@
 
 namespace diaphragm::dynamics {
 
-// I_A: coil current; x1_mm, x2_mm: shaft displacements as the sensors see them (x(t - Td));
+// I_A: coil current; x1_mm, x2_mm: shaft displacements;
 // F1_N, F2_N: the liquid's forces on the diaphragms, F1V and F2V (Eq. 5).
 enum class Channel { current, x1, x2, F1, F2 };
 const char* channel_name(Channel c);  // "I_A", "x1_mm", "x2_mm", "F1_N", "F2_N"

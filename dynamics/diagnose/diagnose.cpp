@@ -24,8 +24,10 @@ constexpr double kZ95 = 1.959964;  // two-sided 95 % of the normal distribution
 //   Ke up to 3 Kf; Cf on a log scale from 2e-3 mm/N (x1 - kp1 x2 then moves by ~0.2 % of x1: below any
 //   realistic noise, and the chamber mode near 200 Hz still affordable to integrate) to a very soft chamber;
 //   mf up to ten times m1; Fc up to three times the drive's force; x0 +-3 mm of RD stroke; Td up to 50 ms.
+//   Per channel: its own delay as Td; a gain error within +-30 %; an offset up to 3 mm, 1 A or 20 N.
 const std::vector<CandidateSearch>& searches() {
-  static const std::vector<CandidateSearch> s = {
+  static const std::vector<CandidateSearch> s = [] {
+  std::vector<CandidateSearch> s = {
       {"back_emf", "Ke", 10, 0, 75, false, {1}},                   // smooth in Ke: one start
       {"fluid_compliance", "Cf", 0.01, 2e-3, 0.5, true, {0.02}},   // one start: each run is costly
       {"fluid_inertia", "mf", 0.05, 0, 2, false, {0.005}},         // smooth: one start
@@ -33,6 +35,16 @@ const std::vector<CandidateSearch>& searches() {
       {"initial_volume", "x0", 0.1, -3, 3, false, {0}},            // linear in x0: one start
       {"sensor_delay", "Td", 1e-3, 0, 0.05, false, {1e-4, 5e-3}},  // phase wraps at large delays: two
   };
+  for (const dynamics::SensorChannel& c : dynamics::sensor_channels()) {
+    const std::string tag = c.tag, unit = c.unit;
+    const double typical = unit == "mm" ? 0.01 : unit == "A" ? 0.01 : 0.1;
+    const double limit = unit == "mm" ? 3 : unit == "A" ? 1 : 20;
+    if (c.displacement) s.push_back({"sensor_delay_" + tag, "Td_" + tag, 1e-3, 0, 0.05, false, {1e-4, 5e-3}});
+    s.push_back({"sensor_gain_" + tag, "g_" + tag, 0.01, -0.3, 0.3, false, {0}});        // linear: one start
+    s.push_back({"sensor_offset_" + tag, "o_" + tag, typical, -limit, limit, false, {0}});  // linear: one start
+  }
+  return s;
+  }();
   return s;
 }
 
@@ -414,6 +426,7 @@ Candidate Workflow::judge(const std::string& id, ModelFit m, const ModelFit& ref
         for (std::size_t j = 0; j < n; ++j) {
           if (j == i || m.estimates[j].prior_sigma == 0) continue;
           const double rho = cov(i, j) / std::sqrt(cov(i, i) * cov(j, j));
+          if (std::abs(rho) > 0.95) c.mimics.push_back(m.estimates[j].name + " (correlation " + format("%.2f", rho) + ")");
           if (std::abs(rho) > 0.9)
             c.notes.push_back(name + " and " + m.estimates[j].name + " correlate (" + format("%.2f", rho) +
                               "): the data alone do not separate them; " + m.estimates[j].name + "'s uncertainty does");
@@ -496,10 +509,25 @@ void Workflow::run() {
       std::to_string(out_.recalibrated.fit.iterations) + " iterations");
 
   // 3, 5. Candidates, rounds while one wins and misfit is left.
-  std::vector<std::string> pool = o_.candidates.empty() ? dynamics::added_effect_ids() : o_.candidates;
-  for (const auto& id : pool)
-    if (!dynamics::find_effect(id) || dynamics::find_effect(id)->paper)
-      throw InputError("candidates", "'" + id + "' is not an added effect");
+  // A channel's own sensor effects only for the channels fitted (the common delay: when a displacement is).
+  std::set<std::string> fitted;
+  for (const auto& x : out_.experiments)
+    for (const auto& s : x.signals)
+      if (s.fitted) fitted.insert(s.name);
+  auto measured = [&](const dynamics::Effect& e) {
+    if (!e.measurement) return true;
+    if (!e.channel.empty()) return fitted.count(e.channel) > 0;
+    return fitted.count("x1_mm") + fitted.count("x2_mm") > 0;
+  };
+  std::vector<std::string> pool;
+  for (const auto& id : o_.candidates.empty() ? dynamics::added_effect_ids() : o_.candidates) {
+    const dynamics::Effect* e = dynamics::find_effect(id);
+    if (!e || e->paper) throw InputError("candidates", "'" + id + "' is not an added effect");
+    if (measured(*e)) pool.push_back(id);
+    else if (!o_.candidates.empty())
+      throw InputError("candidates", "'" + id + "' belongs to " + (e->channel.empty() ? "the displacements" : e->channel) +
+                                         ", which no experiment fits");
+  }
   std::vector<std::string> model_effects = given_effects_;
   ModelFit reference = out_.recalibrated;
   while (static_cast<int>(out_.effects_added.size()) < o_.max_effects) {
@@ -545,6 +573,7 @@ void Workflow::run() {
       for (const auto& c : round.candidates)
         if (c.wins && c.id != best->id && c.model.bic - best->model.bic < o_.bic_margin)
           round.indistinguishable.push_back(c.id);
+      round.alternatives = best->mimics;
     }
     out_.rounds.push_back(round);
     if (!best) break;

@@ -52,7 +52,7 @@ struct DiagnoseOptions {
   int threads = 2;
   double bic_margin = 10;
   double explained_fraction = 1.0 / 3;
-  int max_effects = 2;
+  int max_effects = 3;
   // "none" needs every fitted signal's recalibrated gap within this multiple of its noise floor; beyond it,
   // with no candidate named, the verdict is "unexplained". 2: twice the data's own scatter, which a model
   // that fits to the noise does not reach (the suite's explained models score 1.0-1.5).
@@ -121,6 +121,9 @@ struct Candidate {
   std::string reason;              // the verdict in words
   std::string parameters;          // the effect's: "Ke = 15.01 [14.98, 15.04] V s/m"
   std::vector<std::string> notes;  // e.g. strong correlations with nominal parameters
+  // Nominal parameters its parameter is all but interchangeable with (|posterior correlation| > 0.95): a gain
+  // on x2 against kp1. What the data show could equally be that parameter beyond its uncertainty.
+  std::vector<std::string> mimics;
 };
 
 struct Round {
@@ -128,6 +131,9 @@ struct Round {
   std::vector<Candidate> candidates;           // ranked by BIC
   std::string winner;                          // "" when none won
   std::vector<std::string> indistinguishable;  // other winners within the margin of the winner
+  // The winner's look-alikes among the nominal parameters, in words ("kp1 outside its 10 % uncertainty
+  // (correlation 1.00)"): only that uncertainty decides between them.
+  std::vector<std::string> alternatives;
 };
 
 struct Identifiability {

@@ -2,7 +2,7 @@
 // datasets from the model with one hidden effect at a realistic size plus measurement noise; the workflow,
 // told nothing, must name it, recover its parameter within its 95 % interval, and bring the gap within 1.5
 // times the noise floor and below half of the gap before. A control dataset (nominal values a few percent off,
-// no effect) must give none; two hidden effects must both be found.
+// no effect) must give none; two and three hidden effects must each be found.
 //
 // The data are short and coarse for the suite's time (four frequencies, two analysed periods, 200 samples per
 // period, 0.5 % noise); bench/diagnose_bench.sh runs the nine-frequency case.
@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <map>
 
 #include "dynamics/effects.hpp"
 #include "tests/diagnose/generator.hpp"
@@ -46,11 +47,16 @@ struct Hidden {
 void PrintTo(const Hidden& h, std::ostream* os) { *os << h.effect << " (" << h.parameter << " = " << h.value << ")"; }
 
 Diagnosis run(const std::string& name, const dynamics::ParameterSet& given, const std::vector<Hidden>& hidden,
-              unsigned seed, double x2_delay_s = 0, const diaphragm::diagnose::DiagnoseOptions& options = {}) {
-  diaphragm::testing::DatasetSpec spec;
+              unsigned seed, double x2_delay_s = 0, const diaphragm::diagnose::DiagnoseOptions& options = {},
+              const diaphragm::testing::DatasetSpec& base = {}) {
+  diaphragm::testing::DatasetSpec spec = base;
   spec.x2_delay_s = x2_delay_s;
   spec.truth = perturbed(given);
   for (const auto& h : hidden) {
+    if (h.effect == "sensor_delay_x2") {  // the generator's own, not the model's sensor
+      spec.x2_delay_s = h.value;
+      continue;
+    }
     spec.truth = dynamics::with_effect(spec.truth, h.effect);
     spec.truth.set(h.parameter, h.value);
   }
@@ -110,17 +116,56 @@ TEST(Diagnose, ControlDatasetIsExplainedByRecalibration) {
   EXPECT_LE(d.recalibrated.gap.x2, 1.5 * d.before.noise_floor);
 }
 
+// Several effects at once, each named in its own round with the gap shrinking after each, and the search
+// stopping when no further candidate pays for itself (the counts are exact).
+// The gap as the worst fitted signal's over its noise floor (each averaged over the experiments): x2's alone
+// may rise a little when a round fixes the current.
+double worst_gap_over_noise(const diaphragm::diagnose::GapReport& g) {
+  std::map<std::string, std::pair<double, double>> sum;
+  for (const auto& e : g.experiments)
+    for (const auto& s : e.signals)
+      if (s.fitted) sum[s.name].first += s.gap, sum[s.name].second += s.noise_floor;
+  double worst = 0;
+  for (const auto& [name, v] : sum) worst = std::max(worst, v.first / v.second);
+  return worst;
+}
+
+void expect_rounds_shrink(const Diagnosis& d) {
+  double gap = worst_gap_over_noise(d.recalibrated.gap);
+  for (std::size_t k = 0; k < d.effects_added.size(); ++k) {
+    ASSERT_LT(k, d.rounds.size());
+    EXPECT_EQ(d.rounds[k].winner, d.effects_added[k]);
+    const auto& w = *std::find_if(d.rounds[k].candidates.begin(), d.rounds[k].candidates.end(),
+                                  [&](const auto& c) { return c.id == d.rounds[k].winner; });
+    const double now = worst_gap_over_noise(w.model.gap);
+    EXPECT_LT(now, gap) << "round " << k + 1 << ": " << w.id;
+    gap = now;
+  }
+}
+
 TEST(Diagnose, TwoHiddenEffectsAreBothFound) {
   const std::vector<Hidden> both = {{"back_emf", "Ke", 15}, {"sensor_delay", "Td", 0.003}};
   const Diagnosis d = run("two", dynamics::paper_parameters(), both, 13);
   expect_found(d, both);
+  expect_rounds_shrink(d);
+}
+
+// What a rig most often has: a motor with back-EMF and air in the liquid, here with the chamber over-filled.
+// (A lagging x2 sensor in place of the pre-fill is not separable from more air at four frequencies and 0.5 %
+// noise: a compliance 4 times the truth fits x2's lag to within 1.2 times the noise.)
+TEST(Diagnose, ThreeHiddenEffectsAreEachNamed) {
+  const std::vector<Hidden> three = {
+      {"back_emf", "Ke", 15}, {"fluid_compliance", "Cf", 0.04}, {"initial_volume", "x0", 0.3}};
+  const Diagnosis d = run("three", dynamics::paper_parameters(), three, 17);
+  expect_found(d, three);
+  expect_rounds_shrink(d);
+  EXPECT_EQ(d.verdict, "named");
 }
 
 // A lag on the x2 sensor alone (4 ms: its own electronics) against candidates none of which can produce it
 // (back-EMF, an initial-volume offset): the verdict must not be "none" while the recalibrated gap stays well
-// above the noise; it is "unexplained", on x2, by how much. (With the whole library a compliance between the
-// shafts, which also makes x2 lag, is named instead: telling a sensor's lag from physics is the per-channel
-// candidates' job.)
+// above the noise; it is "unexplained", on x2, by how much. (With the whole library the x2 sensor's own delay
+// is named: the next test.)
 TEST(Diagnose, AGapNoCandidateExplainsIsUnexplainedNotNone) {
   diaphragm::diagnose::DiagnoseOptions o;
   o.candidates = {"back_emf", "initial_volume"};
@@ -132,4 +177,50 @@ TEST(Diagnose, AGapNoCandidateExplainsIsUnexplainedNotNone) {
   EXPECT_GT(d.worst_ratio, d.explained_multiple);
   EXPECT_GT(d.recalibrated.gap.x2, d.explained_multiple * d.before.noise_floor);
   EXPECT_FALSE(d.findings_recalibrated.empty());  // where, for the report
+}
+
+// The same lag with the whole library: the x2 sensor's own delay, not a compliance between the shafts (which
+// also delays x2, but the current's and x1's responses with it), and not the delay common to x1 and x2.
+TEST(Diagnose, ALagOnOneChannelIsThatChannelsDelay) {
+  const Diagnosis d = run("x2_lag_all", dynamics::paper_parameters(), {}, 14, 0.004);
+  ASSERT_FALSE(d.effects_added.empty()) << d.verdict;
+  EXPECT_EQ(d.effects_added.front(), "sensor_delay_x2");
+  EXPECT_EQ(d.effects_added.size(), 1u);
+  const auto* e = estimate(d, "Td_x2");
+  ASSERT_NE(e, nullptr);
+  EXPECT_LE(e->lo, 0.004);
+  EXPECT_GE(e->hi, 0.004);
+  EXPECT_LE(d.final_model.gap.x2, 1.5 * d.before.noise_floor);
+}
+
+// An x1 sensor reading 0.2 mm high: its own offset, not the chamber's pre-fill (which moves x2 and the
+// forces too).
+TEST(Diagnose, AnOffsetOnOneChannelIsThatChannelsOffset) {
+  diaphragm::testing::DatasetSpec spec;
+  spec.offset["x1_mm"] = 0.2;
+  const Diagnosis d = run("x1_offset", dynamics::paper_parameters(), {}, 15, 0, {}, spec);
+  ASSERT_FALSE(d.effects_added.empty()) << d.verdict;
+  EXPECT_EQ(d.effects_added.front(), "sensor_offset_x1");
+  const auto* e = estimate(d, "o_x1");
+  ASSERT_NE(e, nullptr);
+  EXPECT_LE(e->lo, 0.2);
+  EXPECT_GE(e->hi, 0.2);
+}
+
+// A gain error of the x2 sensor (+25 %, beyond kp1's 10 % uncertainty) reads like a smaller kp1: the
+// workflow names it, and says that kp1 is the alternative the data cannot rule out.
+TEST(Diagnose, AGainOnOneChannelIsNamedWithTheParameterItMimics) {
+  diaphragm::testing::DatasetSpec spec;
+  spec.gain["x2_mm"] = 0.25;
+  const Diagnosis d = run("x2_gain", dynamics::paper_parameters(), {}, 16, 0, {}, spec);
+  ASSERT_FALSE(d.effects_added.empty()) << d.verdict;
+  EXPECT_EQ(d.effects_added.front(), "sensor_gain_x2");
+  ASSERT_FALSE(d.rounds.empty());
+  const auto& alt = d.rounds.front().alternatives;
+  EXPECT_TRUE(std::any_of(alt.begin(), alt.end(), [](const std::string& a) { return a.rfind("kp1", 0) == 0; }))
+      << (alt.empty() ? "no alternatives" : alt.front());
+  const auto* e = estimate(d, "g_x2");
+  ASSERT_NE(e, nullptr);
+  EXPECT_LE(e->lo, 0.25);
+  EXPECT_GE(e->hi, 0.25);
 }

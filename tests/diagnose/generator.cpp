@@ -7,6 +7,7 @@
 #include <numbers>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 
 #include "common/format.hpp"
 #include "dynamics/amplifier_model.hpp"
@@ -31,6 +32,14 @@ std::vector<double> write_dataset(const std::string& dir, const DatasetSpec& spe
   fs::create_directories(dir);
   const dynamics::DynamicModel model = dynamics::make_amplifier_model(spec.truth);
   const double delay = model.sensor_delay();
+  if (!model.sensors().channel.empty())
+    throw std::logic_error("write_dataset: give per-channel sensor errors in DatasetSpec, not in the truth");
+  auto sensor = [&](const char* name, std::vector<double> y) {
+    const double g = spec.gain.count(name) ? spec.gain.at(name) : 0.0;
+    const double o = spec.offset.count(name) ? spec.offset.at(name) : 0.0;
+    for (double& v : y) v = (1 + g) * v + o;
+    return y;
+  };
   dynamics::IntegratorOptions tight;
   tight.rtol = 1e-9;
   tight.atol = 1e-11;
@@ -78,9 +87,9 @@ std::vector<double> write_dataset(const std::string& dir, const DatasetSpec& spe
       return std::make_pair(y, s);
     };
     const auto [Un, sU] = noisy(U, 0.2 * spec.noise);
-    const auto [In, sI] = noisy(I, spec.noise);
-    const auto [x1n, s1] = noisy(x1, spec.noise);
-    const auto [x2n, s2] = noisy(x2, spec.noise);
+    const auto [In, sI] = noisy(sensor("I_A", I), spec.noise);
+    const auto [x1n, s1] = noisy(sensor("x1_mm", x1), spec.noise);
+    const auto [x2n, s2] = noisy(sensor("x2_mm", x2), spec.noise);
     (void)sU, (void)sI, (void)s1;
     sigmas.push_back(s2);
     const std::string id = "sine_" + num(f) + "Hz";

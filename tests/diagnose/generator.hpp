@@ -4,6 +4,7 @@
 // channels read through the truth's sensor delay, every channel with Gaussian noise (seeded, so the same
 // options give the same files), written in the dataset format (dynamics/diagnose/dataset.hpp).
 // Independent of the workflow's own machinery: it integrates with OdeIntegrator directly at tight tolerances.
+#include <map>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,9 @@ struct DatasetSpec {
   double noise = 0.005;                               // noise sigma / the channel's RMS (voltage: 0.2 of it)
   std::vector<std::string> signals = {"I_A", "x1_mm", "x2_mm"};
   double x2_delay_s = 0;  // an extra lag of the x2 sensor alone (its electronics), on top of the model's
+  // Per channel ("x1_mm"): a gain error (reads (1 + g) times the signal) and an offset, applied here, not
+  // through the model's sensor parameters (which the truth must not hold: write_dataset throws).
+  std::map<std::string, double> gain, offset;
   unsigned seed = 1;
   std::string name = "synthetic";
   std::string comment;  // '#' lines at the top of dataset.toml (how the data were made)
