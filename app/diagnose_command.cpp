@@ -10,6 +10,8 @@
 
 #include "app/command.hpp"
 #include "app/diagnose_output.hpp"
+#include "app/diagnose_static_output.hpp"
+#include "calib/static_diagnosis.hpp"
 #include "app/progress.hpp"
 #include "common/atomic_file.hpp"
 #include "common/config.hpp"
@@ -20,6 +22,7 @@
 #include "dynamics/diagnose/diagnose.hpp"
 #include "dynamics/effects.hpp"
 #include "dynamics/parameter_file.hpp"
+#include "app/amplifier_files.hpp"
 #include "version.hpp"
 
 namespace diaphragm::app {
@@ -46,7 +49,65 @@ std::string joined(const std::vector<std::string>& v) {
   return s;
 }
 
+// A static dataset: the coupled amplifier's static model from the response data the dataset names.
+int diagnose_static_command(const DiagnoseArgs& a) {
+  if (!a.params.empty())
+    throw ConfigError("command line: option '--params': a static dataset names its model in dataset.toml [model]");
+  if (!a.recalibrate.empty() || !a.uncertainty.empty())
+    throw ConfigError("command line: options '--recalibrate' and '--uncertainty' are for dynamic datasets (a static "
+                      "one sets uncertainties in dataset.toml [uncertainty])");
+  const calib::StaticDataset data = calib::read_static_dataset(a.data);
+  calib::StaticDiagnoseOptions o;
+  o.threads = a.threads;
+  o.max_effects = a.max_effects;
+  for (const auto& id : a.candidates) {
+    const calib::StaticEffect* e = calib::find_static_effect(id);
+    if (!e || e->nominal) {
+      std::string all;
+      for (const auto& x : calib::added_static_effect_ids()) all += (all.empty() ? "" : ", ") + x;
+      throw ConfigError("command line: option '--candidates': '" + id + "' is not a static effect (" + all + ")");
+    }
+    o.candidates.push_back(id);
+  }
+  Progress progress(a.quiet);
+  o.progress = [&](const std::string& s) { progress.say(s); };
+  std::optional<OutputFolder> folder;
+  if (!a.out.empty()) folder.emplace(a.out);
+  const auto samples = [&](const std::string& path) {
+    try {
+      return read_response_csv(path);
+    } catch (const InputError& e) {
+      throw ConfigError(data.file + ": key 'model': " + e.what());
+    }
+  };
+  const calib::SampledResponse driver(samples(data.driver_response), data.extrapolate_mm);
+  const calib::SampledResponse driven(samples(data.driven_response), data.extrapolate_mm);
+  const calib::StaticDiagnosis d = calib::diagnose_static(data, driver, driven, o);
+  std::fputs(static_summary_text(d).c_str(), stdout);
+  if (!folder) return 0;
+  Provenance prov;
+  prov.tool = std::string("diaphragm ") + kVersion;
+  prov.input_path = a.data;
+  prov.input_hash = data.input_hash;
+  prov.note("dataset", a.data + " (" + data.name + "; dataset.toml, its record files and the response files)");
+  prov.note("model", "coupled amplifier, static (calib/static_model.hpp); responses " + data.driver_response + ", " +
+                         data.driven_response + "; extrapolate " + num(data.extrapolate_mm) + " mm");
+  prov.note("options", "candidates=" + (a.candidates.empty() ? std::string("all") : joined(a.candidates)) +
+                           " max_effects=" + std::to_string(a.max_effects));
+  prov.note("optimiser", "bounded Levenberg-Marquardt, central-difference Jacobian");
+  prov.case_hash = "fnv1a64:" + hash_hex(data.input_hash + joined(a.candidates) + std::to_string(a.max_effects));
+  write_static_diagnosis_files(*folder, d, data, prov);
+  write_text_atomically(folder->path("provenance.json"), prov.to_json().dump(2) + "\n");
+  folder->commit();
+  progress.say("wrote " + a.out + ": diagnosis.json, observations.csv, static_params.json, report.md, "
+               "static_gaps.png/svg, provenance.json");
+  return 0;
+}
+
 int diagnose_command(const DiagnoseArgs& a) {
+  if (calib::is_static_dataset(a.data)) return diagnose_static_command(a);
+  if (a.params.empty())
+    throw ConfigError("command line: option '--params': required for a dynamic dataset (the parameter file)");
   const dynamics::ParameterSet given = dynamics::read_parameter_file(a.params);
   const diagnose::Dataset data = diagnose::read_dataset(a.data);
 
@@ -139,10 +200,11 @@ Command add_diagnose_command(CLI::App& app) {
   auto a = std::make_shared<DiagnoseArgs>();
   Command c;
   c.sub = app.add_subcommand("diagnose",
-                             "Find where the dynamic model and measurements disagree, name the missing effect, add "
-                             "it and show the gap shrink (the discrepancy workflow)");
-  c.sub->add_option("--params", a->params, "parameter file (JSON with a dynamic_model object)")
-      ->required()
+                             "Find where the model and measurements disagree (dynamic or static data), name the "
+                             "missing effect, add it and show the gap shrink (the discrepancy workflow)");
+  c.sub->add_option("--params", a->params,
+                    "parameter file (JSON with a dynamic_model object); not for a static dataset, which names its "
+                    "model in dataset.toml")
       ->check(CLI::ExistingFile);
   c.sub->add_option("--data", a->data, "measured dataset: a folder with dataset.toml and its CSV files")
       ->required()

@@ -10,6 +10,26 @@
 
 namespace diaphragm::calib {
 
+// Absolute pressure, kept positive for a Newton iterate that strays below vacuum.
+static double absolute(double p) { return std::max(Chamber::kAtmosphere_MPa + p, 1e-3 * Chamber::kAtmosphere_MPa); }
+
+double Chamber::taken_mm3(double p) const {
+  return compliance() * p + (air_volume_mm3 > 0 ? air_volume_mm3 * (1 - kAtmosphere_MPa / absolute(p)) : 0.0);
+}
+
+double Chamber::taken_per_MPa(double p) const {
+  const double a = absolute(p);
+  return compliance() + (air_volume_mm3 > 0 ? air_volume_mm3 * kAtmosphere_MPa / (a * a) : 0.0);
+}
+
+double Chamber::energy_mJ(double p) const {
+  // int_0^p q V_air p_atm / (p_atm + q)^2 dq = V_air p_atm (ln((p_atm + p) / p_atm) + p_atm / (p_atm + p) - 1).
+  const double pa = kAtmosphere_MPa, air = air_volume_mm3 > 0
+                                                 ? air_volume_mm3 * pa * (std::log(absolute(p) / pa) + pa / absolute(p) - 1)
+                                                 : 0.0;
+  return 0.5 * compliance() * p * p + air;
+}
+
 double ReplenishmentShaft::volume_per_degree_mm3() const {
   return thread_pitch_mm / 360.0 * M_PI / 4 * diameter_mm * diameter_mm;
 }
@@ -71,7 +91,6 @@ AmplifierState solve_static(const DiaphragmResponse& driver, const DiaphragmResp
                             const OperatingPoint& op, const AmplifierState* guess) {
   AmplifierState s;
   s.x1_mm = op.x1_mm;
-  const double C = chamber.compliance();
   const double x1 = op.x1_mm;
   std::string last_unknown;
   double p = guess && guess->ok ? guess->p_MPa : 0.0;
@@ -94,8 +113,8 @@ AmplifierState solve_static(const DiaphragmResponse& driver, const DiaphragmResp
       last_unknown = !a ? where(driver, "the driver", x1, q) : where(driven, "the driven diaphragm", -x2, q);
       return false;
     }
-    g = a->V + b->V + op.dV0_mm3 - C * q;
-    dg = a->V_p + b->V_p - C;
+    g = a->V + b->V + op.dV0_mm3 - chamber.taken_mm3(q);
+    dg = a->V_p + b->V_p - chamber.taken_per_MPa(q);
     return true;
   };
   auto finish = [&](double x2, double q, bool held) {
@@ -109,7 +128,7 @@ AmplifierState solve_static(const DiaphragmResponse& driver, const DiaphragmResp
     s.extrapolated = a->extrapolated || b->extrapolated;
     s.unstable = a->unstable || b->unstable;
     s.W1_mJ = a->W, s.W2_mJ = b->W;
-    s.liquid_energy_mJ = 0.5 * C * q * q;
+    s.liquid_energy_mJ = chamber.energy_mJ(q);
     s.ok = true;
   };
   // The volume scale of the tolerance: what the driver displaces over a millimetre.
@@ -147,8 +166,8 @@ AmplifierState solve_static(const DiaphragmResponse& driver, const DiaphragmResp
       last_unknown = !a ? where(driver, "the driver", x1, q) : where(driven, "the driven diaphragm", -x2, q);
       return false;
     }
-    g << b->F - op.load_N, a->V + b->V + op.dV0_mm3 - C * q;
-    J << -b->F_x, b->F_p, -b->V_x, a->V_p + b->V_p - C;
+    g << b->F - op.load_N, a->V + b->V + op.dV0_mm3 - chamber.taken_mm3(q);
+    J << -b->F_x, b->F_p, -b->V_x, a->V_p + b->V_p - chamber.taken_per_MPa(q);
     return true;
   };
   const double ftol = 1e-11 * (1 + std::abs(op.load_N));

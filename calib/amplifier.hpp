@@ -23,12 +23,22 @@
 namespace diaphragm::calib {
 
 struct Chamber {
-  double extra_compliance_mm3_per_MPa = 0;  // air, housing, seals
+  double extra_compliance_mm3_per_MPa = 0;  // housing, seals
   double bulk_modulus_MPa = 0;              // the liquid's; 0: incompressible
   double liquid_volume_mm3 = 0;             // the chamber's liquid volume, for the liquid's compressibility
+  // Air trapped in the liquid, its volume at atmospheric pressure: compressed isothermally (Boyle), it frees
+  // V_air p / (p_atm + p) at gauge pressure p, a compliance V_air p_atm / (p_atm + p)^2 falling with p.
+  double air_volume_mm3 = 0;
+  static constexpr double kAtmosphere_MPa = 0.101325;
+  // The constant part, mm^3/MPa.
   double compliance() const {
     return extra_compliance_mm3_per_MPa + (bulk_modulus_MPa > 0 ? liquid_volume_mm3 / bulk_modulus_MPa : 0.0);
   }
+  // The volume the chamber takes up at gauge pressure p (mm^3), its derivative (mm^3/MPa) and the energy
+  // stored in it, the integral of p dV (mJ). p must exceed -p_atm.
+  double taken_mm3(double p) const;
+  double taken_per_MPa(double p) const;
+  double energy_mJ(double p) const;
 };
 
 // The replenishment shaft: turning it by `angle` pushes angle / 360 x pitch x pi d^2 / 4 into the chamber.
