@@ -179,6 +179,9 @@ std::string report(const calib::StaticDiagnosis& d, const calib::StaticDataset& 
       << (a.ok ? num(a.value, 4) : "no state") << " | "
       << (a.ok ? format("%.2f", (ob.value - a.value) / ob.sigma) : std::string("")) << " |\n";
   }
+  r << "\nSources:\n\n";
+  for (const auto& ob : d.observations)
+    if (!ob.source.empty() && ob.id.find('[') == std::string::npos) r << "- " << ob.id << ": " << ob.source << "\n";
   bool any = false;
   for (const auto& ob : d.observations)
     if (!ob.fitted) {

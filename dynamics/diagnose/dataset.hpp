@@ -3,7 +3,8 @@
 //
 //   DATASET_DIR/dataset.toml:  name = "..."  and one [[experiment]] per experiment with
 //     id           a name for it (unique)
-//     kind         "dynamic": a voltage-driven time series (other kinds are skipped with a note)
+//     kind         "dynamic": a voltage-driven time series (a dataset of "static" experiments is the static
+//                  workflow's, calib/static_dataset.hpp; other kinds are skipped with a note)
 //     file         a CSV beside dataset.toml
 //     frequency_hz the drive's frequency, for sine experiments (optional; without it the record is compared
 //                  as a whole, as a transient)

@@ -159,3 +159,27 @@ TEST_F(DiagnoseCli, TheReportFlagsBoundsAndRoundsWhatItPrints) {
   EXPECT_EQ(rep.find("5798260"), std::string::npos) << "the BIC difference to seven digits";
   EXPECT_NE(diaphragm::testing::slurp(d / "diagnosis.json").find("\"at_bound\": true"), std::string::npos);
 }
+
+// The paper's static measurements (examples/hfam_static) as shipped: `diagnose --data` alone runs end to
+// end, names at least one effect, and the gap after is at most half the gap before; the CSV starts with its
+// header; a static dataset with --params is a one-line error (exit 2).
+TEST_F(DiagnoseCli, ThePapersStaticMeasurementsAreDiagnosedAsShipped) {
+  const std::string data = std::string(DIAPHRAGM_SOURCE_DIR) + "/examples/hfam_static";
+  const fs::path out = scratch("static") / "out";
+  auto r = run_program("diagnose --data " + data + " --quiet --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(slurp(out / "diagnosis.json"));
+  EXPECT_EQ(j["kind"], "static");
+  EXPECT_EQ(j["verdict"], "named");
+  ASSERT_FALSE(j["effects_added"].empty());
+  EXPECT_LE(j["gap_after"].get<double>(), 0.5 * j["gap_before"].get<double>());
+  EXPECT_EQ(slurp(out / "observations.csv").rfind("id,quantity,of,unit,measured,sigma,model_before", 0), 0u);
+  for (const char* f : {"report.md", "static_gaps.png", "static_gaps.svg", "static_params.json", "provenance.json"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  EXPECT_NE(slurp(out / "report.md").find("Sec. 3.3"), std::string::npos);  // the sources travel with the values
+
+  r = run_program("diagnose --params " + kParams + " --data " + data + " --out " + (scratch("static2") / "o").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--params"), std::string::npos) << r.err;
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+}
