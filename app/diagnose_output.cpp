@@ -21,13 +21,9 @@ namespace diaphragm::app {
 
 namespace {
 
-// A BIC difference as what it means: three significant digits (5.8e+06, not 5798260.9).
-std::string bic_text(double v) { return std::abs(v) >= 1e4 ? format("%.2e", v) : format("%.1f", v); }
+using diagnose::bic_text;
 // The fraction of the misfit a candidate explains: 0..100 %, never "-0 %".
-std::string explained_text(double f) {
-  const double pc = 100 * std::clamp(f, -1.0, 1.0);
-  return std::abs(pc) < 0.5 ? std::string("0 %") : format("%.0f %%", pc);
-}
+std::string explained_text(double f) { return diagnose::percent_text(f) + " %"; }
 // A 95 % interval a reader can use: in the unit and as a percentage of the value, or why there is none.
 std::string interval_text(const diagnose::Estimate& e) {
   if (e.at_bound) return "not determined (at its bound)";

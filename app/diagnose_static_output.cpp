@@ -148,7 +148,7 @@ std::string report(const calib::StaticDiagnosis& d, const calib::StaticDataset& 
     for (std::size_t i = 0; i < round.candidates.size(); ++i) {
       const auto& c = round.candidates[i];
       r << "| " << i + 1 << " | `" << c.id << "` | " << format("%.2f", c.fit.gap) << " | "
-        << (std::abs(c.delta_bic) >= 1e4 ? format("%.2e", c.delta_bic) : format("%.1f", c.delta_bic)) << " | "
+        << diagnose::bic_text(c.delta_bic) << " | "
         << (c.id == round.winner ? "**named**" : c.wins ? "wins too" : "no") << " |\n";
     }
     if (!round.indistinguishable.empty()) {

@@ -18,25 +18,7 @@ using diagnose::FreeParameter;
 constexpr double kZ95 = 1.959964;
 
 FreeParameter search_parameter(const StaticParameter& s) {
-  FreeParameter f;
-  f.name = s.name;
-  if (s.log) {
-    f.map = FreeParameter::Map::log;
-    f.theta0 = s.typical;
-    f.scale = std::log(10.0);
-    f.lo = std::log10(s.lo / s.typical);
-    f.hi = std::log10(s.hi / s.typical);
-    f.start = std::log10(s.start / s.typical);
-  } else {
-    f.map = FreeParameter::Map::linear;
-    f.theta0 = 0;
-    f.scale = s.typical;
-    f.lo = s.lo / s.typical;
-    f.hi = s.hi / s.typical;
-    f.start = s.start / s.typical;
-  }
-  f.start = std::clamp(f.start, f.lo, f.hi);
-  return f;
+  return FreeParameter::search(s.name, s.typical, s.lo, s.hi, s.log, s.start);
 }
 
 struct Problem {
@@ -163,18 +145,9 @@ LmResult levenberg_marquardt(const Problem& p, std::vector<double> z) {
   return out;
 }
 
-std::string label_of(const std::vector<std::string>& effects) {
-  if (effects.empty()) return "recalibration";
-  std::string s;
-  for (const auto& e : effects) s += (s.empty() ? "" : " + ") + e;
-  return s;
-}
-
-std::string bic_text(double v) { return std::abs(v) >= 1e4 ? format("%.2e", v) : format("%.1f", v); }
-std::string percent_text(double f) {
-  const double pc = 100 * std::clamp(f, -1.0, 1.0);
-  return std::abs(pc) < 0.5 ? std::string("0") : format("%.0f", pc);
-}
+using diagnose::bic_text;
+using diagnose::label_of;
+using diagnose::percent_text;
 
 class Workflow {
  public:

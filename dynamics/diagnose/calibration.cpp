@@ -196,6 +196,29 @@ FreeParameter FreeParameter::nominal(const std::string& name, double value, cons
   return f;
 }
 
+FreeParameter FreeParameter::search(const std::string& name, double typical, double lo, double hi, bool log,
+                                    double start) {
+  FreeParameter f;
+  f.name = name;
+  if (log) {
+    f.map = Map::log;
+    f.theta0 = typical;
+    f.scale = std::log(10.0);
+    f.lo = std::log10(lo / typical);
+    f.hi = std::log10(hi / typical);
+    f.start = std::log10(std::max(start, lo) / typical);
+  } else {
+    f.map = Map::linear;
+    f.theta0 = 0;
+    f.scale = typical;
+    f.lo = lo / typical;
+    f.hi = hi / typical;
+    f.start = start / typical;
+  }
+  f.start = std::min(std::max(f.start, f.lo), f.hi);
+  return f;
+}
+
 Timing& Timing::operator+=(const Timing& o) {
   simulation += o.simulation;
   gradients += o.gradients;

@@ -33,6 +33,9 @@ struct FreeParameter {
   double dtheta_dz(double z) const;
   // From a declared nominal value and its uncertainty (relative: linear; factor: log).
   static FreeParameter nominal(const std::string& name, double value, const dynamics::Uncertainty& u);
+  // An added effect's parameter searched over [lo, hi] (theta's units) from `start`, z in units of `typical`
+  // (log: decades of theta / typical); no prior.
+  static FreeParameter search(const std::string& name, double typical, double lo, double hi, bool log, double start);
 };
 
 // Wall-clock seconds spent, for the benchmark's split.

@@ -49,36 +49,11 @@ const std::vector<CandidateSearch>& searches() {
 }
 
 FreeParameter search_parameter(const CandidateSearch& s, double start) {
-  FreeParameter f;
-  f.name = s.parameter;
-  if (s.log) {
-    f.map = FreeParameter::Map::log;
-    f.theta0 = s.typical;
-    f.scale = std::log(10.0);
-    f.lo = std::log10(s.lo / s.typical);
-    f.hi = std::log10(s.hi / s.typical);
-    f.start = std::log10(std::max(start, s.lo) / s.typical);
-  } else {
-    f.map = FreeParameter::Map::linear;
-    f.theta0 = 0;
-    f.scale = s.typical;
-    f.lo = s.lo / s.typical;
-    f.hi = s.hi / s.typical;
-    f.start = start / s.typical;
-  }
-  f.start = std::min(std::max(f.start, f.lo), f.hi);
-  return f;
+  return FreeParameter::search(s.parameter, s.typical, s.lo, s.hi, s.log, start);
 }
 
 double z_of(const FreeParameter& f, double theta) {
   return f.map == FreeParameter::Map::linear ? (theta - f.theta0) / f.scale : std::log(theta / f.theta0) / f.scale;
-}
-
-std::string label_of(const std::vector<std::string>& effects) {
-  if (effects.empty()) return "recalibration";
-  std::string s;
-  for (const auto& e : effects) s += (s.empty() ? "" : " + ") + e;
-  return s;
 }
 
 double wrap180(double d) {
@@ -91,6 +66,20 @@ double wrap180(double d) {
 }  // namespace
 
 const std::vector<CandidateSearch>& candidate_searches() { return searches(); }
+
+std::string label_of(const std::vector<std::string>& effects) {
+  if (effects.empty()) return "recalibration";
+  std::string s;
+  for (const auto& e : effects) s += (s.empty() ? "" : " + ") + e;
+  return s;
+}
+
+std::string bic_text(double v) { return std::abs(v) >= 1e4 ? format("%.2e", v) : format("%.1f", v); }
+
+std::string percent_text(double f) {
+  const double pc = 100 * std::clamp(f, -1.0, 1.0);
+  return std::abs(pc) < 0.5 ? std::string("0") : format("%.0f", pc);
+}
 
 bool parse_uncertainty(const std::string& text, dynamics::Uncertainty& u) {
   std::string t;
@@ -392,13 +381,6 @@ std::vector<std::pair<std::string, double>> gap_ratios(const GapReport& g) {
     if (n > 0 && floor > 0) out.emplace_back(name, gap / floor);
   }
   return out;
-}
-
-// A BIC difference to what it means (5.80e+06, not 5798260.9); a fraction of misfit as 0..100 %, never -0.
-std::string bic_text(double v) { return std::abs(v) >= 1e4 ? format("%.2e", v) : format("%.1f", v); }
-std::string percent_text(double f) {
-  const double pc = 100 * std::clamp(f, -1.0, 1.0);
-  return std::abs(pc) < 0.5 ? std::string("0") : format("%.0f", pc);
 }
 
 Candidate Workflow::judge(const std::string& id, ModelFit m, const ModelFit& ref) const {

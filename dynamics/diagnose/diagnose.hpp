@@ -176,6 +176,12 @@ struct Diagnosis {
 // the given parameters is a std::runtime_error naming the experiment.
 Diagnosis diagnose(const Dataset& data, const dynamics::ParameterSet& given, const DiagnoseOptions& options = {});
 
+// A model's label from its added effects: "recalibration", "back_emf + sensor_delay".
+std::string label_of(const std::vector<std::string>& effects);
+// A BIC difference to what it means (5.80e+06, not 5798260.9); a fraction of misfit as 0..100 %, never -0.
+std::string bic_text(double v);
+std::string percent_text(double fraction);
+
 // "5%" or "0.05" (relative), "x3" or "factor 3" (a factor); false when the text is neither.
 bool parse_uncertainty(const std::string& text, dynamics::Uncertainty& u);
 
