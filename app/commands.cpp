@@ -59,6 +59,7 @@ int run(int argc, char** argv) {
       add_grid_study_command(app),
       add_calibrate_command(app),
       add_amplifier_command(app),
+      add_study_command(app),
   };
 
   try {

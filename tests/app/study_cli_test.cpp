@@ -1,0 +1,122 @@
+// `diaphragm study` as a user meets it: a study run here in one go and the same study's jobs run one by one
+// by separate processes in shuffled order, some killed mid-run and rerun, give byte-identical merged files; a
+// stale result (another job's id) is rerun; a failing job is a row with its failure and the merge completes;
+// the Slurm scripts hold the array and its dependent merge. The base is the flat annulus (0.4 s a job).
+#include <gtest/gtest.h>
+
+#include <signal.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include <nlohmann/json.hpp>
+
+#include "tests/support/program.hpp"
+
+namespace fs = std::filesystem;
+using diaphragm::testing::files_under;
+using diaphragm::testing::run_program;
+using diaphragm::testing::slurp;
+
+namespace {
+
+// The annulus with its Mooney-Rivlin constants given (so that they can be varied), and a 3 x 2 study of
+// them in which C10 = -1 is bad input for two jobs.
+fs::path study_folder(const std::string& name) {
+  const fs::path d = diaphragm::testing::scratch_dir("study_cli/" + name, true);
+  std::string base = slurp(fs::path(DIAPHRAGM_SOURCE_DIR) / "examples" / "annulus.toml");
+  const std::string lib = "library = \"HNBR70\"";
+  base.replace(base.find(lib), lib.size(), "C10 = 0.7389\nC01 = 0.1847");
+  std::ofstream(d / "annulus.toml") << base;
+  std::ofstream(d / "study.toml") << "[study]\nname = \"annulus_material\"\nbase = \"annulus.toml\"\n"
+                                     "[[study.parameter]]\nkey = \"material.C10\"\nvalues = [0.6, 0.7, -1.0]\n"
+                                     "[[study.parameter]]\nkey = \"material.C01\"\nvalues = [0.15, 0.2]\n";
+  return d;
+}
+
+const char* kMerged[] = {"results.csv", "summary.json", "report.md", "pictures/study_annulus_k_N_per_mm.png"};
+
+class StudyCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!fs::exists(DIAPHRAGM_BINARY)) GTEST_SKIP() << "diaphragm not built";
+  }
+};
+
+}  // namespace
+
+TEST_F(StudyCli, JobsRunAnywhereInAnyOrderGiveTheSameBytes) {
+  const fs::path a = study_folder("local"), b = study_folder("scattered");
+  auto r = run_program("study " + (a / "study.toml").string() + " --out " + (a / "out").string() + " --jobs 2 -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string csv = slurp(a / "out" / "results.csv");
+  EXPECT_EQ(csv.rfind("job,id,status,material.C10,material.C01,annulus.k_N_per_mm", 0), 0u) << csv;
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 7);
+  EXPECT_NE(csv.find(",failed,-1,0.15,"), std::string::npos) << csv;  // a row with its failure
+  EXPECT_NE(csv.find("must be finite and >= 0"), std::string::npos) << csv;
+
+  // The same study, its jobs as separate processes in shuffled order; two killed as they start, then rerun.
+  r = run_program("study plan " + (b / "study.toml").string() + " --out " + (b / "out").string() + " -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::vector<int> order = {0, 1, 2, 3, 4, 5};
+  std::shuffle(order.begin(), order.end(), std::mt19937(7));
+  for (int i : order) {
+    if (i == order[1] || i == order[3]) {
+      const std::string cmd = std::string(DIAPHRAGM_BINARY) + " study run " + (b / "out").string() + " --job " +
+                              std::to_string(i) + " -q & pid=$!; sleep 0.05; kill -9 $pid; wait $pid 2>/dev/null; true";
+      ASSERT_EQ(std::system(cmd.c_str()), 0);
+      continue;
+    }
+    r = run_program("study run " + (b / "out").string() + " --job " + std::to_string(i) + " -q");
+    ASSERT_EQ(r.code, 0) << r.err;
+  }
+  r = run_program("study run " + (b / "out").string() + " --jobs 1 -q");  // what was killed
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run_program("study merge " + (b / "out").string() + " -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : kMerged) EXPECT_EQ(slurp(a / "out" / f), slurp(b / "out" / f)) << f;
+  EXPECT_EQ(files_under(a / "out" / "jobs").size(), 6u);
+}
+
+TEST_F(StudyCli, AStaleResultIsRerunAndAnUnchangedOneIsNot) {
+  const fs::path a = study_folder("stale");
+  auto r = run_program("study " + (a / "study.toml").string() + " --out " + (a / "out").string() + " --jobs 2 -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto files = files_under(a / "out" / "jobs");
+  ASSERT_EQ(files.size(), 6u);
+  const fs::path victim = a / "out" / "jobs" / files[0];
+  const std::string good = slurp(victim);
+  auto j = nlohmann::ordered_json::parse(good);
+  j["id"] = "0000000000000000";  // another job's result under this name
+  std::ofstream(victim) << j.dump(2) << "\n";
+  const auto untouched = fs::last_write_time(a / "out" / "jobs" / files[1]);
+  r = run_program("study run " + (a / "out").string() + " --jobs 2 -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto k = nlohmann::json::parse(slurp(victim));
+  EXPECT_EQ(k["id"], fs::path(files[0]).stem().string());
+  EXPECT_EQ(fs::last_write_time(a / "out" / "jobs" / files[1]), untouched);
+}
+
+TEST_F(StudyCli, SlurmScriptsHoldTheArrayAndItsDependentMerge) {
+  const fs::path a = study_folder("slurm");
+  auto r = run_program("study plan " + (a / "study.toml").string() + " --out " + (a / "out").string() + " -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run_program("study slurm " + (a / "out").string() + " --partition debug --max-running 2");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string arr = slurp(a / "out" / "slurm" / "array.sbatch"), mer = slurp(a / "out" / "slurm" / "merge.sbatch");
+  EXPECT_NE(arr.find("#SBATCH --array=0-5%2"), std::string::npos) << arr;
+  EXPECT_NE(arr.find("#SBATCH --partition=debug"), std::string::npos) << arr;
+  EXPECT_NE(arr.find("study run " + fs::absolute(a / "out").string() + " --job \"$SLURM_ARRAY_TASK_ID\""),
+            std::string::npos)
+      << arr;
+  EXPECT_NE(mer.find("study merge"), std::string::npos) << mer;
+  EXPECT_NE(r.out.find("sbatch --dependency=afterany:$jid"), std::string::npos) << r.out;
+  // Bad input: a job index outside the manifest, a folder never planned.
+  r = run_program("study run " + (a / "out").string() + " --job 6");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--job"), std::string::npos) << r.err;
+  r = run_program("study merge " + (a / "nothing").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("manifest.json"), std::string::npos) << r.err;
+}
