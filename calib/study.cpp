@@ -83,6 +83,13 @@ StudyPlan read_study(const std::string& path) {
   if (sampled && plan.samples < 1) s.fail("samples", "a " + plan.design + " design needs samples >= 1");
   plan.seed = static_cast<unsigned long>(
       s.get_int("seed", 1, "the random generator's seed (the same seed, the same samples)", Range::closed(0, 4e9)));
+  for (const std::string& o : s.get_strings("set", {}, "overrides every job shares, KEY=VALUE as --set")) {
+    try {
+      plan.set.push_back(parse_override(o));
+    } catch (const ConfigError& e) {
+      s.fail("set", e.what());
+    }
+  }
   for (ConfigTable& t : s.array_of_tables("parameter")) {
     StudyParameter p;
     p.key = t.require_string("key", "a dotted key, as --set (rd.wall_thickness)");
@@ -188,6 +195,7 @@ std::vector<StudyJob> study_jobs(const StudyPlan& plan) {
     j.values = points[k];
     j.varied = varied[k];
     std::string key = base_bytes;
+    for (const Override& o : plan.set) j.overrides.push_back(o), key += "\n" + o.text();
     for (std::size_t i = 0; i < np; ++i) {
       j.overrides.push_back({plan.parameters[i].key, exact_text(points[k][i])});
       key += "\n" + j.overrides.back().text();

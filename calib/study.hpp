@@ -10,6 +10,7 @@
 //   design = "full_factorial"      # | "one_at_a_time" (each parameter over its values, the others at the
 //                                  #   base's) | "latin_hypercube" | "monte_carlo"
 //   samples = 200, seed = 1        # latin_hypercube, monte_carlo
+//   set = ["material.kr=0.25"]     # overrides every job shares (as --set), applied before the varied ones
 //   [[study.parameter]]
 //   key = "rd.wall_thickness"      # a dotted key, as --set
 //   values = [0.6, 0.7, 0.8]       # or range = [lo, hi] with count (factorial, one at a time) or alone
@@ -41,6 +42,7 @@ struct StudyPlan {
   std::string design = "full_factorial";
   int samples = 0;
   unsigned long seed = 1;
+  std::vector<Override> set;  // shared by every job, before its own
   std::vector<StudyParameter> parameters;
   std::string input_hash;  // of the study file and the base file
 };
@@ -51,7 +53,7 @@ StudyPlan read_study(const std::string& path);
 struct StudyJob {
   std::size_t index = 0;
   std::string id;                    // stable: a hash of the base file's bytes and the overrides
-  std::vector<Override> overrides;   // one per parameter, every digit kept
+  std::vector<Override> overrides;   // the plan's shared ones, then one per parameter (shortest exact text)
   std::vector<double> values;        // the parameters' values, in plan order
   std::string varied;                // one at a time: the parameter that moves ("" for the base point)
 };
