@@ -64,3 +64,10 @@ add_subdirectory(fuzz)
 add_test(NAME vtu_opens_in_vtk
   COMMAND sh -c "command -v python3 >/dev/null || exit 77; python3 -c 'import vtk' 2>/dev/null || { echo 'vtk Python module not available: skipped'; exit 77; }; d=$(mktemp -d) && $<TARGET_FILE:diaphragm> characterise ${CMAKE_SOURCE_DIR}/tests/data/characterise_small.toml --out $d/out -q >/dev/null && python3 ${CMAKE_SOURCE_DIR}/tests/scripts/vtu_paraview_smoke.py $(ls $d/out/fields/*.vtu | head -1); s=$?; rm -rf $d; exit $s")
 set_tests_properties(vtu_opens_in_vtk PROPERTIES SKIP_RETURN_CODE 77)
+
+# A small study as a Slurm job array with its dependent merge on a one-node Slurm started on localhost
+# (scripts/slurm-localhost.sh installs slurm-wlm and munge with apt when absent), compared byte for byte with
+# the local run; skipped where Slurm cannot be started (not root, no apt, daemons refused).
+add_test(NAME study_on_slurm
+  COMMAND bash ${CMAKE_SOURCE_DIR}/tests/slurm/study_on_slurm.sh $<TARGET_FILE:diaphragm> ${CMAKE_SOURCE_DIR})
+set_tests_properties(study_on_slurm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
