@@ -131,5 +131,39 @@ TEST(RubberConfig, Errors) {
   config_error("[material]\nC10 = 0.5\nc01 = 0.1\n", {"'material.c01'", "unknown key"});  // typo
 }
 
+// ---- temperature ----
+
+// A Shore A table against temperature: exact at its rows, linear between them (the constants then follow
+// Eqs. 16-20 from the interpolated hardness); outside the table, a temperature without a table, or a table
+// row count that does not match are errors naming the key.
+TEST(Library, TemperatureTableInterpolatesShoreHardness) {
+  const std::string table = "kr = 0.25\n[material.temperature]\ntemperature_C = [20, 60, 100]\nshore_A = [70, 66, 60]\n";
+  const RubberSpec at20 = read("[material]\ntemperature_C = 20\n" + table);
+  const RubberSpec ref = rubber_from_shore("", 70, 0.25);
+  EXPECT_DOUBLE_EQ(at20.C10, ref.C10);
+  EXPECT_DOUBLE_EQ(at20.C01, ref.C01);
+  const RubberSpec at80 = read("[material]\ntemperature_C = 80\n" + table);
+  EXPECT_DOUBLE_EQ(at80.C10, rubber_from_shore("", 63, 0.25).C10);
+  EXPECT_LT(at80.C10, at20.C10);  // warmer rubber is softer
+  const RubberSpec c = read(
+      "[material]\ntemperature_C = 40\n[material.temperature]\ntemperature_C = [20, 60]\nC10 = [0.8, 0.6]\nC01 = [0.2, 0.1]\n");
+  EXPECT_NEAR(c.C10, 0.7, 1e-12);
+  EXPECT_NEAR(c.C01, 0.15, 1e-12);
+  auto expect_error = [](const std::string& toml, const std::string& key) {
+    try {
+      read(toml);
+      ADD_FAILURE() << "no error: " << toml;
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  };
+  expect_error("[material]\ntemperature_C = 120\n" + table, "temperature_C");
+  expect_error("[material]\nshore_A = 70\nkr = 0.25\ntemperature_C = 40\n", "material.temperature");
+  expect_error("[material]\ntemperature_C = 40\nkr = 0.25\n[material.temperature]\ntemperature_C = [20, 60]\nshore_A = [70]\n",
+               "shore_A");
+  expect_error("[material]\ntemperature_C = 40\nkr = 0.25\n[material.temperature]\ntemperature_C = [60, 20]\nshore_A = [70, 66]\n",
+               "increase");
+}
+
 }  // namespace
 }  // namespace diaphragm::materials
