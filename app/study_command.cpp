@@ -3,6 +3,7 @@
 //   study plan CONFIG --out DIR             DIR/manifest.json: each job's id and overrides
 //   study run DIR --job I | --jobs N        one job (what an array task runs), or all here in child processes;
 //                                           a job whose result exists with its id is skipped
+//   mpirun -n K diaphragm study run DIR --mpi   the jobs over the ranks, rank 0 merges (built with MPI only)
 //   study merge DIR                         DIR/results.csv, summary.json, report.md and pictures
 //   study slurm DIR [--partition P --time T --mem M --max-running K]
 //                                           DIR/slurm/array.sbatch and merge.sbatch; prints how to submit
@@ -33,6 +34,10 @@
 #include "common/plot.hpp"
 #include "version.hpp"
 
+#ifdef DIAPHRAGM_HAVE_MPI
+#include <mpi.h>
+#endif
+
 extern char** environ;
 
 namespace diaphragm::app {
@@ -46,7 +51,7 @@ struct StudyArgs {
   std::string config, dir, partition, time, mem;
   long job = -1;
   int jobs = 0, max_running = 0;
-  bool quiet = false;
+  bool quiet = false, mpi = false;
 };
 
 std::string slurp(const fs::path& p) {
@@ -187,6 +192,10 @@ void run_all(const Study& s, int parallel, bool quiet) {
     progress.say("  " + std::to_string(finished) + " of " + std::to_string(todo.size()) + " jobs done");
   }
 }
+
+// Under mpirun: rank r runs the jobs r, r + K, r + 2K, ... not yet done, then every rank waits for the others
+// and rank 0 merges. Each job's result is its own file as always, so the merge is the same bytes.
+void run_mpi(const Study& s, bool quiet);
 
 // ---- the merge ----------------------------------------------------------------------------------------
 
@@ -437,6 +446,26 @@ void write_slurm(const Study& s, const StudyArgs& a) {
               (dir / "slurm" / "array.sbatch").c_str(), (dir / "slurm" / "merge.sbatch").c_str());
 }
 
+void run_mpi(const Study& s, bool quiet) {
+#ifdef DIAPHRAGM_HAVE_MPI
+  // The profiling names (PMPI_): the MUMPS that Debian's Ipopt links brings a sequential MPI stub whose
+  // MPI_Init would otherwise shadow OpenMPI's, leaving the library uninitialised.
+  int rank = 0, size = 1;
+  PMPI_Init(nullptr, nullptr);
+  PMPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  PMPI_Comm_size(MPI_COMM_WORLD, &size);
+  for (std::size_t i = static_cast<std::size_t>(rank); i < s.jobs.size(); i += static_cast<std::size_t>(size))
+    run_one(s, i, quiet);
+  PMPI_Barrier(MPI_COMM_WORLD);
+  if (rank == 0) merge(s, quiet);
+  PMPI_Finalize();
+#else
+  (void)s, (void)quiet;
+  throw ConfigError("command line: option '--mpi': this diaphragm was built without MPI (install libopenmpi-dev, "
+                    "then rebuild)");
+#endif
+}
+
 int parallel_of(int jobs) {
   if (jobs > 0) return jobs;
   const long n = sysconf(_SC_NPROCESSORS_ONLN);
@@ -478,6 +507,7 @@ Command add_study_command(CLI::App& app) {
   run->add_option("dir", a->dir, "the study's folder")->required();
   run->add_option("--job", a->job, "the job's index in the manifest")->check(CLI::Range(0L, 10000000L));
   run->add_option("--jobs", a->jobs, "jobs at once (default: the cores)")->check(CLI::Range(1, 256));
+  run->add_flag("--mpi", a->mpi, "under mpirun: the jobs shared over the ranks, rank 0 merges");
   run->add_flag("--quiet,-q", a->quiet, "no progress on stderr");
   auto* mer = c.sub->add_subcommand("merge", "gather the jobs' results into results.csv, summary.json, report.md");
   mer->add_option("dir", a->dir, "the study's folder")->required();
@@ -492,6 +522,7 @@ Command add_study_command(CLI::App& app) {
     if (plan->parsed()) return plan_into(a->config, a->dir, a->quiet), 0;
     if (run->parsed()) {
       const Study s = open_study(a->dir);
+      if (a->mpi) return run_mpi(s, a->quiet), 0;
       if (a->job >= 0) {
         if (static_cast<std::size_t>(a->job) >= s.jobs.size())
           throw ConfigError("command line: option '--job': " + std::to_string(a->job) + " is not a job of " + a->dir +

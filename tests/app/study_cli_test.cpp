@@ -120,3 +120,19 @@ TEST_F(StudyCli, SlurmScriptsHoldTheArrayAndItsDependentMerge) {
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("manifest.json"), std::string::npos) << r.err;
 }
+
+// The same study under mpirun with two ranks (OpenMPI from Debian; skipped without mpirun or without an MPI
+// build): the jobs shared over the ranks, rank 0 merges, the same bytes as the local run.
+TEST_F(StudyCli, AnMpiRunGivesTheSameBytes) {
+  if (std::system("command -v mpirun >/dev/null 2>&1") != 0) GTEST_SKIP() << "mpirun not found";
+  const fs::path a = study_folder("mpi_local"), b = study_folder("mpi");
+  auto r = run_program("study " + (a / "study.toml").string() + " --out " + (a / "out").string() + " --jobs 2 -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run_program("study plan " + (b / "study.toml").string() + " --out " + (b / "out").string() + " -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run_program("study run " + (b / "out").string() + " --mpi -q", {},
+                  "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe -n 2 ");
+  if (r.err.find("built without MPI") != std::string::npos) GTEST_SKIP() << "diaphragm built without MPI";
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : kMerged) EXPECT_EQ(slurp(a / "out" / f), slurp(b / "out" / f)) << f;
+}
