@@ -286,6 +286,56 @@ void pictures(const Study& s, const std::vector<Row>& rows, const std::vector<st
     std::replace(stem.begin(), stem.end(), '.', '_');
     plot::write_png(f, out / (stem + ".png"));
     files.push_back(stem + ".png");
+    if (s.plan.design == "full_factorial" && s.plan.parameters.size() == 2) {
+      // A map over the two parameters: each grid cell with its four corners computed, interpolated
+      // bilinearly on 8 x 8 sub-cells (two triangles each, coloured by their corners' mean).
+      const auto& A = s.plan.parameters[0].values;
+      const auto& B = s.plan.parameters[1].values;
+      auto at = [&](std::size_t i, std::size_t j) -> const Row& { return rows[i * B.size() + j]; };
+      auto v = [&](const Row& r) { return r.ok && r.values.count(q) ? r.values.at(q) : NAN; };
+      plot::FieldLayer field;
+      field.label = q;
+      constexpr int kSub = 8;
+      for (std::size_t i = 0; i + 1 < A.size(); ++i)
+        for (std::size_t j = 0; j + 1 < B.size(); ++j) {
+          const double f00 = v(at(i, j)), f10 = v(at(i + 1, j)), f01 = v(at(i, j + 1)), f11 = v(at(i + 1, j + 1));
+          if (!(std::isfinite(f00) && std::isfinite(f10) && std::isfinite(f01) && std::isfinite(f11))) continue;
+          auto val = [&](double u, double w) {
+            return (1 - u) * (1 - w) * f00 + u * (1 - w) * f10 + (1 - u) * w * f01 + u * w * f11;
+          };
+          auto X = [&](double u) { return A[i] + u * (A[i + 1] - A[i]); };
+          auto Y = [&](double w) { return B[j] + w * (B[j + 1] - B[j]); };
+          for (int a = 0; a < kSub; ++a)
+            for (int b = 0; b < kSub; ++b) {
+              const double u0 = double(a) / kSub, u1 = double(a + 1) / kSub, w0 = double(b) / kSub,
+                           w1 = double(b + 1) / kSub;
+              field.triangles.push_back({X(u0), Y(w0), X(u1), Y(w0), X(u1), Y(w1)});
+              field.values.push_back((val(u0, w0) + val(u1, w0) + val(u1, w1)) / 3);
+              field.triangles.push_back({X(u0), Y(w0), X(u1), Y(w1), X(u0), Y(w1)});
+              field.values.push_back((val(u0, w0) + val(u1, w1) + val(u0, w1)) / 3);
+            }
+        }
+      if (!field.triangles.empty()) {
+        plot::Figure m;
+        m.title = q + " over " + s.plan.parameters[0].key + " and " + s.plan.parameters[1].key;
+        plot::Panel p;
+        p.x.label = s.plan.parameters[0].key;
+        p.y.label = s.plan.parameters[1].key;
+        p.legend = plot::LegendPosition::none;
+        p.field = field;
+        plot::Series pts;
+        pts.style = plot::Style::markers;
+        pts.color = 0;
+        for (std::size_t i = 0; i < A.size(); ++i)
+          for (std::size_t j = 0; j < B.size(); ++j)
+            if (at(i, j).ok) pts.x.push_back(A[i]), pts.y.push_back(B[j]);
+        p.series.push_back(pts);
+        m.panels.push_back(p);
+        m.height_px = 520;
+        plot::write_png(m, out / (stem + "_map.png"));
+        files.push_back(stem + "_map.png");
+      }
+    }
     if (sampled) {
       std::vector<double> v;
       for (const auto& r : rows)
@@ -315,6 +365,53 @@ void pictures(const Study& s, const std::vector<Row>& rows, const std::vector<st
       files.push_back(stem + "_histogram.png");
     }
   }
+}
+
+// One at a time: a tornado per quantity, each parameter's range of the quantity as a bar about the base
+// value (the parameters in the plan's order from the top; the legend names them).
+void tornado_picture(const Study& s, const std::vector<Row>& rows, const std::vector<std::string>& columns,
+                     const fs::path& out, std::vector<std::string>& files) {
+  const Row* base = nullptr;
+  for (const auto& r : rows)
+    if (r.job->varied.empty() && r.ok) base = &r;
+  if (!base) return;
+  plot::Figure f;
+  f.title = "One at a time: each parameter's range of each quantity (base dashed)";
+  f.columns = 2;
+  for (const auto& q : columns) {
+    if (!base->values.count(q) || q.find("stress_pass") != std::string::npos || q.find("usable_lo") != std::string::npos)
+      continue;
+    plot::Panel p;
+    p.x.label = q;
+    p.y.label = "parameter (legend)";
+    const std::size_t n = s.plan.parameters.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      double lo = base->values.at(q), hi = lo;
+      for (const auto& r : rows)
+        if (r.ok && r.job->varied == s.plan.parameters[i].key && r.values.count(q))
+          lo = std::min(lo, r.values.at(q)), hi = std::max(hi, r.values.at(q));
+      plot::Series bar;
+      bar.label = s.plan.parameters[i].key;
+      bar.x = {lo, hi};
+      const double y = static_cast<double>(n - i);
+      bar.y = {y, y};
+      bar.width = 8;
+      p.series.push_back(bar);
+    }
+    plot::Series mid;
+    mid.x = {base->values.at(q), base->values.at(q)};
+    mid.y = {0.5, static_cast<double>(n) + 0.5};
+    mid.dash = plot::Dash::dashed;
+    mid.color = 7;
+    p.series.push_back(mid);
+    // Room above the bars for the legend, in the first panel only (the others share its colours).
+    p.legend = f.panels.empty() ? plot::LegendPosition::top_right : plot::LegendPosition::none;
+    p.y.range = std::make_pair(0.0, f.panels.empty() ? 2.0 * static_cast<double>(n) + 1 : static_cast<double>(n) + 1);
+    f.panels.push_back(std::move(p));
+  }
+  if (f.panels.empty()) return;
+  plot::write_png(f, out / "study_tornado.png");
+  files.push_back("study_tornado.png");
 }
 
 void merge(const Study& s, bool quiet) {
@@ -364,7 +461,9 @@ void merge(const Study& s, bool quiet) {
     tornado << "\n## Sensitivities (one at a time: the swing of each quantity over each parameter's values)\n\n| "
                "parameter |";
     for (const auto& q : columns) tornado << " " << q << " |";
-    tornado << "\n|---|" << std::string(columns.size() * 4, '-') << "\n";
+    tornado << "\n|---|";
+    for (std::size_t k = 0; k < columns.size(); ++k) tornado << "---|";
+    tornado << "\n";
     for (const auto& p : s.plan.parameters) {
       tornado << "| " << p.key << " |";
       json pj = json::object();
@@ -387,6 +486,7 @@ void merge(const Study& s, bool quiet) {
   fs::create_directories(pics);
   std::vector<std::string> files;
   pictures(s, rows, columns, pics, files);
+  if (s.plan.design == "one_at_a_time") tornado_picture(s, rows, columns, pics, files);
   std::ostringstream rep;
   rep << "# Study " << s.plan.name << "\n\n" << s.plan.design << " over ";
   for (std::size_t i = 0; i < s.plan.parameters.size(); ++i) rep << (i ? ", " : "") << "`" << s.plan.parameters[i].key << "`";

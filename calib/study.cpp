@@ -9,6 +9,7 @@
 #include <random>
 #include <sstream>
 
+#include "calib/amplifier_study.hpp"
 #include "calib/case_config.hpp"
 #include "common/error.hpp"
 #include "common/format.hpp"
@@ -64,6 +65,33 @@ double base_of(const StudyParameter& p) {
   return p.values[(p.values.size() - 1) / 2];
 }
 
+// The amplifier of the job's case (calib/amplifier_study.hpp): its response sweeps, one at a time (the
+// study's jobs are the parallelism), then the static state at each point, reached along x1 from 0 in 0.5 mm
+// steps with the stop at its setting (the quasi-static path of the paper's rig).
+void collect_far(const StudyPlan& plan, const StudyJob& job, const Case& c, StudyResult& r) {
+  ConfigTable root = ConfigTable::parse_file(plan.base_file, job.overrides);
+  AmplifierPlan ap = read_amplifier_plan(root, plan.base_file, false);
+  ap.jobs = 1;
+  const ResponseData data = run_response_sweeps(c, ap);
+  const SampledResponse driver(response_samples(data.driver), ap.extrapolate_mm);
+  const SampledResponse driven(response_samples(data.driven), ap.extrapolate_mm);
+  for (const auto& [x1, x2] : plan.far_at) {
+    MapOptions o = ap.map;
+    o.x2_set_mm = {x2};
+    o.angles_deg = {0};
+    o.x1_mm.clear();
+    for (double x = 0; x < x1 - 1e-9; x += 0.5) o.x1_mm.push_back(x);
+    o.x1_mm.push_back(x1);
+    const auto map = far_map(driver, driven, ap.chamber, o);
+    const MapPoint* pt = find_point(map, x1, x2, 0);
+    const std::string at = "_x1_" + num(x1) + "_set_" + num(x2);
+    if (!pt || !pt->state.ok) continue;  // no state there: empty cells in the merged table
+    r.values.emplace_back("FAR" + at, pt->state.FAR);
+    r.values.emplace_back("F1" + at + "_N", pt->state.F1_N);
+    r.values.emplace_back("F2" + at + "_N", pt->state.F2_N);
+  }
+}
+
 }  // namespace
 
 StudyPlan read_study(const std::string& path) {
@@ -89,6 +117,12 @@ StudyPlan read_study(const std::string& path) {
     } catch (const ConfigError& e) {
       s.fail("set", e.what());
     }
+  }
+  {
+    const auto x1 = s.get_numbers("far_x1_mm", {}, "the amplifier's FAR at these strokes of shaft 1 (mm)");
+    const auto x2 = s.get_numbers("far_x2_set_mm", {}, "... with the CD's stop at these settings (mm), one each");
+    if (x1.size() != x2.size()) s.fail("far_x2_set_mm", "needs one setting per far_x1_mm value");
+    for (std::size_t i = 0; i < x1.size(); ++i) plan.far_at.push_back({x1[i], x2[i]});
   }
   for (ConfigTable& t : s.array_of_tables("parameter")) {
     StudyParameter p;
@@ -236,6 +270,10 @@ StudyResult run_study_job(const StudyPlan& plan, const StudyJob& job) {
     if (r.failure.empty() && res.amplifier) {
       r.values.emplace_back("kp1", res.amplifier->kp1);
       r.values.emplace_back("kp2", res.amplifier->kp2_fe);
+    }
+    if (r.failure.empty() && !plan.far_at.empty()) {
+      if (!c.amplifier) throw ConfigError(plan.study_file + ": key 'study.far_x1_mm': the base case has no amplifier pair");
+      collect_far(plan, job, c, r);
     }
     r.ok = r.failure.empty();
   } catch (const std::exception& e) {

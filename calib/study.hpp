@@ -11,6 +11,8 @@
 //                                  #   base's) | "latin_hypercube" | "monte_carlo"
 //   samples = 200, seed = 1        # latin_hypercube, monte_carlo
 //   set = ["material.kr=0.25"]     # overrides every job shares (as --set), applied before the varied ones
+//   far_x1_mm = [6.0], far_x2_set_mm = [0.0]   # the coupled amplifier's FAR, F1, F2 at (x1, stop x2): each
+//                                  #   job then also runs the amplifier's response sweeps (tens of seconds)
 //   [[study.parameter]]
 //   key = "rd.wall_thickness"      # a dotted key, as --set
 //   values = [0.6, 0.7, 0.8]       # or range = [lo, hi] with count (factorial, one at a time) or alone
@@ -18,6 +20,7 @@
 //                                  #   "normal" (mean, sd), "truncated_normal" (mean, sd, lo, hi)
 //   base_value = 0.7               # one at a time: the value held while the others move (default: the
 //                                  #   middle of its values)
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -43,6 +46,7 @@ struct StudyPlan {
   int samples = 0;
   unsigned long seed = 1;
   std::vector<Override> set;  // shared by every job, before its own
+  std::vector<std::array<double, 2>> far_at;  // (x1, x2_set) mm: the amplifier's FAR collected there
   std::vector<StudyParameter> parameters;
   std::string input_hash;  // of the study file and the base file
 };
@@ -61,7 +65,8 @@ struct StudyJob {
 std::vector<StudyJob> study_jobs(const StudyPlan& plan);
 
 // What a job collects: for each diaphragm its coefficients, the stress check and the usable stroke; for an
-// amplifier pair kp1 and kp2. Columns "NAME.k_N_per_mm", ..., in a fixed order; a failed job has none.
+// amplifier pair kp1 and kp2, and with far_at the amplifier's FAR_x1_X_set_Y, F1_..., F2_... (calib/amplifier.hpp,
+// from the case's own response sweeps; empty cells where the map has no state). Columns "NAME.k_N_per_mm", ..., in a fixed order; a failed job has none.
 struct StudyResult {
   bool ok = false;
   std::string failure;  // where and why (the characterisation's failure, a bad override)

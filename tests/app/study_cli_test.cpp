@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -35,7 +36,8 @@ fs::path study_folder(const std::string& name) {
   return d;
 }
 
-const char* kMerged[] = {"results.csv", "summary.json", "report.md", "pictures/study_annulus_k_N_per_mm.png"};
+const char* kMerged[] = {"results.csv", "summary.json", "report.md", "pictures/study_annulus_k_N_per_mm.png",
+                         "pictures/study_annulus_k_N_per_mm_map.png"};
 
 class StudyCli : public ::testing::Test {
  protected:
@@ -135,4 +137,50 @@ TEST_F(StudyCli, AnMpiRunGivesTheSameBytes) {
   if (r.err.find("built without MPI") != std::string::npos) GTEST_SKIP() << "diaphragm built without MPI";
   ASSERT_EQ(r.code, 0) << r.err;
   for (const char* f : kMerged) EXPECT_EQ(slurp(a / "out" / f), slurp(b / "out" / f)) << f;
+}
+
+// The amplifier's FAR as a study quantity: the shipped amplifier with a chamber compliance, FAR at x1 = 6 mm
+// with the stop at 0.8 mm, against `diaphragm amplifier`'s own map of the same case (the same response sweeps,
+// the same static solve reached along other x1 stations: agreement to 1e-6).
+TEST_F(StudyCli, CollectsTheAmplifiersFarWhereAsked) {
+  auto split = [](const std::string& line) {
+    std::vector<std::string> v;
+    std::stringstream in(line);
+    for (std::string c; std::getline(in, c, ',');) v.push_back(c);
+    return v;
+  };
+  auto column = [](const std::vector<std::string>& head, const std::string& name) {
+    return static_cast<std::size_t>(std::find(head.begin(), head.end(), name) - head.begin());
+  };
+  const fs::path d = diaphragm::testing::scratch_dir("study_cli/far", true);
+  const fs::path ex = fs::path(DIAPHRAGM_SOURCE_DIR) / "examples";
+  std::ofstream(d / "far.toml") << "[study]\nbase = \"" << (ex / "hfam.toml").string() << "\"\n"
+                                << "far_x1_mm = [6.0]\nfar_x2_set_mm = [0.8]\n[[study.parameter]]\n"
+                                   "key = \"amplifier.chamber.extra_compliance\"\nvalues = [7000.0]\n";
+  auto r = run_program("study " + (d / "far.toml").string() + " --out " + (d / "out").string() + " --jobs 1 -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::ifstream res(d / "out" / "results.csv");
+  std::string h, row;
+  std::getline(res, h);
+  std::getline(res, row);
+  const auto head = split(h), cells = split(row);
+  const std::size_t c = column(head, "FAR_x1_6_set_0.8");
+  ASSERT_LT(c, cells.size()) << h;
+  const double far = std::stod(cells[c]);
+
+  r = run_program("amplifier " + (ex / "hfam.toml").string() + " --out " + (d / "amp").string() +
+                  " --no-fe-check -q --set amplifier.chamber.extra_compliance=7000");
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::ifstream map(d / "amp" / "far_map.csv");
+  std::getline(map, h);
+  const auto mh = split(h);
+  double reference = 0;
+  for (std::string line; std::getline(map, line);) {
+    const auto v = split(line);
+    if (std::stod(v[column(mh, "x1_mm")]) == 6 && std::stod(v[column(mh, "x2_set_mm")]) == 0.8 &&
+        std::stod(v[column(mh, "initial_volume_deg")]) == 0)
+      reference = std::stod(v[column(mh, "FAR")]);
+  }
+  ASSERT_GT(reference, 0) << h;
+  EXPECT_NEAR(far, reference, 1e-6 * reference);
 }
