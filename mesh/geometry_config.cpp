@@ -1,14 +1,21 @@
 #include "mesh/geometry_config.hpp"
+
+#include "mesh/dxf.hpp"
 #include "common/format.hpp"
 
 #include <algorithm>
 #include <climits>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <set>
 #include <sstream>
 
 namespace diaphragm::mesh {
 
 namespace {
+
+namespace fs = std::filesystem;
 
 using mesh::Vec2;
 
@@ -156,6 +163,56 @@ std::vector<mesh::Edge> read_edges(ConfigTable& t, bool tagged) {
   return edges;
 }
 
+// [[profile]] dxf = "section.dxf" (relative to the configuration), layer, units, spline_tolerance,
+// [profile.tags_by_layer] LAYER = ["wetted", ...], [profile.tags_by_colour] "1" = [...] (mesh/dxf.hpp).
+mesh::Profile read_dxf_profile(ConfigTable& t) {
+  const std::string rel = t.require_string("dxf", "an ASCII DXF of the cross-section, relative to this file");
+  const fs::path file = fs::path(t.file()).parent_path() / rel;
+  std::ifstream in(file, std::ios::binary);
+  if (!in) t.fail("dxf", "cannot read " + file.string());
+  const double tol = t.get_number("spline_tolerance", 1e-3, "chord error of a flattened SPLINE (mm)", Range::positive());
+  const mesh::DxfDrawing d = mesh::read_dxf(in, file.string(), tol);
+  mesh::DxfProfileOptions o;
+  o.layer = t.get_string("layer", "", "read only this layer (default: every entity)");
+  if (!o.layer.empty()) {
+    std::set<std::string> layers;
+    for (const auto& e : d.edges) layers.insert(e.layer);
+    if (!layers.count(o.layer)) {
+      std::string list;
+      for (const auto& l : layers) list += (list.empty() ? "" : ", ") + l;
+      t.fail("layer", "'" + o.layer + "' holds no LINE, ARC, LWPOLYLINE or SPLINE in " + file.string() +
+                          " (its layers: " + list + ")");
+    }
+  }
+  const std::string drawn = d.insunits == 1 ? "inch" : d.insunits == 5 ? "cm" : d.insunits == 6 ? "m" : "mm";
+  const std::string units = t.get_string("units", drawn, "the drawing's length unit (default: its $INSUNITS, else mm)",
+                                         {"mm", "cm", "m", "inch"});
+  o.scale = units == "inch" ? 25.4 : units == "cm" ? 10 : units == "m" ? 1000 : 1;
+  auto roles = [&](ConfigTable& m, const std::string& key) {
+    mesh::RoleSet set = 0;
+    for (const std::string& name : m.get_strings(key, {}, "boundary roles")) {
+      const auto role = mesh::role_from_name(name);
+      if (!role) m.fail(key, "'" + name + "' is not a boundary role; use " + role_choices());
+      set |= mesh::bit(*role);
+    }
+    return set;
+  };
+  if (auto m = t.subtable("tags_by_layer")) {
+    for (const std::string& k : m->keys()) o.tags_by_layer[k] = roles(*m, k);
+    m->finish();
+  }
+  if (auto m = t.subtable("tags_by_colour")) {
+    for (const std::string& k : m->keys()) {
+      char* end = nullptr;
+      const long c = std::strtol(k.c_str(), &end, 10);
+      if (k.empty() || *end != '\0' || c < 0 || c > 256) m->fail(k, "a colour is an ACI number 0..256");
+      o.tags_by_colour[static_cast<int>(c)] = roles(*m, k);
+    }
+    m->finish();
+  }
+  return mesh::profile_from_dxf(d, o, file.string());
+}
+
 std::optional<mesh::RigidRole> rigid_role_from_name(const std::string& name) {
   for (auto r :
        {mesh::RigidRole::piston, mesh::RigidRole::bore, mesh::RigidRole::flange, mesh::RigidRole::centre_plate})
@@ -273,7 +330,12 @@ GeometryConfig read_custom(ConfigTable& t, const MeshSettings& global, const std
   if (!is_stem(g.name)) t.fail("name", "'" + g.name + "' is not a usable name (letters, digits, '_', '-', '.')");
   if (taken.count(g.name)) t.fail("name", "'" + g.name + "' is already the name of another geometry");
   mesh::Profile p;
-  p.edges = read_edges(t, true);
+  if (t.has("dxf")) {
+    if (t.has("segments")) t.fail("segments", "give segments or dxf, not both");
+    p = read_dxf_profile(t);
+  } else {
+    p.edges = read_edges(t, true);
+  }
   try {
     g.profile = mesh::normalized(p);
   } catch (const InputError& e) {

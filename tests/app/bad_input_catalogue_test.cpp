@@ -284,6 +284,19 @@ void geometry_cases(std::vector<BadInput>& out) {
       {"profile_bad_name", "[[profile]]\nname = \"a/b\"\nsegments = []\n", "profile[0].name", 2},
   };
   for (const auto& [name, text, key, line] : g) out.push_back({"geometry_" + name, cmd, "g.toml", text, {}, key, line});
+  // A profile from CAD (examples/annulus.dxf beside the file): the reading's own keys. A malformed drawing is
+  // tests/mesh/dxf_test.cpp's and the DXF fuzz harness's.
+  const std::string dxf = "[[profile]]\nname = \"a\"\ndxf = \"annulus.dxf\"\n";
+  const std::vector<std::tuple<std::string, std::string, std::string, int>> x{
+      {"unknown_layer", dxf + "layer = \"SECTION\"\n", "profile[0].layer", 4},
+      {"bad_units", dxf + "units = \"furlong\"\n", "profile[0].units", 4},
+      {"bad_colour", dxf + "[profile.tags_by_colour]\nred = [\"free\"]\n", "profile[0].tags_by_colour.red", 5},
+      {"bad_role", dxf + "[profile.tags_by_layer]\nfree = [\"glued\"]\n", "profile[0].tags_by_layer.free", 5},
+      {"missing_file", "[[profile]]\nname = \"a\"\ndxf = \"none.dxf\"\n", "profile[0].dxf", 3},
+      {"both", dxf + "segments = []\n", "profile[0].segments", 4},
+  };
+  for (const auto& [name, text, key, line] : x)
+    out.push_back({"dxf_" + name, cmd, "g.toml", text, {"annulus.dxf"}, key, line});
   // Characterisation tables that cannot give a result, found before any solve.
   const std::string ch = "characterise {F} --out {O} -q";
   const std::vector<std::tuple<std::string, std::string, std::string, int>> c{

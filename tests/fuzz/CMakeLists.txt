@@ -1,12 +1,13 @@
 # Fuzz harnesses (libFuzzer) for the input readers: the configuration (TOML), the diaphragm builders, the
-# voltage series (CSV) and the parameter file (JSON). scripts/fuzz.sh builds them with clang and
+# voltage series (CSV), the parameter file (JSON) and the DXF section reader. scripts/fuzz.sh builds them with clang and
 # -fsanitize=fuzzer; in every build they are also linked with a replay driver and run over the seed corpus
 # and every past finding (tests/fuzz/corpus/<harness>/), as ordinary tests.
-set(FUZZ_HARNESSES config geometry csv json)
+set(FUZZ_HARNESSES config geometry csv json dxf)
 set(FUZZ_LIBS_config diaphragm_calib)
 set(FUZZ_LIBS_geometry diaphragm_mesh)
 set(FUZZ_LIBS_csv diaphragm_dynamics)
 set(FUZZ_LIBS_json diaphragm_dynamics)
+set(FUZZ_LIBS_dxf diaphragm_mesh)
 set(FUZZ_SEEDS_config ${CMAKE_SOURCE_DIR}/examples ${CMAKE_SOURCE_DIR}/tests/data)
 set(FUZZ_SEEDS_json ${CMAKE_SOURCE_DIR}/examples/table6_params.json)
 foreach(h ${FUZZ_HARNESSES})
