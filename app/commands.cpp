@@ -60,6 +60,7 @@ int run(int argc, char** argv) {
       add_calibrate_command(app),
       add_amplifier_command(app),
       add_study_command(app),
+      add_export_inp_command(app),
   };
 
   try {

@@ -1,0 +1,35 @@
+#pragma once
+// A diaphragm's characterisation as an Abaqus or CalculiX input deck, for running the same mesh and stations
+// in the tool an engineer already trusts. The deck holds the mesh (6-node triangles as CAX6H / CAX6, the
+// 9-node quadrilaterals without their centre node as CAX8H / CAX8R), the Mooney-Rivlin law (D1 = 2 / K), the
+// clamp (u = 0), the axis (u_r = 0), the rigid shaft as a prescribed motion of its bonded nodes (u_r = 0,
+// u_z = the stroke: what our shaft unknown enforces; the force is the sum of their reactions), the liquid
+// pressure as a follower load on the wetted faces, and the positive stroke branch at the reference pressure as
+// one NLGEOM step per station, each printing the shaft's total reaction. What a dialect cannot express is
+// listed at the top of the deck (rigid contact surfaces and self-contact, the moulded natural state).
+//
+// CalculiX 2.20: no hybrid elements (compare at K / mu = 100 or 1000); axisymmetric elements are expanded
+// into a 2-degree wedge of 3-D elements, so its printed reactions are for that wedge (times 180 for the
+// whole ring); a follower pressure is checked against the previous iteration's load, so a pressurised deck
+// holds the pressure over a step of its own before the stroke.
+#include <string>
+#include <vector>
+
+#include "calib/case.hpp"
+
+namespace diaphragm::calib {
+
+enum class InpDialect { abaqus, calculix };
+
+struct InpDeck {
+  std::string text;
+  std::vector<double> stations_mm;        // the stroke of each step after the pressure step(s)
+  std::vector<std::string> not_expressed;  // also in the deck's header
+  long nodes = 0, elements = 0;
+};
+
+// Throws InputError when the diaphragm's mesh has no shaft or clamp (nothing to drive or hold).
+InpDeck inp_deck(const DiaphragmCase& d, const materials::RubberSpec& material, InpDialect dialect,
+                 const std::string& header);
+
+}  // namespace diaphragm::calib
