@@ -2,6 +2,7 @@
 # Installs the Debian 12 packages diaphragm needs to build, test and run.
 # Idempotent: prints nothing and touches nothing when every package is already installed.
 #   --fuzz: also clang and its sanitizer/fuzzer runtimes (scripts/fuzz.sh)
+#   --peer: also CalculiX (calculix-ccx), the peer solver of bench/peer_calculix.sh and its test
 set -euo pipefail
 PACKAGES=(
   cmake g++ make pkg-config
@@ -22,6 +23,9 @@ PACKAGES=(
 )
 if [ "${1:-}" = "--fuzz" ]; then
   PACKAGES+=(clang libclang-rt-dev)  # libFuzzer and the sanitizer runtimes for clang
+fi
+if [ "${1:-}" = "--peer" ]; then
+  PACKAGES+=(calculix-ccx)  # CalculiX 2.20: the same exported mesh solved by a peer (export-inp)
 fi
 missing=()
 for p in "${PACKAGES[@]}"; do
