@@ -31,6 +31,7 @@
 #include "common/atomic_file.hpp"
 #include "common/error.hpp"
 #include "common/format.hpp"
+#include "common/parallel_for.hpp"
 #include "common/plot.hpp"
 #include "version.hpp"
 
@@ -172,6 +173,10 @@ void run_all(const Study& s, int parallel, bool quiet) {
                " jobs to run, " + std::to_string(parallel) + " at once");
   std::size_t next = 0, finished = 0;
   std::set<pid_t> running;
+  // Each child's threads: the cores shared out (a characterisation runs its sweeps in threads; N children
+  // each taking every core would fight over them). Results do not depend on it.
+  const int cores = resolve_threads(0);
+  setenv("DIAPHRAGM_THREADS", std::to_string(std::max(1, cores / std::max(1, parallel))).c_str(), 1);
   while (next < todo.size() || !running.empty()) {
     while (next < todo.size() && static_cast<int>(running.size()) < parallel) {
       std::vector<std::string> args{"/proc/self/exe", "study",  "run", s.dir.string(), "--job",

@@ -2,8 +2,11 @@
 // Independent jobs on a few threads: the evaluations of a finite-difference gradient (calib/calibration_nlp.cpp),
 // the experiments of a diagnosis (dynamics/diagnose/calibration.cpp). Each job writes only its own slot, so the
 // result does not depend on the thread count or on the order the jobs ran in.
+#include <sched.h>
+
 #include <algorithm>
 #include <atomic>
+#include <cstdlib>
 #include <cstddef>
 #include <exception>
 #include <mutex>
@@ -12,9 +15,18 @@
 
 namespace diaphragm {
 
-// A thread count as configured ([solver] threads, --threads, --jobs): n > 0 as it is, 0 one per core.
+// A thread count as configured ([solver] threads, --threads, --jobs): n > 0 as it is; 0 one per core this
+// process may run on (its CPU affinity: a Slurm task with --cpus-per-task=1 gets one), or DIAPHRAGM_THREADS
+// when set (what `study run --jobs N` gives each of its N children, so that they share the cores).
 inline int resolve_threads(int n) {
-  return n > 0 ? n : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  if (n > 0) return n;
+  if (const char* e = std::getenv("DIAPHRAGM_THREADS")) {
+    const int v = std::atoi(e);
+    if (v > 0) return v;
+  }
+  cpu_set_t set;
+  if (sched_getaffinity(0, sizeof set, &set) == 0) return std::max(1, CPU_COUNT(&set));
+  return std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
 }
 
 // Runs f(i) for i in [0, n) on up to `threads` threads (the caller is one of them); rethrows the first
