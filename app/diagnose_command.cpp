@@ -36,13 +36,6 @@ struct DiagnoseArgs {
   bool quiet = false;
 };
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 std::string joined(const std::vector<std::string>& v) {
   std::string s;
   for (const auto& x : v) s += (s.empty() ? "" : ",") + x;
@@ -166,13 +159,13 @@ int diagnose_command(const DiagnoseArgs& a) {
   Provenance prov;
   prov.tool = std::string("diaphragm ") + kVersion;
   prov.input_path = a.params;
-  prov.input_hash = "fnv1a64:" + hash_hex(slurp(a.params));
+  prov.input_hash = "fnv1a64:" + hash_hex(file_text(a.params));
   std::string data_hash;
-  for (const auto& e : data.experiments) data_hash += e.id + ":" + hash_hex(slurp(e.file)) + " ";
+  for (const auto& e : data.experiments) data_hash += e.id + ":" + hash_hex(file_text(e.file)) + " ";
   const std::string dataset_toml = (std::filesystem::path(a.data) / "dataset.toml").string();
   prov.note("dataset",
             a.data + " (" + data.name + "; dataset.toml fnv1a64:" +
-                (std::filesystem::exists(dataset_toml) ? hash_hex(slurp(dataset_toml)) : std::string("none")) + ")");
+                (std::filesystem::exists(dataset_toml) ? hash_hex(file_text(dataset_toml)) : std::string("none")) + ")");
   prov.note("dataset files", data_hash);
   prov.note("options",
             "candidates=" + (a.candidates.empty() ? std::string("all") : joined(a.candidates)) +

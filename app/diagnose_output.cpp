@@ -44,7 +44,6 @@ constexpr double kPi = std::numbers::pi;
 
 std::string pct(double x) { return format("%.2f", x) + " %"; }
 
-double round_to(double x, int digits) { return std::stod(num(x, digits)); }
 
 nlohmann::ordered_json estimate_json(const diagnose::Estimate& e) {
   nlohmann::ordered_json j;

@@ -14,7 +14,6 @@ namespace diaphragm::app {
 
 namespace {
 
-double round_to(double x, int digits) { return std::stod(num(x, digits)); }
 
 std::string csv_cell(const std::string& s) {
   std::string q = "\"";

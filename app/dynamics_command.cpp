@@ -71,13 +71,6 @@ std::string list(const std::vector<double>& v) {
   return s + "]";
 }
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 
 std::string relative_to(const std::string& config, const std::string& p) {
   if (config.empty() || p.empty() || fs::path(p).is_absolute()) return p;
@@ -288,9 +281,9 @@ int dynamics_command(const DynamicsArgs& args) {
 
   Provenance prov = make_provenance(root);
   prov.note("integrator", s.integrator.describe());
-  prov.note("params", s.params_path + " (fnv1a64:" + hash_hex(slurp(s.params_path)) + ")");
+  prov.note("params", s.params_path + " (fnv1a64:" + hash_hex(file_text(s.params_path)) + ")");
   if (!s.csv_path.empty() && s.kind == "csv")
-    prov.note("voltage series", s.csv_path + " (fnv1a64:" + hash_hex(slurp(s.csv_path)) + ")");
+    prov.note("voltage series", s.csv_path + " (fnv1a64:" + hash_hex(file_text(s.csv_path)) + ")");
   prov.note("settings", describe_settings(s));
   // Staged: a failure later (a bad voltage series, no steady state) leaves --out as it was.
   std::optional<OutputFolder> out;

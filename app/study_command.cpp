@@ -55,15 +55,6 @@ struct StudyArgs {
   bool quiet = false, mpi = false;
 };
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-double round_to(double x, int digits) { return std::stod(num(x, digits)); }
-
 // ---- the manifest -------------------------------------------------------------------------------------
 
 json manifest_json(const calib::StudyPlan& plan, const std::vector<calib::StudyJob>& jobs) {
@@ -102,7 +93,7 @@ Study open_study(const std::string& dir) {
   if (!fs::exists(m)) throw ConfigError(m.string() + ": missing: plan the study first (diaphragm study plan CONFIG --out " + dir + ")");
   json j;
   try {
-    j = json::parse(slurp(m));
+    j = json::parse(file_text(m));
   } catch (const std::exception& e) {
     throw ConfigError(m.string() + ": not a study manifest: " + e.what());
   }
@@ -128,7 +119,7 @@ std::optional<json> existing_result(const Study& s, const calib::StudyJob& j) {
   const fs::path f = job_file(s, j);
   if (!fs::exists(f)) return std::nullopt;
   try {
-    json r = json::parse(slurp(f));
+    json r = json::parse(file_text(f));
     if (r.at("id").get<std::string>() != j.id || r.at("tool").get<std::string>() != std::string("diaphragm ") + kVersion)
       return std::nullopt;
     return r;
@@ -584,7 +575,7 @@ void plan_into(const std::string& config, const std::string& dir, bool quiet) {
   const fs::path m = fs::path(dir) / "manifest.json";
   if (fs::exists(m)) {
     // A study folder is planned once: the same plan again is a no-op (its results stay), another is an error.
-    const json old = json::parse(slurp(m));
+    const json old = json::parse(file_text(m));
     if (old.value("input_hash", "") != plan.input_hash || old.value("study_file", "") != plan.study_file)
       throw ConfigError(m.string() + ": holds another study's plan; use a new --out folder");
   }

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "common/atomic_file.hpp"
 #include "common/config.hpp"
 #include "common/error.hpp"
 #include "common/format.hpp"
@@ -17,11 +18,9 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string slurp(const fs::path& p, const std::string& who) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) throw ConfigError(who + ": cannot read " + p.string());
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  std::string t;
+  if (!read_text(p, t)) throw ConfigError(who + ": cannot read " + p.string());
+  return t;
 }
 
 std::vector<std::string> split(const std::string& line) {

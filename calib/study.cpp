@@ -11,6 +11,7 @@
 
 #include "calib/amplifier_study.hpp"
 #include "calib/case_config.hpp"
+#include "common/atomic_file.hpp"
 #include "common/error.hpp"
 #include "common/format.hpp"
 
@@ -19,13 +20,6 @@ namespace diaphragm::calib {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 // Uniform in [0, 1) from the generator's top 53 bits (the same numbers on every platform, unlike the
 // standard distributions, whose algorithms the library chooses).
@@ -168,7 +162,7 @@ StudyPlan read_study(const std::string& path) {
   if (plan.parameters.empty()) s.fail("parameter", "no [[study.parameter]]: nothing to vary");
   s.finish();
   root.finish();
-  plan.input_hash = "fnv1a64:" + hash_hex(slurp(plan.study_file) + slurp(plan.base_file));
+  plan.input_hash = "fnv1a64:" + hash_hex(file_text(plan.study_file) + file_text(plan.base_file));
   return plan;
 }
 
@@ -221,7 +215,7 @@ std::vector<StudyJob> study_jobs(const StudyPlan& plan) {
       }
     }
   }
-  const std::string base_bytes = slurp(plan.base_file);
+  const std::string base_bytes = file_text(plan.base_file);
   std::vector<StudyJob> jobs;
   for (std::size_t k = 0; k < points.size(); ++k) {
     StudyJob j;

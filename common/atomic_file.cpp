@@ -1,5 +1,6 @@
 #include "common/atomic_file.hpp"
 
+#include <sstream>
 #include <stdexcept>
 #include <system_error>
 
@@ -46,6 +47,21 @@ void write_file_atomically(const std::filesystem::path& path, const std::functio
 
 void write_text_atomically(const std::filesystem::path& path, const std::string& text) {
   write_file_atomically(path, [&](std::ostream& o) { o << text; });
+}
+
+bool read_text(const std::filesystem::path& path, std::string& text) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  std::ostringstream s;
+  s << in.rdbuf();
+  text = s.str();
+  return true;
+}
+
+std::string file_text(const std::filesystem::path& path) {
+  std::string t;
+  read_text(path, t);
+  return t;
 }
 
 }  // namespace diaphragm

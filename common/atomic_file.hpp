@@ -16,5 +16,10 @@ void write_text_atomically(const std::filesystem::path& path, const std::string&
 std::filesystem::path temporary_path(const std::filesystem::path& path);
 // Rename a finished temporary onto its final name (throws on failure).
 void commit_temporary(const std::filesystem::path& tmp, const std::filesystem::path& path);
+// A whole file's bytes into `text`; false when it cannot be opened (text untouched).
+bool read_text(const std::filesystem::path& path, std::string& text);
+// The same, "" when it cannot be opened (for hashing inputs already checked to exist, or a parse that then
+// reports the problem).
+std::string file_text(const std::filesystem::path& path);
 
 }  // namespace diaphragm

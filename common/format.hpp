@@ -22,6 +22,8 @@ std::string format(const char* spec, Args... args) {
 
 // A number with `digits` significant digits in the shortest form (printf %.<digits>g): num(0.1) = "0.1".
 inline std::string num(double x, int digits = 6) { return format("%.*g", digits, x); }
+// x rounded to `digits` significant digits, as num() prints it (JSON values that mean what they say).
+inline double round_to(double x, int digits) { return std::stod(num(x, digits)); }
 
 // Items as "a, b, c" (lists of keys or names in messages).
 inline std::string join(const std::vector<std::string>& items) {
