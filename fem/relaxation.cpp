@@ -101,199 +101,470 @@ class DampedOperator final : public NonlinearOperator {
 
 // The energy descent (relaxation.hpp, RelaxationMethod::descent) from x at the operator's current load. On
 // success x is the stable equilibrium reached; otherwise the summary says why (x is then unspecified).
-RelaxationSummary descend(NonlinearOperator& op, LinearSolver& solver, Vector& x, const NewtonOptions& no,
-                          const Vector& m, const RelaxationOptions& o) {
-  const int max_steps = o.max_steps;
-  RelaxationSummary sum;
-  sum.method = "descent";
-  auto timed = [&](auto&& evaluate) {
+// Phases: the multiplier block and the start; per step the shift ladder, the direction, the line search on
+// the reduced energy, the progress and stagnation tests; the closing Newton solve.
+class Descent {
+ public:
+  Descent(NonlinearOperator& op, LinearSolver& solver, Vector& x, const NewtonOptions& no, const Vector& m,
+          const RelaxationOptions& o)
+      : op_(op), solver_(solver), x_(x), no_(no), m_(m), o_(o) {
+    sum_.method = "descent";
+  }
+
+  RelaxationSummary run() {
+    e_start_ = op_.potential_energy(x_);
+    if (!e_start_) return fail("the operator has no potential");
+    if (!start()) return sum_;
+    int step = 0;
+    for (; step < o_.max_steps; ++step) {
+      const double rn = op_.residual_norm(r_);
+      if (rn <= no_.residual_rtol * ref_ || rn <= no_.residual_atol) break;
+      if (!shift(rn)) return sum_;
+      if (!solver_.solve(-r_, d_)) return fail("linear solve failed");
+      // Armijo on the (reduced) energy; its slope along d is R . d (the multipliers' equations hold at x).
+      const double slope = r_.dot(d_);
+      if (!(slope < 0)) {  // not a descent direction (only possible with the LU's unchecked inertia)
+        ++sum_.iterations;
+        ++sum_.failed_pseudo_steps;
+        mu_ = std::max(10 * mu_, 1e-6);
+        continue;
+      }
+      // Near the minimum the decrease left falls to the energy's round-off, where Armijo can no longer tell
+      // steps apart: Newton on the residual (below) finishes from there.
+      if (-slope <= 1e-12 * (e_reduced_start_ - *e_)) break;
+      if (!line_search(slope)) continue;
+      if (stagnated(rn)) return sum_;
+      if (!timed([&] { return op_.linearize(x_, r_, J_); })) return fail("state inadmissible");
+    }
+    if (step == o_.max_steps) return fail("no equilibrium within max_steps descent steps");
+    return polish();
+  }
+
+ private:
+  template <class F>
+  bool timed(F&& evaluate) {
     const auto t0 = std::chrono::steady_clock::now();
     const bool ok = evaluate();
-    sum.assembly_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    sum_.assembly_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return ok;
-  };
-  auto fail = [&](const char* why) {
-    sum.reason = why;
-    return sum;
-  };
-  const std::optional<double> e_start = op.potential_energy(x);
-  if (!e_start) return fail("the operator has no potential");
-  const std::vector<bool>* multipliers = op.multiplier_equations();
-  std::vector<int> mi, pos(static_cast<std::size_t>(op.size()), -1);
-  if (multipliers)
-    for (Eigen::Index k = 0; k < op.size(); ++k)
-      if ((*multipliers)[k]) pos[k] = static_cast<int>(mi.size()), mi.push_back(static_cast<int>(k));
-  const int n_multipliers = static_cast<int>(mi.size());
-  Vector r, r_trial, d, x_trial;
-  SparseMatrix J, A;
-  double scale = 0;
-  if (!timed([&] { return op.linearize_scaled(x, r, J, scale); })) return fail("start state inadmissible");
-  // -K_pp (positive definite where the multipliers are a penalised constraint), factorised once.
-  Eigen::SimplicialLDLT<SparseMatrix> kpp;
-  if (n_multipliers > 0) {
-    std::vector<Eigen::Triplet<double>> t;
-    for (int j = 0; j < J.outerSize(); ++j)
-      if (pos[j] >= 0)
-        for (SparseMatrix::InnerIterator it(J, j); it; ++it)
-          if (pos[it.row()] >= 0) t.emplace_back(pos[it.row()], pos[j], -it.value());
-    SparseMatrix P(n_multipliers, n_multipliers);
-    P.setFromTriplets(t.begin(), t.end());
-    kpp.compute(P);
-    if (kpp.info() != Eigen::Success || !(kpp.vectorD().minCoeff() > 0))
-      return fail("the multiplier block is not negative definite (an incompressible law?)");
   }
-  Vector rp(n_multipliers);
+  RelaxationSummary fail(const char* why) {
+    sum_.reason = why;
+    return sum_;
+  }
+  bool failed(const char* why) {
+    sum_.reason = why;
+    return false;
+  }
+
   // The multipliers of xs re-solved from their equations (K_pp dp = -r_p); false when xs is inadmissible. One
   // solve is exact where those equations are linear in p (the quadratic volumetric law, the default); for
   // another law the merit is then a close lower estimate of Pi_r (Pi is concave in p), and the closing
   // Newton solve's inertia check still guards the end state.
-  auto reduce = [&](Vector& xs, Vector& rs) {
-    if (!timed([&] { return op.residual(xs, rs); })) return false;
-    if (n_multipliers == 0) return true;
-    for (int i = 0; i < n_multipliers; ++i) rp[i] = rs[mi[i]];
-    const Vector dp = kpp.solve(rp);
-    for (int i = 0; i < n_multipliers; ++i) xs[mi[i]] += dp[i];
+  bool reduce(Vector& xs, Vector& rs) {
+    if (!timed([&] { return op_.residual(xs, rs); })) return false;
+    if (mi_.empty()) return true;
+    for (std::size_t i = 0; i < mi_.size(); ++i) rp_[i] = rs[mi_[i]];
+    const Vector dp = kpp_.solve(rp_);
+    for (std::size_t i = 0; i < mi_.size(); ++i) xs[mi_[i]] += dp[i];
     return true;
-  };
-  auto energy = [&](const Vector& xs) {
+  }
+  std::optional<double> energy(const Vector& xs) {
     std::optional<double> e;
-    timed([&] { return (e = op.potential_energy(xs)).has_value(); });
+    timed([&] { return (e = op_.potential_energy(xs)).has_value(); });
     return e;
-  };
-  if (!reduce(x, r) || !timed([&] { return op.linearize(x, r, J); })) return fail("start state inadmissible");
-  std::optional<double> e = energy(x);
-  if (!e) return fail("no potential at the start state");
-  const double e_reduced_start = *e;
-  const double ref = std::max(op.residual_norm(r), scale);
-  auto stable_inertia = [&] {
-    const Inertia in = solver.inertia();
-    return in.known() && in.negative <= n_multipliers;  // as Newton's inertia correction counts it
-  };
-  double mu = 1e-3;
-  int inadmissible_searches = 0;  // failed line searches in a row whose every trial was inadmissible
-  double e_window = *e;  // the energy stagnation_window accepted steps ago
-  double r_window = -1;  // |R| then (-1: not yet), and its smallest value since
-  double r_window_min = 0;
-  int step = 0;
-  for (; step < max_steps; ++step) {
-    const double rn = op.residual_norm(r);
-    if (rn <= no.residual_rtol * ref || rn <= no.residual_atol) break;
-    // The smallest stable shift of the ladder, from the last one up. (A shift past the ladder's top before it
-    // starts means the steps failed at every shift, not that none is stable.)
-    const bool searches_exhausted = mu > 1e8;
+  }
+  bool stable_inertia() const {
+    const Inertia in = solver_.inertia();
+    return in.known() && in.negative <= static_cast<int>(mi_.size());  // as Newton's inertia correction counts it
+  }
+
+  // The multiplier block -K_pp (positive definite where the multipliers are a penalised constraint),
+  // factorised once; the start state with its multipliers re-solved, and its energy.
+  bool start() {
+    const std::vector<bool>* multipliers = op_.multiplier_equations();
+    std::vector<int> pos(static_cast<std::size_t>(op_.size()), -1);
+    if (multipliers)
+      for (Eigen::Index k = 0; k < op_.size(); ++k)
+        if ((*multipliers)[k]) pos[k] = static_cast<int>(mi_.size()), mi_.push_back(static_cast<int>(k));
+    const int n_multipliers = static_cast<int>(mi_.size());
+    double scale = 0;
+    if (!timed([&] { return op_.linearize_scaled(x_, r_, J_, scale); })) return failed("start state inadmissible");
+    if (n_multipliers > 0) {
+      std::vector<Eigen::Triplet<double>> t;
+      for (int j = 0; j < J_.outerSize(); ++j)
+        if (pos[j] >= 0)
+          for (SparseMatrix::InnerIterator it(J_, j); it; ++it)
+            if (pos[it.row()] >= 0) t.emplace_back(pos[it.row()], pos[j], -it.value());
+      SparseMatrix P(n_multipliers, n_multipliers);
+      P.setFromTriplets(t.begin(), t.end());
+      kpp_.compute(P);
+      if (kpp_.info() != Eigen::Success || !(kpp_.vectorD().minCoeff() > 0))
+        return failed("the multiplier block is not negative definite (an incompressible law?)");
+    }
+    rp_.resize(n_multipliers);
+    if (!reduce(x_, r_) || !timed([&] { return op_.linearize(x_, r_, J_); })) return failed("start state inadmissible");
+    e_ = energy(x_);
+    if (!e_) return failed("no potential at the start state");
+    e_reduced_start_ = *e_;
+    e_window_ = *e_;
+    ref_ = std::max(op_.residual_norm(r_), scale);
+    return true;
+  }
+
+  // The smallest stable shift of the ladder, from the last one up, factorised; false (the reason set) when
+  // there is none. (A shift past the ladder's top before it starts means the steps failed at every shift,
+  // not that none is stable.)
+  bool shift(double rn) {
+    const bool searches_exhausted = mu_ > 1e8;
     bool stable = false;
-    for (double mu_t = mu; mu_t <= 1e8 && !stable; mu_t = std::max(10 * mu_t, 1e-8)) {
-      A = J;
+    for (double mu_t = mu_; mu_t <= 1e8 && !stable; mu_t = std::max(10 * mu_t, 1e-8)) {
+      A_ = J_;
       if (mu_t > 0)
-        for (Eigen::Index k = 0; k < m.size(); ++k)
-          if (m[k] > 0) A.coeffRef(k, k) += mu_t * m[k];
+        for (Eigen::Index k = 0; k < m_.size(); ++k)
+          if (m_[k] > 0) A_.coeffRef(k, k) += mu_t * m_[k];
       // A large shift of a mixed system scales the pressure pivots down until the LDL^T hands over to the LU,
       // whose inertia is unknown; its direction is used then too: the slope and the line search below check
       // that it descends, and the closing Newton solve checks the end state's inertia.
-      if (solver.factorize(A) && (stable_inertia() || (mu_t >= 1 && !solver.inertia().known())))
-        mu = mu_t, stable = true;
+      if (solver_.factorize(A_) && (stable_inertia() || (mu_t >= 1 && !solver_.inertia().known())))
+        mu_ = mu_t, stable = true;
     }
-    if (!stable && inadmissible_searches > 0 && mu > 1e8) {
+    if (stable) return true;
+    if (inadmissible_searches_ > 0 && mu_ > 1e8) {
       // The shift grew past the ladder because every trial along the direction was inadmissible: the state is
       // pinned against an element about to invert or a surface about to pass through itself, which pins the
       // flow's states too.
-      sum.stagnated = true;
+      sum_.stagnated = true;
       char b[200];
       std::snprintf(b, sizeof b,
                     "stagnated: no admissible trial state along the descent direction at any shift (an element "
                     "about to invert or the surface about to pass through itself), |R| %.2e",
                     rn);
-      sum.reason = b;
-      return sum;
+      sum_.reason = b;
+      return false;
     }
-    if (!stable && searches_exhausted)
-      return fail("no step along the shifted Newton direction lowers the energy at any shift up to 1e8 |diag K| "
-                  "(every line search failed Armijo's test, or the direction did not descend)");
-    if (!stable) return fail("no shift of the tangent up to 1e8 |diag K| gives a stable inertia");
-    if (!solver.solve(-r, d)) return fail("linear solve failed");
-    // Armijo on the (reduced) energy; its slope along d is R . d (the multipliers' equations hold at x).
-    const double slope = r.dot(d);
-    if (!(slope < 0)) {  // not a descent direction (only possible with the LU's unchecked inertia)
-      ++sum.iterations;
-      ++sum.failed_pseudo_steps;
-      mu = std::max(10 * mu, 1e-6);
-      continue;
-    }
-    // Near the minimum the decrease left falls to the energy's round-off, where Armijo can no longer tell
-    // steps apart: Newton on the residual (below) finishes from there.
-    if (-slope <= 1e-12 * (e_reduced_start - *e)) break;
+    if (searches_exhausted)
+      return failed("no step along the shifted Newton direction lowers the energy at any shift up to 1e8 |diag K| "
+                    "(every line search failed Armijo's test, or the direction did not descend)");
+    return failed("no shift of the tangent up to 1e8 |diag K| gives a stable inertia");
+  }
+
+  // Backtracking on the reduced energy along d; false (the shift raised) when no trial lowers it enough.
+  bool line_search(double slope) {
     bool accepted = false, any_admissible = false;
     double alpha = 1;
     for (int ls = 0; ls < 6; ++ls, alpha *= 0.5) {
-      x_trial = x + alpha * d;
-      if (!reduce(x_trial, r_trial)) continue;
+      x_trial_ = x_ + alpha * d_;
+      if (!reduce(x_trial_, r_trial_)) continue;
       any_admissible = true;
-      const std::optional<double> e_trial = energy(x_trial);
-      if (e_trial && *e_trial <= *e + 1e-4 * alpha * slope) {
+      const std::optional<double> e_trial = energy(x_trial_);
+      if (e_trial && *e_trial <= *e_ + 1e-4 * alpha * slope) {
         accepted = true;
-        x.swap(x_trial);
-        e = e_trial;
+        x_.swap(x_trial_);
+        e_ = e_trial;
         break;
       }
     }
-    ++sum.iterations;
+    ++sum_.iterations;
     if (!accepted) {
-      ++sum.failed_pseudo_steps;
-      inadmissible_searches = any_admissible ? 0 : inadmissible_searches + 1;
-      mu = std::max(10 * mu, 1e-6);
-      continue;
+      ++sum_.failed_pseudo_steps;
+      inadmissible_searches_ = any_admissible ? 0 : inadmissible_searches_ + 1;
+      mu_ = std::max(10 * mu_, 1e-6);
+      return false;
     }
-    inadmissible_searches = 0;
-    ++sum.pseudo_steps;
+    inadmissible_searches_ = 0;
+    ++sum_.pseudo_steps;
+    alpha_ = alpha;
+    return true;
+  }
+
+  // After an accepted step: the progress line, the next shift, and whether the descent is pinned (true: the
+  // summary says so).
+  bool stagnated(double rn) {
     // What the descent released, from its start with the multipliers re-solved: the progress line and the
     // stagnation test read the same count (from the state as handed in, a failed attempt's iterate, the line
     // once read 2.74 where the test saw 356.3, level 4).
-    const double released = e_reduced_start - *e;
-    if (o.on_progress && sum.pseudo_steps % o.progress_every == 0) {
+    const double released = e_reduced_start_ - *e_;
+    if (o_.on_progress && sum_.pseudo_steps % o_.progress_every == 0) {
       char b[160];
       std::snprintf(b, sizeof b, "relaxing by descent: step %d (%d failed), |R| %.2e, %.4g released so far, shift %.2g",
-                    sum.pseudo_steps, sum.failed_pseudo_steps, rn, released, mu);
-      o.on_progress(b);
+                    sum_.pseudo_steps, sum_.failed_pseudo_steps, rn, released, mu_);
+      o_.on_progress(b);
     }
-    mu = alpha >= 1 ? (mu < 1e-8 ? 0.0 : 0.25 * mu) : 2 * mu;
-    r_window_min = r_window < 0 ? rn : std::min(r_window_min, rn);
-    if (r_window < 0) r_window = rn;
-    if (o.stagnation_window > 0 && sum.pseudo_steps % o.stagnation_window == 0) {
+    mu_ = alpha_ >= 1 ? (mu_ < 1e-8 ? 0.0 : 0.25 * mu_) : 2 * mu_;
+    r_window_min_ = r_window_ < 0 ? rn : std::min(r_window_min_, rn);
+    if (r_window_ < 0) r_window_ = rn;
+    if (o_.stagnation_window > 0 && sum_.pseudo_steps % o_.stagnation_window == 0) {
       // Pinned: neither the energy nor the residual moves (a slow approach to a minimum lowers |R|).
-      if (released > 0 && e_window - *e < o.stagnation_rtol * released && r_window_min >= 0.5 * r_window) {
-        sum.stagnated = true;
+      if (released > 0 && e_window_ - *e_ < o_.stagnation_rtol * released && r_window_min_ >= 0.5 * r_window_) {
+        sum_.stagnated = true;
         char b[200];
         std::snprintf(b, sizeof b, "stagnated: %.3g released over the last %d steps, %.4g in all, |R| %.2e",
-                      e_window - *e, o.stagnation_window, released, rn);
-        sum.reason = b;
-        return sum;
+                      e_window_ - *e_, o_.stagnation_window, released, rn);
+        sum_.reason = b;
+        return true;
       }
-      e_window = *e;
-      r_window = -1;
+      e_window_ = *e_;
+      r_window_ = -1;
     }
-    if (!timed([&] { return op.linearize(x, r, J); })) return fail("state inadmissible");
+    return false;
   }
-  if (step == max_steps) return fail("no equilibrium within max_steps descent steps");
+
   // Polish (the shift may not be 0 yet) and read the end state's inertia.
-  const NewtonSummary plain = newton_solve(op, solver, x, no);
-  sum.iterations += plain.iterations;
-  sum.assembly_seconds += plain.assembly_seconds;
-  if (!plain.converged) {
-    sum.reason = "the closing Newton solve did not converge (" + plain.reason + ", |r| " +
-                 (plain.history.empty() ? std::string("?") : fmt(plain.history.front().residual)) + " -> " +
-                 (plain.history.empty() ? std::string("?") : fmt(plain.history.back().residual)) + ")";
-    return sum;
+  RelaxationSummary polish() {
+    const NewtonSummary plain = newton_solve(op_, solver_, x_, no_);
+    sum_.iterations += plain.iterations;
+    sum_.assembly_seconds += plain.assembly_seconds;
+    if (!plain.converged) {
+      sum_.reason = "the closing Newton solve did not converge (" + plain.reason + ", |r| " +
+                    (plain.history.empty() ? std::string("?") : fmt(plain.history.front().residual)) + " -> " +
+                    (plain.history.empty() ? std::string("?") : fmt(plain.history.back().residual)) + ")";
+      return sum_;
+    }
+    sum_.unstable_modes = plain.unstable_modes;
+    if (plain.unstable_modes != 0) return fail("the closing Newton solve found an unstable state");
+    sum_.converged = true;
+    sum_.reason = "energy descent converged";
+    sum_.final_damping = 0;
+    Vector rf;
+    op_.residual(x_, rf);
+    sum_.final_residual = op_.residual_norm(rf);
+    if (const auto e_end = op_.potential_energy(x_)) sum_.energy_released = *e_start_ - *e_end;
+    return sum_;
   }
-  sum.unstable_modes = plain.unstable_modes;
-  if (plain.unstable_modes != 0) return fail("the closing Newton solve found an unstable state");
-  sum.converged = true;
-  sum.reason = "energy descent converged";
-  sum.final_damping = 0;
-  Vector rf;
-  op.residual(x, rf);
-  sum.final_residual = op.residual_norm(rf);
-  if (const auto e_end = op.potential_energy(x)) sum.energy_released = *e_start - *e_end;
-  return sum;
+
+  NonlinearOperator& op_;
+  LinearSolver& solver_;
+  Vector& x_;
+  const NewtonOptions& no_;
+  const Vector& m_;
+  const RelaxationOptions& o_;
+  RelaxationSummary sum_;
+  std::optional<double> e_start_, e_;
+  std::vector<int> mi_;  // the multiplier equations
+  Eigen::SimplicialLDLT<SparseMatrix> kpp_;
+  Vector r_, r_trial_, d_, x_trial_, rp_;
+  SparseMatrix J_, A_;
+  double e_reduced_start_ = 0, ref_ = 0;
+  double mu_ = 1e-3, alpha_ = 1;
+  int inadmissible_searches_ = 0;  // failed line searches in a row whose every trial was inadmissible
+  double e_window_ = 0;            // the energy stagnation_window accepted steps ago
+  double r_window_ = -1;           // |R| then (-1: not yet), and its smallest value since
+  double r_window_min_ = 0;
+};
+
+// The damped flow (relaxation.hpp, RelaxationMethod::flow) from x_start: backward Euler pseudo-steps of
+// M du/ds = -R(u), each a Newton solve of the damped operator, with plain Newton tried where the flow slows.
+// Phases: the damping a pseudo-step needs, the pseudo-step, the energy accounts, the switch to plain Newton.
+class Flow {
+ public:
+  Flow(NonlinearOperator& op, LinearSolver& solver, const Vector& x_start, const NewtonOptions& no, const Vector& m,
+       const RelaxationOptions& o, Vector r, SparseMatrix J, double switch_force, RelaxationSummary sum)
+      : op_(op), solver_(solver), x_start_(x_start), no_(no), m_(m), o_(o), damped_(op, m), r_(std::move(r)),
+        J_(std::move(J)), sum_(std::move(sum)), next_switch_(switch_force), eta_(o.initial_damping) {
+    e_start_ = op.potential_energy(x_start);
+    damped_newton_ = no;
+    damped_newton_.max_iterations = std::min(no.max_iterations, o.pseudo_step_iterations);
+    if (const auto* multipliers = op.multiplier_equations())
+      for (bool b : *multipliers) n_multipliers_ += b;
+  }
+
+  // x: the state reached (the relaxed equilibrium when the summary says converged).
+  RelaxationSummary run(Vector& x) {
+    u_prev_ = x_start_;
+    for (int step = 0; step < o_.max_steps; ++step) {
+      if (step > 0 && !op_.linearize(u_prev_, r_end_, J_)) {
+        sum_.reason = "state inadmissible";
+        break;
+      }
+      const double eta_step = damping_for_step();
+      damped_.set(eta_step, u_prev_);
+      u_ = u_prev_;
+      NewtonSummary ns = newton_solve(damped_, solver_, u_, damped_newton_);
+      sum_.iterations += ns.iterations;
+      sum_.assembly_seconds += ns.assembly_seconds;
+      if (ns.converged && ns.unstable_modes > 0) {
+        ns.converged = false;
+        ns.reason = "damped tangent unstable: too little damping";
+      }
+      if (!ns.converged) {
+        ++sum_.failed_pseudo_steps;
+        failed_before_ = true;
+        eta_ = eta_step * o_.damping_increase;
+        if (eta_ > o_.max_damping) {
+          sum_.reason = "a pseudo-step failed at the largest damping (" + ns.reason + ")";
+          set_exact_release(u_prev_);
+          x = u_prev_;
+          return sum_;
+        }
+        continue;
+      }
+      const double damping_force = take_pseudo_step(eta_step);
+      bool done = false, stop = false;
+      try_plain_newton(step, eta_step, damping_force, x, done, stop);
+      if (done) return sum_;
+      if (stop) break;
+      // Less damping after an easy pseudo-step, but not right after a failure (the flow is then accelerating
+      // into the unstable region, where the damping that just failed would fail again).
+      eta_ = ns.iterations <= 4 && !failed_before_ ? std::max(eta_step * o_.damping_decrease, 0.5 * o_.min_damping)
+                                                   : eta_step;
+      failed_before_ = false;
+    }
+    if (sum_.reason.empty()) sum_.reason = "no equilibrium within " + std::to_string(o_.max_steps) + " pseudo-steps";
+    sum_.final_damping = eta_;
+    sum_.final_residual = op_.residual_norm(r_);
+    sum_.distance = op_.increment_norm(u_prev_ - x_start_);
+    set_exact_release(u_prev_);
+    sum_.energy_error = std::abs(sum_.energy_dissipated - sum_.energy_released);
+    x = u_prev_;
+    return sum_;
+  }
+
+ private:
+  bool damped_unstable(double e) {
+    Jd_ = J_;
+    for (Eigen::Index k = 0; k < m_.size(); ++k)
+      if (m_[k] > 0) Jd_.coeffRef(k, k) += e * m_[k];
+    if (!solver_.factorize(Jd_)) return true;
+    const Inertia in = solver_.inertia();
+    return in.known() && in.negative > n_multipliers_;
+  }
+
+  // Backward Euler on the flow is well posed along an unstable mode (curvature -lambda < 0 in the metric M)
+  // only for eta > lambda: with less damping the step's equation has its root on the far side of the saddle
+  // (u - u* = eta (u0 - u*) / (eta - lambda)), which Newton either misses or finds with an unstable damped
+  // tangent. So, when the solver reports inertia, each pseudo-step's damping is raised (x3) from the
+  // schedule's value until K(u_prev) + eta M is positive definite, then taken 1.5 times that (the flow then
+  // leaves the saddle by a factor eta / (eta - lambda) <= 3 per step); a pseudo-step whose damped tangent is
+  // unstable at its solution counts as failed.
+  double damping_for_step() {
+    double eta_step = eta_;
+    if (damped_unstable(eta_step)) {
+      do eta_step *= o_.damping_increase;
+      while (eta_step <= o_.max_damping && damped_unstable(eta_step));
+      eta_step *= 1.5;
+    }
+    return eta_step;
+  }
+
+  // An operator with a potential gives the release exactly, Pi(start) - Pi(end) (the path integral's
+  // quadrature error can be large where an element is nearly crushed between two pseudo-steps' states); the
+  // per-step integral is then not evaluated.
+  void set_exact_release(const Vector& end) {
+    if (!e_start_) return;
+    if (const auto e_end = op_.potential_energy(end)) sum_.energy_released = *e_start_ - *e_end;
+  }
+  // -int_a^b R . du on the straight segment, composite Simpson (R at a given as r_a; R at b returned).
+  double release(const Vector& a, const Vector& r_a, const Vector& b, Vector& r_b) {
+    if (e_start_) {
+      op_.residual(b, r_b);
+      return 0.0;
+    }
+    const int n = o_.simpson_segments;
+    const Vector d = b - a;
+    double s = r_a.dot(d);
+    Vector p;
+    bool ok = true;
+    for (int i = 1; i <= n && ok; ++i) {
+      p = a + (static_cast<double>(i) / n) * d;
+      Vector& rr = i == n ? r_b : r_mid_;
+      ok = op_.residual(p, rr);
+      if (ok) s += (i == n ? 1.0 : (i % 2 ? 4.0 : 2.0)) * rr.dot(d);
+    }
+    if (!ok) {  // an intermediate state inverts an element: trapezoid on the ends
+      op_.residual(b, r_b);
+      return -0.5 * (r_a.dot(d) + r_b.dot(d));
+    }
+    return -s / (3.0 * n);
+  }
+
+  // The converged pseudo-step u taken: the progress line, the energy accounts; returns the damping force.
+  double take_pseudo_step(double eta_step) {
+    ++sum_.pseudo_steps;
+    if (o_.on_progress && sum_.pseudo_steps % o_.progress_every == 0) {
+      char b[160];
+      std::snprintf(b, sizeof b, "relaxing by the damped flow: pseudo-step %d (%d failed), damping %.3g",
+                    sum_.pseudo_steps, sum_.failed_pseudo_steps, eta_step);
+      o_.on_progress(b);
+    }
+    const Vector du = u_ - u_prev_;
+    sum_.energy_dissipated += eta_step * du.dot(m_.cwiseProduct(du));
+    sum_.energy_released += release(u_prev_, r_, u_, r_end_);
+    r_.swap(r_end_);
+    u_prev_ = u_;
+    // The undamped residual at u is the damping force (R(u) = -eta M du to Newton's tolerance).
+    return op_.residual_norm(r_);
+  }
+
+  // Drop the damping where the flow has nearly stopped (or is decelerating: a probe, with a short iteration
+  // limit, at most every third pseudo-step): plain (inertia-corrected) Newton on R(u) = 0 from u. done: x is
+  // its state and the summary final; stop: the flow cannot go on.
+  void try_plain_newton(int step, double eta_step, double damping_force, Vector& x, bool& done, bool& stop) {
+    decelerating_ = damping_force < last_force_ ? decelerating_ + 1 : 0;
+    last_force_ = damping_force;
+    const bool probe = decelerating_ >= 2 && step - last_probe_ >= 3;
+    if (!(damping_force <= next_switch_ || eta_step <= o_.min_damping || probe)) return;
+    Vector v = u_;
+    NewtonOptions plain_options = no_;
+    const bool full = damping_force <= next_switch_ || eta_step <= o_.min_damping;
+    if (!full) plain_options.max_iterations = std::min(no_.max_iterations, o_.probe_iterations);
+    last_probe_ = step;
+    const NewtonSummary plain = newton_solve(op_, solver_, v, plain_options);
+    sum_.iterations += plain.iterations;
+    sum_.assembly_seconds += plain.assembly_seconds;
+    if (plain.converged) {
+      Vector r_v;
+      sum_.energy_released += release(u_, r_, v, r_v);
+      set_exact_release(v);
+      sum_.final_damping = 0;
+      sum_.final_residual = op_.residual_norm(r_v);
+      sum_.unstable_modes = plain.unstable_modes;
+      sum_.distance = op_.increment_norm(v - x_start_);
+      sum_.energy_error = std::abs(sum_.energy_dissipated - sum_.energy_released);
+      sum_.converged = sum_.unstable_modes <= 0;
+      sum_.reason = sum_.converged ? "undamped Newton converged"
+                                   : "undamped Newton converged to an unstable equilibrium (" +
+                                         std::to_string(sum_.unstable_modes) + " negative modes)";
+      x = v;
+      done = true;
+      return;
+    }
+    if (eta_step <= o_.min_damping) {
+      sum_.reason = "undamped Newton failed at the smallest damping (" + plain.reason + ")";
+      stop = true;
+      return;
+    }
+    if (full) next_switch_ = 0.1 * std::min(next_switch_, damping_force);
+  }
+
+  NonlinearOperator& op_;
+  LinearSolver& solver_;
+  const Vector& x_start_;
+  const NewtonOptions& no_;
+  const Vector& m_;
+  const RelaxationOptions& o_;
+  DampedOperator damped_;
+  NewtonOptions damped_newton_;
+  Vector r_, r_mid_, r_end_, u_prev_, u_;
+  SparseMatrix J_, Jd_;
+  RelaxationSummary sum_;
+  std::optional<double> e_start_;
+  int n_multipliers_ = 0;
+  double next_switch_, eta_;
+  bool failed_before_ = false;
+  int decelerating_ = 0, last_probe_ = -10;
+  double last_force_ = INFINITY;
+};
+
+// M = |diag K| on the non-multiplier equations (floored at 1e-12 of the largest), 0 on multipliers.
+Vector damping_metric(const NonlinearOperator& op, const SparseMatrix& J) {
+  const std::vector<bool>* multipliers = op.multiplier_equations();
+  Vector m(op.size());
+  double dmax = 0;
+  for (Eigen::Index k = 0; k < m.size(); ++k) dmax = std::max(dmax, std::abs(J.coeff(k, k)));
+  for (Eigen::Index k = 0; k < m.size(); ++k)
+    m[k] = multipliers && (*multipliers)[k] ? 0.0 : std::max(std::abs(J.coeff(k, k)), 1e-12 * dmax);
+  return m;
 }
 
 }  // namespace
@@ -306,58 +577,18 @@ RelaxationSummary relax_to_equilibrium(NonlinearOperator& op, LinearSolver& solv
   no.validate();
   RelaxationSummary sum;
   const Vector x_start = x;
-  Vector r, r_mid, r_end;
+  Vector r;
   SparseMatrix J;
   double scale = 0;
   if (!op.linearize_scaled(x, r, J, scale)) {
     sum.reason = "start state inadmissible";
     return sum;
   }
-  const double r0 = op.residual_norm(r);
-  const double switch_force = o.switch_rtol * std::max(r0, scale);
-  // M = |diag K| on the non-multiplier equations (floored at 1e-12 of the largest), 0 on multipliers.
-  const std::vector<bool>* multipliers = op.multiplier_equations();
-  Vector m(op.size());
-  double dmax = 0;
-  for (Eigen::Index k = 0; k < m.size(); ++k) dmax = std::max(dmax, std::abs(J.coeff(k, k)));
-  for (Eigen::Index k = 0; k < m.size(); ++k)
-    m[k] = multipliers && (*multipliers)[k] ? 0.0 : std::max(std::abs(J.coeff(k, k)), 1e-12 * dmax);
-
-  // An operator with a potential gives the release exactly, Pi(start) - Pi(end) (the path integral's quadrature
-  // error can be large where an element is nearly crushed between two pseudo-steps' states); the per-step
-  // integral is then not evaluated.
-  const std::optional<double> e_start = op.potential_energy(x_start);
-  auto set_exact_release = [&](const Vector& end) {
-    if (!e_start) return;
-    if (const auto e_end = op.potential_energy(end)) sum.energy_released = *e_start - *e_end;
-  };
-  // -int_a^b R . du on the straight segment, composite Simpson (R at a given as r_a; R at b returned).
-  auto release = [&](const Vector& a, const Vector& r_a, const Vector& b, Vector& r_b) {
-    if (e_start) {
-      op.residual(b, r_b);
-      return 0.0;
-    }
-    const int n = o.simpson_segments;
-    const Vector d = b - a;
-    double s = r_a.dot(d);
-    Vector p;
-    bool ok = true;
-    for (int i = 1; i <= n && ok; ++i) {
-      p = a + (static_cast<double>(i) / n) * d;
-      Vector& rr = i == n ? r_b : r_mid;
-      ok = op.residual(p, rr);
-      if (ok) s += (i == n ? 1.0 : (i % 2 ? 4.0 : 2.0)) * rr.dot(d);
-    }
-    if (!ok) {  // an intermediate state inverts an element: trapezoid on the ends
-      op.residual(b, r_b);
-      return -0.5 * (r_a.dot(d) + r_b.dot(d));
-    }
-    return -s / (3.0 * n);
-  };
-
+  const double switch_force = o.switch_rtol * std::max(op.residual_norm(r), scale);
+  const Vector m = damping_metric(op, J);
   if (o.method == RelaxationMethod::descent) {
     Vector xd = x_start;
-    RelaxationSummary ds = descend(op, solver, xd, no, m, o);
+    RelaxationSummary ds = Descent(op, solver, xd, no, m, o).run();
     if (ds.converged) {
       ds.distance = op.increment_norm(xd - x_start);
       x = xd;
@@ -374,130 +605,7 @@ RelaxationSummary relax_to_equilibrium(NonlinearOperator& op, LinearSolver& solv
     sum.assembly_seconds += ds.assembly_seconds;
     sum.method = "flow (the descent failed: " + ds.reason + ")";
   }
-  DampedOperator damped(op, m);
-  // Backward Euler on the flow is well posed along an unstable mode (curvature -lambda < 0 in the metric M)
-  // only for eta > lambda: with less damping the step's equation has its root on the far side of the saddle
-  // (u - u* = eta (u0 - u*) / (eta - lambda)), which Newton either misses or finds with an unstable damped
-  // tangent. So, when the solver reports inertia, each pseudo-step's damping is raised (x3) from the
-  // schedule's value until K(u_prev) + eta M is positive definite, then taken 1.5 times that (the flow then
-  // leaves the saddle by a factor eta / (eta - lambda) <= 3 per step); a pseudo-step whose damped tangent is
-  // unstable at its solution counts as failed.
-  NewtonOptions damped_newton = no;
-  damped_newton.max_iterations = std::min(no.max_iterations, o.pseudo_step_iterations);
-  double eta = o.initial_damping, next_switch = switch_force;
-  bool failed_before = false;
-  int decelerating = 0, last_probe = -10;
-  double last_force = INFINITY;
-  int n_multipliers = 0;
-  if (multipliers)
-    for (bool b : *multipliers) n_multipliers += b;
-  SparseMatrix Jd;
-  auto damped_unstable = [&](double e) {
-    Jd = J;
-    for (Eigen::Index k = 0; k < m.size(); ++k)
-      if (m[k] > 0) Jd.coeffRef(k, k) += e * m[k];
-    if (!solver.factorize(Jd)) return true;
-    const Inertia in = solver.inertia();
-    return in.known() && in.negative > n_multipliers;
-  };
-  Vector u_prev = x, u;
-  for (int step = 0; step < o.max_steps; ++step) {
-    if (step > 0 && !op.linearize(u_prev, r_end, J)) {
-      sum.reason = "state inadmissible";
-      break;
-    }
-    double eta_step = eta;
-    if (damped_unstable(eta_step)) {
-      do eta_step *= o.damping_increase;
-      while (eta_step <= o.max_damping && damped_unstable(eta_step));
-      eta_step *= 1.5;
-    }
-    damped.set(eta_step, u_prev);
-    u = u_prev;
-    NewtonSummary ns = newton_solve(damped, solver, u, damped_newton);
-    sum.iterations += ns.iterations;
-    sum.assembly_seconds += ns.assembly_seconds;
-    if (ns.converged && ns.unstable_modes > 0) {
-      ns.converged = false;
-      ns.reason = "damped tangent unstable: too little damping";
-    }
-    if (!ns.converged) {
-      ++sum.failed_pseudo_steps;
-      failed_before = true;
-      eta = eta_step * o.damping_increase;
-      if (eta > o.max_damping) {
-        sum.reason = "a pseudo-step failed at the largest damping (" + ns.reason + ")";
-        set_exact_release(u_prev);
-        x = u_prev;
-        return sum;
-      }
-      continue;
-    }
-    ++sum.pseudo_steps;
-    if (o.on_progress && sum.pseudo_steps % o.progress_every == 0) {
-      char b[160];
-      std::snprintf(b, sizeof b, "relaxing by the damped flow: pseudo-step %d (%d failed), damping %.3g",
-                    sum.pseudo_steps, sum.failed_pseudo_steps, eta_step);
-      o.on_progress(b);
-    }
-    const Vector du = u - u_prev;
-    sum.energy_dissipated += eta_step * du.dot(m.cwiseProduct(du));
-    sum.energy_released += release(u_prev, r, u, r_end);
-    r.swap(r_end);
-    u_prev = u;
-    // The undamped residual at u is the damping force (R(u) = -eta M du to Newton's tolerance).
-    const double damping_force = op.residual_norm(r);
-    // The flow decelerating (the damping force fell over the last two pseudo-steps): probe whether plain
-    // Newton converges from here, with a short iteration limit, at most every third pseudo-step.
-    decelerating = damping_force < last_force ? decelerating + 1 : 0;
-    last_force = damping_force;
-    const bool probe = decelerating >= 2 && step - last_probe >= 3;
-    if (damping_force <= next_switch || eta_step <= o.min_damping || probe) {
-      // Drop the damping: plain (inertia-corrected) Newton on R(u) = 0 from here.
-      Vector v = u;
-      NewtonOptions plain_options = no;
-      const bool full = damping_force <= next_switch || eta_step <= o.min_damping;
-      if (!full) plain_options.max_iterations = std::min(no.max_iterations, o.probe_iterations);
-      last_probe = step;
-      const NewtonSummary plain = newton_solve(op, solver, v, plain_options);
-      sum.iterations += plain.iterations;
-      sum.assembly_seconds += plain.assembly_seconds;
-      if (plain.converged) {
-        Vector r_v;
-        sum.energy_released += release(u, r, v, r_v);
-        set_exact_release(v);
-        sum.final_damping = 0;
-        sum.final_residual = op.residual_norm(r_v);
-        sum.unstable_modes = plain.unstable_modes;
-        sum.distance = op.increment_norm(v - x_start);
-        sum.energy_error = std::abs(sum.energy_dissipated - sum.energy_released);
-        sum.converged = sum.unstable_modes <= 0;
-        sum.reason = sum.converged ? "undamped Newton converged"
-                                   : "undamped Newton converged to an unstable equilibrium (" +
-                                         std::to_string(sum.unstable_modes) + " negative modes)";
-        x = v;
-        return sum;
-      }
-      if (eta_step <= o.min_damping) {
-        sum.reason = "undamped Newton failed at the smallest damping (" + plain.reason + ")";
-        break;
-      }
-      if (full) next_switch = 0.1 * std::min(next_switch, damping_force);
-    }
-    // Less damping after an easy pseudo-step, but not right after a failure (the flow is then accelerating
-    // into the unstable region, where the damping that just failed would fail again).
-    eta =
-        ns.iterations <= 4 && !failed_before ? std::max(eta_step * o.damping_decrease, 0.5 * o.min_damping) : eta_step;
-    failed_before = false;
-  }
-  if (sum.reason.empty()) sum.reason = "no equilibrium within " + std::to_string(o.max_steps) + " pseudo-steps";
-  sum.final_damping = eta;
-  sum.final_residual = op.residual_norm(r);
-  sum.distance = op.increment_norm(u_prev - x_start);
-  set_exact_release(u_prev);
-  sum.energy_error = std::abs(sum.energy_dissipated - sum.energy_released);
-  x = u_prev;
-  return sum;
+  return Flow(op, solver, x_start, no, m, o, std::move(r), std::move(J), switch_force, std::move(sum)).run(x);
 }
 
 }  // namespace diaphragm::fem
