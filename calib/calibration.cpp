@@ -123,90 +123,92 @@ std::size_t CalibrationPlan::continuous() const {
   return n;
 }
 
-CalibrationPlan read_calibration(ConfigTable& root, const std::string& config_path, std::string config_text,
-                                 const std::vector<Override>& overrides) {
-  CalibrationPlan p;
-  p.config_path = config_path;
-  p.config_text = std::move(config_text);
-  p.overrides = overrides;
-  auto t = root.subtable("calibrate");
-  if (!t) root.fail("calibrate", "missing: a calibration needs a [calibrate] table with parameters and targets");
+namespace {
+
+// The search's own settings of [calibrate]: parallelism, iterations, differences, the evaluations' overrides.
+void read_search_settings(ConfigTable& t, CalibrationPlan& p) {
   p.jobs = static_cast<int>(
-      t->get_int("jobs", 1, "evaluations of one gradient run at once (threads)", Range::closed(1, 64)));
+      t.get_int("jobs", 1, "evaluations of one gradient run at once (threads)", Range::closed(1, 64)));
   p.threads_per_job =
-      static_cast<int>(t->get_int("threads_per_job", 1, "assembly threads per evaluation", Range::closed(1, 64)));
+      static_cast<int>(t.get_int("threads_per_job", 1, "assembly threads per evaluation", Range::closed(1, 64)));
   p.max_iterations = static_cast<int>(
-      t->get_int("max_iterations", p.max_iterations, "Ipopt iterations at most", Range::closed(1, 1000)));
-  p.fd_step = t->get_number("fd_step", p.fd_step, "finite-difference step, a fraction of each parameter's bound range",
-                            Range::closed(1e-7, 0.1));
-  p.central = t->get_string("differences", "forward", "finite differences: forward (n + 1 runs) or central (2n + 1)",
-                            {"forward", "central"}) == "central";
-  p.morph = t->get_bool("morph", true,
-                        "keep the mesh topology within a gradient (move the iterate's mesh onto the "
-                        "perturbed geometry)");
-  p.reference_only = t->get_bool("reference_pressure_only", true,
-                                 "evaluations sweep the first of each diaphragm's pressures only (the fits, "
-                                 "displacements and stresses the targets use); areas then come from dV/dx");
-  for (const auto& e : t->get_strings("evaluate_with", {},
-                                      "KEY=VALUE overrides for the evaluations only (e.g. characterise.rd.x_max=4.5: "
-                                      "a shorter stroke for the search); the calibrated design is characterised "
-                                      "without them")) {
+      t.get_int("max_iterations", p.max_iterations, "Ipopt iterations at most", Range::closed(1, 1000)));
+  p.fd_step = t.get_number("fd_step", p.fd_step, "finite-difference step, a fraction of each parameter's bound range",
+                           Range::closed(1e-7, 0.1));
+  p.central = t.get_string("differences", "forward", "finite differences: forward (n + 1 runs) or central (2n + 1)",
+                           {"forward", "central"}) == "central";
+  p.morph = t.get_bool("morph", true,
+                       "keep the mesh topology within a gradient (move the iterate's mesh onto the "
+                       "perturbed geometry)");
+  p.reference_only = t.get_bool("reference_pressure_only", true,
+                                "evaluations sweep the first of each diaphragm's pressures only (the fits, "
+                                "displacements and stresses the targets use); areas then come from dV/dx");
+  for (const auto& e : t.get_strings("evaluate_with", {},
+                                     "KEY=VALUE overrides for the evaluations only (e.g. characterise.rd.x_max=4.5: "
+                                     "a shorter stroke for the search); the calibrated design is characterised "
+                                     "without them")) {
     try {
       Override o = parse_override(e);
-      if (o.key.rfind("calibrate", 0) == 0) t->fail("evaluate_with", "'" + e + "' sets the calibration's own table");
+      if (o.key.rfind("calibrate", 0) == 0) t.fail("evaluate_with", "'" + e + "' sets the calibration's own table");
       p.evaluation_overrides.push_back(o);
     } catch (const ConfigError& err) {
-      t->fail("evaluate_with", err.what());
+      t.fail("evaluate_with", err.what());
     }
   }
-  const std::vector<std::string> constraint_names =
-      t->get_strings("constraints", {}, "stress, monotone (every targeted diaphragm) or NAME.stress, NAME.monotone");
+}
 
-  auto params = t->array_of_tables("parameter");
-  if (params.empty()) t->fail("parameter", "missing: give at least one [[calibrate.parameter]] (key, lo, hi)");
+// One [[calibrate.parameter]]: a continuous one (lo, hi, start, scale) or a discrete one (values, choices).
+CalibParameter read_parameter(ConfigTable& pt, std::set<std::string>& seen_keys) {
+  CalibParameter c;
+  if (pt.has("key") && pt.has("keys")) pt.fail("keys", "give key or keys, not both");
+  if (pt.has("keys"))
+    c.keys = pt.get_strings("keys", {}, "dotted configuration keys, all set to the value");
+  else
+    c.keys = {pt.require_string("key", "the dotted configuration key (rd.wall_thickness, cd.thickness, ...)")};
+  if (c.keys.empty()) pt.fail("keys", "give at least one key");
+  for (const auto& k : c.keys) {
+    if (k.rfind("calibrate", 0) == 0) pt.fail("key", "'" + k + "' is the calibration's own table");
+    if (!seen_keys.insert(k).second) pt.fail("key", "'" + k + "' is calibrated twice");
+  }
+  c.name = pt.get_string("name", c.keys.front(), "how reports name the parameter");
+  if (pt.has("values") || pt.has("choices")) {
+    if (pt.has("values") && pt.has("choices")) pt.fail("choices", "give values or choices, not both");
+    for (const char* k : {"lo", "hi", "start", "scale"})
+      if (pt.has(k)) pt.fail(k, "not used with a discrete parameter (values / choices are enumerated)");
+    if (pt.has("values")) {
+      for (double v : pt.get_numbers("values", {}, "integer values to enumerate")) c.values.push_back(num(v, 17));
+    } else {
+      for (const auto& s : pt.get_strings("choices", {}, "choices to enumerate")) c.values.push_back("\"" + s + "\"");
+    }
+    if (c.values.empty()) pt.fail(pt.has("values") ? "values" : "choices", "give at least one");
+    if (c.values.size() > 8) pt.fail(pt.has("values") ? "values" : "choices", "at most 8 (each is a calibration)");
+  } else {
+    c.lo = pt.require_number("lo", "lower bound (the key's unit)");
+    c.hi = pt.require_number("hi", "upper bound");
+    if (!(c.hi > c.lo)) pt.fail("hi", "must be above lo = " + num(c.lo));
+    c.start = std::numeric_limits<double>::quiet_NaN();
+    if (auto s = pt.optional_number("start", "starting value (default: the file's value at the key)")) c.start = *s;
+    c.scale =
+        pt.get_number("scale", c.hi - c.lo, "typical size of a change (Ipopt sees value / scale)", Range::positive());
+  }
+  pt.finish();
+  return c;
+}
+
+// Every parameter, the continuous ones first, their starts the file's values where not given.
+std::vector<CalibParameter> read_parameters(ConfigTable& t, const std::string& config_path,
+                                            const std::string& config_text) {
+  auto params = t.array_of_tables("parameter");
+  if (params.empty()) t.fail("parameter", "missing: give at least one [[calibrate.parameter]] (key, lo, hi)");
   std::vector<CalibParameter> continuous, discrete;
   std::set<std::string> seen_keys;
   for (auto& pt : params) {
-    CalibParameter c;
-    if (pt.has("key") && pt.has("keys")) pt.fail("keys", "give key or keys, not both");
-    if (pt.has("keys"))
-      c.keys = pt.get_strings("keys", {}, "dotted configuration keys, all set to the value");
-    else
-      c.keys = {pt.require_string("key", "the dotted configuration key (rd.wall_thickness, cd.thickness, ...)")};
-    if (c.keys.empty()) pt.fail("keys", "give at least one key");
-    for (const auto& k : c.keys) {
-      if (k.rfind("calibrate", 0) == 0) pt.fail("key", "'" + k + "' is the calibration's own table");
-      if (!seen_keys.insert(k).second) pt.fail("key", "'" + k + "' is calibrated twice");
-    }
-    c.name = pt.get_string("name", c.keys.front(), "how reports name the parameter");
-    if (pt.has("values") || pt.has("choices")) {
-      if (pt.has("values") && pt.has("choices")) pt.fail("choices", "give values or choices, not both");
-      for (const char* k : {"lo", "hi", "start", "scale"})
-        if (pt.has(k)) pt.fail(k, "not used with a discrete parameter (values / choices are enumerated)");
-      if (pt.has("values")) {
-        for (double v : pt.get_numbers("values", {}, "integer values to enumerate")) c.values.push_back(num(v, 17));
-      } else {
-        for (const auto& s : pt.get_strings("choices", {}, "choices to enumerate")) c.values.push_back("\"" + s + "\"");
-      }
-      if (c.values.empty()) pt.fail(pt.has("values") ? "values" : "choices", "give at least one");
-      if (c.values.size() > 8) pt.fail(pt.has("values") ? "values" : "choices", "at most 8 (each is a calibration)");
-      discrete.push_back(c);
-    } else {
-      c.lo = pt.require_number("lo", "lower bound (the key's unit)");
-      c.hi = pt.require_number("hi", "upper bound");
-      if (!(c.hi > c.lo)) pt.fail("hi", "must be above lo = " + num(c.lo));
-      c.start = std::numeric_limits<double>::quiet_NaN();
-      if (auto s = pt.optional_number("start", "starting value (default: the file's value at the key)")) c.start = *s;
-      c.scale =
-          pt.get_number("scale", c.hi - c.lo, "typical size of a change (Ipopt sees value / scale)", Range::positive());
-      continuous.push_back(c);
-    }
-    pt.finish();
+    CalibParameter c = read_parameter(pt, seen_keys);
+    (c.discrete() ? discrete : continuous).push_back(c);
   }
-  // The starts: the file's values where not given.
   toml::table doc;
   try {
-    doc = toml::parse(p.config_text, config_path);
+    doc = toml::parse(config_text, config_path);
   } catch (const toml::parse_error&) {
   }
   for (std::size_t i = 0; i < continuous.size(); ++i) {
@@ -220,76 +222,96 @@ CalibrationPlan read_calibration(ConfigTable& root, const std::string& config_pa
       params[i].fail("start",
                      "start " + num(c.start) + " lies outside [lo, hi] = [" + num(c.lo) + ", " + num(c.hi) + "]");
   }
-  p.parameters = continuous;
-  p.parameters.insert(p.parameters.end(), discrete.begin(), discrete.end());
+  continuous.insert(continuous.end(), discrete.begin(), discrete.end());
+  return continuous;
+}
 
-  auto targets = t->array_of_tables("target");
-  if (targets.empty()) t->fail("target", "missing: give at least one [[calibrate.target]] (quantity, value)");
-  std::vector<std::string> qnames;
-  for (const auto& q : quantity_names()) qnames.push_back(q.name);
+// One [[calibrate.target]]: the quantity (or a pair role's alias), where it is measured, value and tolerance.
+Target read_target(ConfigTable& tt) {
+  Target g;
+  std::vector<std::string> all;
+  for (const auto& q : quantity_names()) all.push_back(q.name);
   const std::vector<std::string> aliases{"k1", "b1", "kv1", "k2", "b2", "kv2"};
-  for (auto& tt : targets) {
-    Target g;
-    std::vector<std::string> all = qnames;
-    all.insert(all.end(), aliases.begin(), aliases.end());
-    const std::string q = tt.require_string("quantity",
-                                            "k, b, kv, area, kp1, displacement, force, stress; k1, b1, kv1 "
-                                            "(the pair's driver), k2, b2, kv2 (its driven diaphragm)",
-                                            all);
-    std::string base = q;
-    std::string pair_role;
-    if (std::find(aliases.begin(), aliases.end(), q) != aliases.end()) {
-      base = q.substr(0, q.size() - 1);
-      pair_role = q.back() == '1' ? "driver" : "driven";
-      if (tt.has("diaphragm"))
-        tt.fail("diaphragm", "'" + q + "' names the pair's " + pair_role + "; use quantity = \"" + base +
-                                 "\" with a diaphragm instead");
-      g.diaphragm = pair_role;  // resolved against the case's pair in load_calibration
-    } else if (base != "kp1") {
-      g.diaphragm = tt.require_string("diaphragm", "the diaphragm (rd, cd or a profile's name)");
-    } else if (tt.has("diaphragm")) {
-      tt.fail("diaphragm", "kp1 is the pair's (kv_driven / kv_driver): no diaphragm");
-    }
-    for (const auto& qn : quantity_names())
-      if (base == qn.name) g.quantity = qn.q;
-    const bool needs_at =
-        g.quantity == Quantity::displacement || g.quantity == Quantity::force || g.quantity == Quantity::stress;
-    if (needs_at) {
-      g.at = tt.require_number("at",
-                               g.quantity == Quantity::displacement ? "the shaft force (N), != 0" : "the stroke (mm)",
-                               Range{-1e4, 1e4});
-      if (g.quantity == Quantity::displacement && g.at == 0)
-        tt.fail("at", "must not be 0 (the displacement at 0 N is 0)");
-    } else if (tt.has("at")) {
-      tt.fail("at", "only for displacement (at a force), force and stress (at a stroke)");
-    }
-    g.value = tt.require_number("value", "the target, in the quantity's unit (mm3/mm for kv, mm2 for area)");
-    if (tt.has("tolerance") && tt.has("relative_tolerance"))
-      tt.fail("relative_tolerance", "give tolerance or relative_tolerance, not both");
-    if (tt.has("tolerance")) {
-      g.tolerance = tt.require_number("tolerance", "met when |achieved - value| <= tolerance (the quantity's unit)",
-                                      Range::positive());
-    } else {
-      const double rel = tt.get_number("relative_tolerance", 0.01, "met when |achieved - value| <= this * |value|",
-                                       Range::open(0, 10));
-      if (g.value == 0) tt.fail("relative_tolerance", "a target of 0 needs an absolute tolerance");
-      g.tolerance = rel * std::abs(g.value);
-    }
-    g.weight = tt.get_number("weight", 1.0, "factor on the residual (achieved - value) / tolerance", Range::positive());
-    g.label = tt.get_string("label", "", "how reports name the target");
-    tt.finish();
-    p.targets.push_back(g);
+  all.insert(all.end(), aliases.begin(), aliases.end());
+  const std::string q = tt.require_string("quantity",
+                                          "k, b, kv, area, kp1, displacement, force, stress; k1, b1, kv1 "
+                                          "(the pair's driver), k2, b2, kv2 (its driven diaphragm)",
+                                          all);
+  std::string base = q;
+  if (std::find(aliases.begin(), aliases.end(), q) != aliases.end()) {
+    base = q.substr(0, q.size() - 1);
+    const std::string pair_role = q.back() == '1' ? "driver" : "driven";
+    if (tt.has("diaphragm"))
+      tt.fail("diaphragm", "'" + q + "' names the pair's " + pair_role + "; use quantity = \"" + base +
+                               "\" with a diaphragm instead");
+    g.diaphragm = pair_role;  // resolved against the case's pair in load_calibration
+  } else if (base != "kp1") {
+    g.diaphragm = tt.require_string("diaphragm", "the diaphragm (rd, cd or a profile's name)");
+  } else if (tt.has("diaphragm")) {
+    tt.fail("diaphragm", "kp1 is the pair's (kv_driven / kv_driver): no diaphragm");
   }
-  for (const auto& cn : constraint_names) {
+  for (const auto& qn : quantity_names())
+    if (base == qn.name) g.quantity = qn.q;
+  const bool needs_at =
+      g.quantity == Quantity::displacement || g.quantity == Quantity::force || g.quantity == Quantity::stress;
+  if (needs_at) {
+    g.at = tt.require_number("at", g.quantity == Quantity::displacement ? "the shaft force (N), != 0" : "the stroke (mm)",
+                             Range{-1e4, 1e4});
+    if (g.quantity == Quantity::displacement && g.at == 0) tt.fail("at", "must not be 0 (the displacement at 0 N is 0)");
+  } else if (tt.has("at")) {
+    tt.fail("at", "only for displacement (at a force), force and stress (at a stroke)");
+  }
+  g.value = tt.require_number("value", "the target, in the quantity's unit (mm3/mm for kv, mm2 for area)");
+  if (tt.has("tolerance") && tt.has("relative_tolerance"))
+    tt.fail("relative_tolerance", "give tolerance or relative_tolerance, not both");
+  if (tt.has("tolerance")) {
+    g.tolerance = tt.require_number("tolerance", "met when |achieved - value| <= tolerance (the quantity's unit)",
+                                    Range::positive());
+  } else {
+    const double rel = tt.get_number("relative_tolerance", 0.01, "met when |achieved - value| <= this * |value|",
+                                     Range::open(0, 10));
+    if (g.value == 0) tt.fail("relative_tolerance", "a target of 0 needs an absolute tolerance");
+    g.tolerance = rel * std::abs(g.value);
+  }
+  g.weight = tt.get_number("weight", 1.0, "factor on the residual (achieved - value) / tolerance", Range::positive());
+  g.label = tt.get_string("label", "", "how reports name the target");
+  tt.finish();
+  return g;
+}
+
+std::vector<Constraint> parse_constraints(ConfigTable& t, const std::vector<std::string>& names) {
+  std::vector<Constraint> out;
+  for (const auto& cn : names) {
     const std::size_t dot = cn.rfind('.');
     const std::string kind = dot == std::string::npos ? cn : cn.substr(dot + 1);
     if (kind != "stress" && kind != "monotone")
-      t->fail("constraints", "'" + cn + "' is not a constraint; use stress, monotone, NAME.stress or NAME.monotone");
+      t.fail("constraints", "'" + cn + "' is not a constraint; use stress, monotone, NAME.stress or NAME.monotone");
     Constraint c;
     c.kind = kind == "stress" ? Constraint::Kind::stress : Constraint::Kind::monotone;
     c.diaphragm = dot == std::string::npos ? "" : cn.substr(0, dot);  // "" = every targeted diaphragm
-    p.constraints.push_back(c);
+    out.push_back(c);
   }
+  return out;
+}
+
+}  // namespace
+
+CalibrationPlan read_calibration(ConfigTable& root, const std::string& config_path, std::string config_text,
+                                 const std::vector<Override>& overrides) {
+  CalibrationPlan p;
+  p.config_path = config_path;
+  p.config_text = std::move(config_text);
+  p.overrides = overrides;
+  auto t = root.subtable("calibrate");
+  if (!t) root.fail("calibrate", "missing: a calibration needs a [calibrate] table with parameters and targets");
+  read_search_settings(*t, p);
+  const std::vector<std::string> constraint_names =
+      t->get_strings("constraints", {}, "stress, monotone (every targeted diaphragm) or NAME.stress, NAME.monotone");
+  p.parameters = read_parameters(*t, config_path, p.config_text);
+  auto targets = t->array_of_tables("target");
+  if (targets.empty()) t->fail("target", "missing: give at least one [[calibrate.target]] (quantity, value)");
+  for (auto& tt : targets) p.targets.push_back(read_target(tt));
+  p.constraints = parse_constraints(*t, constraint_names);
   t->finish();
   return p;
 }
