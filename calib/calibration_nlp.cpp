@@ -7,6 +7,8 @@
 #include "common/format.hpp"
 #include "common/parallel_for.hpp"
 
+#include "common/ipopt_settings.hpp"
+
 #include <IpIpoptApplication.hpp>
 #include <IpTNLP.hpp>
 
@@ -570,124 +572,104 @@ Identifiability identify(const CalibrationPlan& p, const Eigen::MatrixXd& J) {
   return id;
 }
 
-// One continuous calibration at a discrete choice.
-CalibrationResult calibrate_at(const CalibrationPlan& plan, const std::vector<std::size_t>& choice,
-                               const CalibrationObserver& obs) {
-  const auto t0 = Clock::now();
-  Engine e(plan, choice);
-  CalibrationResult r;
-  r.choice = choice;
-  std::vector<double> start;
-  for (const auto& par : plan.parameters)
-    if (!par.discrete()) start.push_back(par.start);
-  std::vector<double> theta = start;
+// One Ipopt run from theta on the mesh of `fresh` (its anchor's topology throughout); its status, notes,
+// iterations and history go to r; returns its best point (theta when it found none) and whether it settled.
+std::vector<double> ipopt_run(Engine& e, const CalibrationPlan& plan, const std::vector<double>& theta,
+                              const Linear& fresh, int run, const CalibrationObserver& obs, Clock::time_point t0,
+                              CalibrationResult& r, bool& settled) {
+  Ipopt::SmartPtr<CalibrationNlp> nlp = new CalibrationNlp(e, theta, fresh.anchor, obs, t0, r.iterations + (run > 0));
+  nlp->prime(fresh);
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  // Backtrack fast and not for long: each trial point is a characterisation.
+  IpoptSettings settings;
+  settings.max_iterations = plan.max_iterations;
+  settings.apply(*app);
+  Ipopt::ApplicationReturnStatus status = app->Initialize();
+  if (status == Ipopt::Solve_Succeeded) status = app->OptimizeTNLP(nlp);
+  settled = nlp->settled() || status == Ipopt::Solve_Succeeded || status == Ipopt::Solved_To_Acceptable_Level;
+  if (run == 0 || !settled) r.status = status_text(status, nlp->settled());
+  if (!nlp->failure.empty() && !settled) r.notes.push_back("last failed evaluation: " + nlp->failure);
+  r.iterations += nlp->iterations() + (run > 0);
+  for (const auto& h : nlp->history()) r.history.push_back(h);
+  return nlp->best().empty() ? theta : nlp->best();
+}
+
+// Each Ipopt run keeps its anchor's topology throughout (every point is the anchor's mesh moved onto it), so
+// its objective is smooth. A run's answer then gets a fresh mesh of its own and, when that moved it, another
+// run from there: the design is judged on the mesh `characterise` will make for it. The best of those
+// fresh-mesh points is L (on entry the start's).
+void runs_on_fresh_meshes(Engine& e, const CalibrationPlan& plan, std::vector<double>& theta, std::optional<Linear>& L,
+                          const CalibrationObserver& obs, Clock::time_point t0, CalibrationResult& r) {
+  std::optional<Linear> fresh = L;
   std::string why;
-  // A fresh mesh at the start; each Ipopt run keeps its anchor's topology throughout (every point is the
-  // anchor's mesh moved onto it), so its objective is smooth. A run's answer then gets a fresh mesh of its own
-  // and, when that moved it, another run from there: the design is judged on the mesh `characterise` will
-  // make for it. The best of those fresh-mesh points is the answer.
-  std::optional<Linear> L = linearise_with(e, theta, plan.central, &why);
-  if (!L) {
-    r.status = "the start cannot be characterised: " + why;
-    r.seconds = seconds_since(t0);
-    r.evaluations = e.evaluations();
-    r.failed_evaluations = e.failed();
-    return r;
-  }
-  if (!start.empty()) {
-    std::optional<Linear> fresh = L;
-    for (int run = 0; run < 4; ++run) {
-      Ipopt::SmartPtr<CalibrationNlp> nlp =
-          new CalibrationNlp(e, theta, fresh->anchor, obs, t0, r.iterations + (run > 0));
-      nlp->prime(*fresh);
-      Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-      app->Options()->SetIntegerValue("print_level", std::getenv("DIAPHRAGM_IPOPT_PRINT") ? 5 : 0);
-      app->Options()->SetStringValue("sb", "yes");
-      app->Options()->SetIntegerValue("max_iter", plan.max_iterations);
-      app->Options()->SetNumericValue("tol", 1e-8);
-      app->Options()->SetNumericValue("acceptable_tol", 1e-4);
-      app->Options()->SetNumericValue("acceptable_obj_change_tol", 1e-6);
-      app->Options()->SetIntegerValue("acceptable_iter", 3);
-      app->Options()->SetStringValue("mu_strategy", "adaptive");
-      app->Options()->SetStringValue("nlp_scaling_method", "none");
-      // Backtrack fast and not for long: each trial point is a characterisation.
-      app->Options()->SetNumericValue("alpha_red_factor", 0.3);
-      app->Options()->SetIntegerValue("max_soc", 0);
-      app->Options()->SetNumericValue("bound_push", 1e-6);
-      app->Options()->SetNumericValue("bound_frac", 1e-6);
-      app->Options()->SetStringValue("honor_original_bounds", "yes");
-      Ipopt::ApplicationReturnStatus status = app->Initialize();
-      if (status == Ipopt::Solve_Succeeded) status = app->OptimizeTNLP(nlp);
-      const bool settled =
-          nlp->settled() || status == Ipopt::Solve_Succeeded || status == Ipopt::Solved_To_Acceptable_Level;
-      if (run == 0 || !settled) r.status = status_text(status, nlp->settled());
-      if (!nlp->failure.empty() && !settled) r.notes.push_back("last failed evaluation: " + nlp->failure);
-      r.iterations += nlp->iterations() + (run > 0);
-      for (const auto& h : nlp->history()) r.history.push_back(h);
-      std::vector<double> next = nlp->best().empty() ? theta : nlp->best();
-      double moved = 0;
-      std::size_t ci = 0;
-      for (const auto& par : plan.parameters) {
-        if (par.discrete()) continue;
-        next[ci] = std::min(std::max(next[ci], par.lo), par.hi);  // Ipopt honours the bounds to round-off
-        moved = std::max(moved, std::abs(next[ci] - theta[ci]) / (par.hi - par.lo));
-        ++ci;
-      }
-      if (moved == 0) break;
-      auto again = linearise_with(e, next, plan.central, &why);
-      if (!again) {
-        r.notes.push_back("the run's answer cannot be characterised on a fresh mesh (" + why +
-                          "): the best point "
-                          "before it is kept");
-        break;
-      }
-      const double f_new = objective(again->lin.residuals), f_best = objective(L->lin.residuals);
-      r.notes.push_back("run " + std::to_string(run + 1) + " (mesh of " +
-                        (run == 0 ? "the start" : "the previous answer") +
-                        ", topology fixed): answer re-characterised on its own fresh mesh, objective " + num(f_new, 4) +
-                        (f_new < f_best ? "" : ", no better than " + num(f_best, 4)));
-      const bool improved = f_new < f_best;
-      if (improved) L = again;
-      theta = next;
-      fresh = std::move(again);
-      if (!settled || !improved || moved < 1e-3) break;
+  for (int run = 0; run < 4; ++run) {
+    bool settled = false;
+    std::vector<double> next = ipopt_run(e, plan, theta, *fresh, run, obs, t0, r, settled);
+    double moved = 0;
+    std::size_t ci = 0;
+    for (const auto& par : plan.parameters) {
+      if (par.discrete()) continue;
+      next[ci] = std::min(std::max(next[ci], par.lo), par.hi);  // Ipopt honours the bounds to round-off
+      moved = std::max(moved, std::abs(next[ci] - theta[ci]) / (par.hi - par.lo));
+      ++ci;
     }
-    theta = L->theta;
-  } else {
-    r.status = "no continuous parameter: evaluated";
+    if (moved == 0) break;
+    auto again = linearise_with(e, next, plan.central, &why);
+    if (!again) {
+      r.notes.push_back("the run's answer cannot be characterised on a fresh mesh (" + why +
+                        "): the best point "
+                        "before it is kept");
+      break;
+    }
+    const double f_new = objective(again->lin.residuals), f_best = objective(L->lin.residuals);
+    r.notes.push_back("run " + std::to_string(run + 1) + " (mesh of " + (run == 0 ? "the start" : "the previous answer") +
+                      ", topology fixed): answer re-characterised on its own fresh mesh, objective " + num(f_new, 4) +
+                      (f_new < f_best ? "" : ", no better than " + num(f_best, 4)));
+    const bool improved = f_new < f_best;
+    if (improved) L = again;
+    theta = next;
+    fresh = std::move(again);
+    if (!settled || !improved || moved < 1e-3) break;
   }
-  for (const auto& n : e.take_notes()) r.notes.push_back(n);
-  r.ok = true;
-  r.theta = theta;
-  r.objective = objective(L->lin.residuals);
+  theta = L->theta;
+}
+
+// The targets and constraints at the answer L: achieved, residual, met.
+void judge_outcomes(const CalibrationPlan& plan, const Linear& L, CalibrationResult& r) {
   r.all_met = true;
   for (std::size_t j = 0; j < plan.targets.size(); ++j) {
     TargetOutcome o;
-    o.achieved = L->at.targets[j];
-    o.residual = L->lin.residuals[j];
-    o.extrapolated = L->at.extrapolated[j];
+    o.achieved = L.at.targets[j];
+    o.residual = L.lin.residuals[j];
+    o.extrapolated = L.at.extrapolated[j];
     o.met = std::abs(o.achieved - plan.targets[j].value) <= plan.targets[j].tolerance && !o.extrapolated;
     r.all_met = r.all_met && o.met;
     r.targets.push_back(o);
   }
   for (std::size_t k = 0; k < plan.constraints.size(); ++k) {
     ConstraintOutcome o;
-    o.value = L->at.constraints[k];
+    o.value = L.at.constraints[k];
     double lo, hi;
     constraint_bounds(plan.constraints[k], lo, hi);
     o.satisfied = o.value >= lo - 1e-9 && o.value <= hi + 1e-9;
     r.all_met = r.all_met && o.satisfied;
     r.constraints.push_back(o);
   }
-  r.identifiability = identify(plan, L->lin.J.topRows(static_cast<Eigen::Index>(plan.targets.size())));
-  // (J^T J)^+ (Eigen's decompositions do not take an empty matrix: no continuous parameter, nothing to invert)
+}
+
+// Each parameter at the answer: its value or choice, an active bound, and its standard error from
+// (J^T J)^+ where the targets determine it.
+void parameter_outcomes(const CalibrationPlan& plan, const std::vector<std::size_t>& choice,
+                        const std::vector<double>& theta, const Linear& L, CalibrationResult& r) {
+  r.identifiability = identify(plan, L.lin.J.topRows(static_cast<Eigen::Index>(plan.targets.size())));
+  // (Eigen's decompositions do not take an empty matrix: no continuous parameter, nothing to invert)
   const Eigen::MatrixXd C =
-      L->lin.J.cols() > 0
-          ? Eigen::MatrixXd((L->lin.J.transpose() * L->lin.J).completeOrthogonalDecomposition().pseudoInverse())
+      L.lin.J.cols() > 0
+          ? Eigen::MatrixXd((L.lin.J.transpose() * L.lin.J).completeOrthogonalDecomposition().pseudoInverse())
           : Eigen::MatrixXd();
   const Eigen::VectorXd g =
-      L->lin.J.transpose() *
-      Eigen::Map<const Eigen::VectorXd>(L->lin.residuals.data(), static_cast<Eigen::Index>(L->lin.residuals.size()));
+      L.lin.J.transpose() *
+      Eigen::Map<const Eigen::VectorXd>(L.lin.residuals.data(), static_cast<Eigen::Index>(L.lin.residuals.size()));
   std::size_t ci = 0, di = 0;
   for (const auto& par : plan.parameters) {
     ParameterOutcome o;
@@ -704,6 +686,38 @@ CalibrationResult calibrate_at(const CalibrationPlan& plan, const std::vector<st
     }
     r.parameters.push_back(o);
   }
+}
+
+// One continuous calibration at a discrete choice: the start characterised on a fresh mesh, the runs, the
+// outcomes.
+CalibrationResult calibrate_at(const CalibrationPlan& plan, const std::vector<std::size_t>& choice,
+                               const CalibrationObserver& obs) {
+  const auto t0 = Clock::now();
+  Engine e(plan, choice);
+  CalibrationResult r;
+  r.choice = choice;
+  std::vector<double> theta;
+  for (const auto& par : plan.parameters)
+    if (!par.discrete()) theta.push_back(par.start);
+  std::string why;
+  std::optional<Linear> L = linearise_with(e, theta, plan.central, &why);
+  if (!L) {
+    r.status = "the start cannot be characterised: " + why;
+    r.seconds = seconds_since(t0);
+    r.evaluations = e.evaluations();
+    r.failed_evaluations = e.failed();
+    return r;
+  }
+  if (!theta.empty())
+    runs_on_fresh_meshes(e, plan, theta, L, obs, t0, r);
+  else
+    r.status = "no continuous parameter: evaluated";
+  for (const auto& n : e.take_notes()) r.notes.push_back(n);
+  r.ok = true;
+  r.theta = theta;
+  r.objective = objective(L->lin.residuals);
+  judge_outcomes(plan, *L, r);
+  parameter_outcomes(plan, choice, theta, *L, r);
   r.fitted = parameter_overrides(plan, theta, choice);
   r.fitted.erase(r.fitted.begin(), r.fitted.begin() + static_cast<std::ptrdiff_t>(plan.overrides.size()));
   r.evaluations = e.evaluations();

@@ -1,5 +1,7 @@
 #include "dynamics/diagnose/calibration.hpp"
 
+#include "common/ipopt_settings.hpp"
+
 #include <IpIpoptApplication.hpp>
 #include <IpTNLP.hpp>
 
@@ -338,23 +340,17 @@ FitResult fit(const FitProblem& p, const std::vector<std::vector<double>>& extra
     // on its change (1e-5) means a chi-square change of ~1e-5 n, far below anything that matters (~1).
     nlp->set_scale(1 / std::max<double>(1.0, static_cast<double>(e0.r.size())));
     Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-    app->Options()->SetIntegerValue("print_level", std::getenv("DIAPHRAGM_IPOPT_PRINT") ? 5 : 0);
-    app->Options()->SetStringValue("sb", "yes");
-    app->Options()->SetIntegerValue("max_iter", p.max_iterations);
     // The objective carries the integrator's noise (rtol): once its change is below that, further iterations
-    // only chase noise. Stop on the objective's change.
-    app->Options()->SetNumericValue("tol", 1e-7);
-    app->Options()->SetNumericValue("acceptable_tol", 1e-2);
-    app->Options()->SetNumericValue("acceptable_obj_change_tol", 1e-5);
-    app->Options()->SetIntegerValue("acceptable_iter", 2);
-    app->Options()->SetStringValue("mu_strategy", "adaptive");
-    app->Options()->SetStringValue("nlp_scaling_method", "none");
-    // Backtrack fast and not for long: past a few halvings the trial points differ by the objective's noise.
-    app->Options()->SetNumericValue("alpha_red_factor", 0.2);
-    app->Options()->SetIntegerValue("max_soc", 0);
-    app->Options()->SetNumericValue("bound_push", 1e-6);
-    app->Options()->SetNumericValue("bound_frac", 1e-6);
-    app->Options()->SetStringValue("honor_original_bounds", "yes");
+    // only chase noise. Stop on the objective's change; backtrack fast and not for long (past a few halvings
+    // the trial points differ by the objective's noise).
+    IpoptSettings settings;
+    settings.max_iterations = p.max_iterations;
+    settings.tol = 1e-7;
+    settings.acceptable_tol = 1e-2;
+    settings.acceptable_obj_change_tol = 1e-5;
+    settings.acceptable_iter = 2;
+    settings.alpha_red_factor = 0.2;
+    settings.apply(*app);
     Ipopt::ApplicationReturnStatus status = app->Initialize();
     if (status == Ipopt::Solve_Succeeded) status = app->OptimizeTNLP(nlp);
     r.iterations = nlp->iterations();
