@@ -277,6 +277,202 @@ double cpu_now() {
 }  // namespace
 
 namespace {
+// One stroke sweep in its phases: mount (install the natural state, pressurise at x = 0, the station there),
+// then stroke each way from that state, recording the stations; each branch a solid of its own.
+class StrokeSweep {
+ public:
+  StrokeSweep(const DiaphragmSetup& setup, const StrokeSweepOptions& o, const StationCallback& on_station,
+              const SweepProgress& progress, const FailedStateCallback& on_failed)
+      : setup_(setup), o_(o), on_station_(on_station), progress_(progress), on_failed_(on_failed),
+        t0_(std::chrono::steady_clock::now()), c0_(cpu_now()), corners_(singular_corners(*setup.mesh)) {
+    res_.name = setup.name;
+    res_.pressure = o.pressure;
+    for (const auto& p : setup.rigid) res_.part_names.push_back(p.name);
+    // The liquid's pressure is conservative (p dV on the closed volume): the mixed system stays symmetric.
+    ls_name_ = setup.solver.linear_solver == "auto"
+                   ? fem::auto_linear_solver(diaphragm_model(setup, 1.0, o.pressure, o.force_control))
+                   : setup.solver.linear_solver;
+  }
+
+  SweepResult run() {
+    for (double x_end : {o_.x_max, o_.x_min}) {
+      if (x_end == 0 && have_zero_) continue;
+      fem::AxisymmetricSolid solid(diaphragm_model(setup_, x_end == 0 ? 1.0 : x_end, o_.pressure, o_.force_control));
+      solid.set_threads(setup_.solver.threads);
+      auto ls = fem::make_linear_solver(ls_name_);
+      res_.equations = static_cast<int>(solid.size());
+      res_.elements = static_cast<int>(setup_.mesh->element_count());
+      res_.nodes = static_cast<int>(setup_.mesh->nodes.size());
+      res_.gap_tolerance_mm = solid.gap_tolerance();
+      if (have_zero_) solid.set_prestrain_scale(1.0);  // x0 is installed
+      if (!have_zero_ && !mount(solid, *ls)) return finished_early();
+      if (x_end == 0) {
+        workers_cpu_ += solid.worker_cpu_seconds();
+        continue;
+      }
+      if (!stroke(solid, *ls, x_end)) break;
+    }
+    std::sort(res_.rows.begin(), res_.rows.end(), [](const SweepRow& a, const SweepRow& b) { return a.x_mm < b.x_mm; });
+    res_.completed = res_.failure.empty();
+    res_.seconds = seconds();
+    res_.cpu_seconds = cpu_now() - c0_ + workers_cpu_;
+    return res_;
+  }
+
+ private:
+  double seconds() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
+  SweepResult finished_early() {
+    res_.seconds = seconds();
+    return res_;
+  }
+  fem::AttemptCallback attempt(const std::string& what) const {
+    return [this, what](int step, double t, double dt, const fem::NewtonSummary& s) {
+      if (progress_) progress_(what, step, t, dt, s);
+    };
+  }
+
+  // The natural state installed, the liquid's pressure applied with the shaft held at 0 (force control: with
+  // no force on it), and the station at x = 0; false on a failure (res_ says it).
+  bool mount(fem::AxisymmetricSolid& solid, fem::LinearSolver& ls) {
+    x0_ = fem::Vector::Zero(solid.size());
+    if (const std::string why = install(solid, ls, x0_, setup_, corners_, res_, attempt(setup_.name + " install"));
+        !why.empty()) {
+      account(res_, ls);
+      res_.failure = why;
+      res_.seconds = seconds();
+      if (on_failed_) on_failed_(solid, x0_, res_);
+      return false;
+    }
+    if (o_.pressure != 0) {
+      solid.set_shaft_scale(0.0);
+      auto sum = fem::step_load(solid, ls, x0_, setup_.solver.newton, setup_.solver.stepping, {},
+                                attempt(setup_.name + " pressure"));
+      account(res_, sum);
+      if (!sum.completed) {
+        account(res_, ls);
+        res_.failure = setup_.name + ": pressurising to p = " + num(o_.pressure) + " MPa at x = 0: " + sum.failure;
+        res_.failed_phase = "pressurise", res_.failed_target = o_.pressure, res_.failed_t_reached = sum.t_reached;
+        res_.failed_steps = static_cast<int>(sum.steps.size());
+        res_.seconds = seconds();
+        if (on_failed_) on_failed_(solid, x0_, res_);
+        return false;
+      }
+    }
+    solid.set_shaft_scale(0.0);
+    solid.set_liquid_scale(1.0);
+    solid.set_parameter(0.0);
+    res_.rows.push_back(measure(solid, x0_, corners_, setup_.exclusion_radius, 0, o_.pressure, 0.25 * setup_.wall_thickness_mm));
+    if (on_station_) on_station_(solid, x0_, &res_.rows.back());
+    have_zero_ = true;
+    return true;
+  }
+
+  // The stepping towards x_end: a station every o.step, steps no longer than the station spacing (the curve
+  // is sampled where asked), and a failure past the crease onset ends the branch.
+  fem::LoadSteppingOptions stepping_towards(const fem::AxisymmetricSolid& solid, double x_end) const {
+    fem::LoadSteppingOptions st = setup_.solver.stepping;
+    const int n = std::max(1, static_cast<int>(std::ceil(std::abs(x_end) / o_.step - 1e-9)));
+    st.stations.clear();
+    for (int k = 1; k <= n; ++k) st.stations.push_back(std::min(1.0, k * o_.step / std::abs(x_end)));
+    st.max_step = std::min(st.max_step, o_.step / std::abs(x_end));
+    st.initial_step = std::min(st.initial_step, st.max_step);
+    st.min_step = std::min(st.min_step, st.initial_step);
+    st.stop_on_failure = [&solid, this](const fem::Vector& xs) {
+      return past_crease_onset(solid, xs, corners_, setup_.exclusion_radius);
+    };
+    return st;
+  }
+
+  // A converged step of the branch: its stability, a snap, and the station it lands on (measured, reported).
+  struct Branch {
+    std::string name;
+    const fem::LoadSteppingOptions* st = nullptr;
+    int its = 0, snaps = 0, modes = -1;
+    std::size_t next = 0;
+  };
+  void on_step(fem::AxisymmetricSolid& solid, const fem::LinearSolver& ls, Branch& b, const fem::StepRecord& r,
+               const fem::Vector& xs) {
+    b.its += r.iterations;
+    b.modes = note_stability(res_, solid, ls);
+    if (r.snapped) {
+      res_.snaps.push_back(record_snap(solid, r, xs, [&](double) { return o_.pressure; }));
+      ++b.snaps;
+    }
+    const auto& stations = b.st->stations;
+    while (b.next < stations.size() && stations[b.next] < r.t - 1e-12) ++b.next;
+    if (!(b.next < stations.size() && std::abs(stations[b.next] - r.t) <= 1e-12)) {
+      if (on_station_) on_station_(solid, xs, nullptr);
+      return;
+    }
+    SweepRow row = measure(solid, xs, corners_, setup_.exclusion_radius, b.its, o_.pressure, 0.25 * setup_.wall_thickness_mm);
+    row.snaps_passed = b.snaps;
+    row.unstable_modes = r.unstable_modes >= 0 ? r.unstable_modes : b.modes;
+    res_.rows.push_back(row);
+    if (progress_) {
+      // A station reached: what a person follows (fem::NewtonSummary::progress_only carries the line).
+      fem::NewtonSummary note;
+      note.progress_only = true;
+      note.converged = true;
+      note.reason = format("station %zu of %zu: x = %.4g mm, F = %.4g N", b.next + 1, stations.size(), row.x_mm, row.F_N);
+      progress_(b.name + format(" at %g MPa", o_.pressure) + " station", static_cast<int>(b.next + 1), r.t, 0, note);
+    }
+    if (on_station_) on_station_(solid, xs, &res_.rows.back());
+    b.its = 0;
+    ++b.next;
+  }
+
+  // The branch from the mounted state to x_end; false when it failed (res_ says it).
+  bool stroke(fem::AxisymmetricSolid& solid, fem::LinearSolver& ls, double x_end) {
+    Branch b;
+    b.name = setup_.name + (x_end >= 0 ? " stroke +" : " stroke -");
+    solid.set_shaft_scale(-1);
+    solid.set_liquid_scale(1.0);
+    solid.set_parameter(0.0);
+    const fem::LoadSteppingOptions st = stepping_towards(solid, x_end);
+    b.st = &st;
+    note_self_contact(res_, solid);
+    fem::Vector x = x0_;
+    auto sum = fem::step_load(
+        solid, ls, x, setup_.solver.newton, st,
+        [&](const fem::StepRecord& r, const fem::Vector& xs) {
+          on_step(solid, ls, b, r, xs);
+          return true;
+        },
+        attempt(b.name));
+    account(res_, sum);
+    account(res_, ls);
+    workers_cpu_ += solid.worker_cpu_seconds();
+    res_.pattern_changes += solid.pattern_changes();
+    if (sum.stopped) {
+      const fem::SurfaceCompression c = fem::surface_compression(solid, x, corners_, setup_.exclusion_radius);
+      res_.stops.push_back({x_end >= 0 ? "stroke +" : "stroke -",
+                            o_.force_control ? solid.shaft_force(x) : solid.shaft_displacement(x), x_end, c.ratio,
+                            sum.stop_reason});
+    }
+    if (sum.completed) return true;
+    res_.failure = b.name + " (towards " + (o_.force_control ? "F = " : "x = ") + num(x_end) +
+                   (o_.force_control ? " N): " : " mm): ") + sum.failure;
+    res_.failed_phase = x_end >= 0 ? "stroke +" : "stroke -", res_.failed_target = x_end;
+    res_.failed_t_reached = sum.t_reached, res_.failed_steps = static_cast<int>(sum.steps.size());
+    if (on_failed_) on_failed_(solid, x, res_);
+    return false;
+  }
+
+  const DiaphragmSetup& setup_;
+  const StrokeSweepOptions& o_;
+  const StationCallback& on_station_;
+  const SweepProgress& progress_;
+  const FailedStateCallback& on_failed_;
+  std::chrono::steady_clock::time_point t0_;
+  double c0_;
+  std::vector<Eigen::Vector2d> corners_;
+  std::string ls_name_;
+  SweepResult res_;
+  fem::Vector x0_;  // pressurised state at x = 0
+  bool have_zero_ = false;
+  double workers_cpu_ = 0;  // the assembly teams' workers, per branch's solid
+};
+
 SweepResult sweep_stroke_once(const DiaphragmSetup& setup, const StrokeSweepOptions& o,
                               const StationCallback& on_station, const SweepProgress& progress,
                               const FailedStateCallback& on_failed) {
@@ -285,148 +481,7 @@ SweepResult sweep_stroke_once(const DiaphragmSetup& setup, const StrokeSweepOpti
   if (!(o.x_max >= 0)) throw InputError(o.force_control ? "f_max" : "x_max", "must be >= 0");
   if (!(o.x_max > o.x_min)) throw InputError(o.force_control ? "f_max" : "x_max", "must be > the minimum");
   if (!(o.step > 0)) throw InputError(o.force_control ? "f_step" : "step", "must be > 0");
-  const auto t0 = std::chrono::steady_clock::now();
-  const double c0 = cpu_now();
-  SweepResult res;
-  res.name = setup.name;
-  res.pressure = o.pressure;
-  for (const auto& p : setup.rigid) res.part_names.push_back(p.name);
-  const auto corners = singular_corners(*setup.mesh);
-  // The liquid's pressure is conservative (p dV on the closed volume): the mixed system stays symmetric.
-  const std::string ls_name = setup.solver.linear_solver == "auto"
-                                  ? fem::auto_linear_solver(diaphragm_model(setup, 1.0, o.pressure, o.force_control))
-                                  : setup.solver.linear_solver;
-  fem::Vector x0;  // pressurised state at x = 0
-  bool have_zero = false;
-  double workers_cpu = 0;  // the assembly teams' workers, per branch's solid
-  for (double x_end : {o.x_max, o.x_min}) {
-    if (x_end == 0 && have_zero) continue;
-    fem::AxisymmetricSolid solid(diaphragm_model(setup, x_end == 0 ? 1.0 : x_end, o.pressure, o.force_control));
-    solid.set_threads(setup.solver.threads);
-    auto ls = fem::make_linear_solver(ls_name);
-    res.equations = static_cast<int>(solid.size());
-    res.elements = static_cast<int>(setup.mesh->element_count());
-    res.nodes = static_cast<int>(setup.mesh->nodes.size());
-    res.gap_tolerance_mm = solid.gap_tolerance();
-    const std::string branch = setup.name + (x_end >= 0 ? " stroke +" : " stroke -");
-    auto attempt = [&](const std::string& what) {
-      return [&, what](int step, double t, double dt, const fem::NewtonSummary& s) {
-        if (progress) progress(what, step, t, dt, s);
-      };
-    };
-    if (have_zero) solid.set_prestrain_scale(1.0);  // x0 is installed
-    if (!have_zero) {
-      x0 = fem::Vector::Zero(solid.size());
-      if (const std::string why = install(solid, *ls, x0, setup, corners, res, attempt(setup.name + " install"));
-          !why.empty()) {
-        account(res, *ls);
-        res.failure = why;
-        res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        if (on_failed) on_failed(solid, x0, res);
-        return res;
-      }
-      if (o.pressure != 0) {
-        // Pressurise with the shaft held at 0 (force control: with no force on it).
-        solid.set_shaft_scale(0.0);
-        auto sum = fem::step_load(solid, *ls, x0, setup.solver.newton, setup.solver.stepping, {},
-                                  attempt(setup.name + " pressure"));
-        account(res, sum);
-        if (!sum.completed) {
-          account(res, *ls);
-          res.failure = setup.name + ": pressurising to p = " + num(o.pressure) + " MPa at x = 0: " + sum.failure;
-          res.failed_phase = "pressurise", res.failed_target = o.pressure, res.failed_t_reached = sum.t_reached;
-          res.failed_steps = static_cast<int>(sum.steps.size());
-          res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-          if (on_failed) on_failed(solid, x0, res);
-          return res;
-        }
-      }
-      solid.set_shaft_scale(0.0);
-      solid.set_liquid_scale(1.0);
-      solid.set_parameter(0.0);
-      SweepRow row = measure(solid, x0, corners, setup.exclusion_radius, 0, o.pressure, 0.25 * setup.wall_thickness_mm);
-      res.rows.push_back(row);
-      if (on_station) on_station(solid, x0, &res.rows.back());
-      have_zero = true;
-    }
-    if (x_end == 0) {
-      workers_cpu += solid.worker_cpu_seconds();
-      continue;
-    }
-    solid.set_shaft_scale(-1);
-    solid.set_liquid_scale(1.0);
-    solid.set_parameter(0.0);
-    fem::LoadSteppingOptions st = setup.solver.stepping;
-    const int n = std::max(1, static_cast<int>(std::ceil(std::abs(x_end) / o.step - 1e-9)));
-    st.stations.clear();
-    for (int k = 1; k <= n; ++k) st.stations.push_back(std::min(1.0, k * o.step / std::abs(x_end)));
-    // Steps no longer than the station spacing: the curve is sampled where asked.
-    st.max_step = std::min(st.max_step, o.step / std::abs(x_end));
-    st.initial_step = std::min(st.initial_step, st.max_step);
-    st.min_step = std::min(st.min_step, st.initial_step);
-    st.stop_on_failure = [&](const fem::Vector& xs) { return past_crease_onset(solid, xs, corners, setup.exclusion_radius); };
-    note_self_contact(res, solid);
-    fem::Vector x = x0;
-    int its = 0, snaps_here = 0, modes = -1;
-    std::size_t next = 0;
-    auto sum = fem::step_load(
-        solid, *ls, x, setup.solver.newton, st,
-        [&](const fem::StepRecord& r, const fem::Vector& xs) {
-          its += r.iterations;
-          modes = note_stability(res, solid, *ls);
-          if (r.snapped) {
-            res.snaps.push_back(record_snap(solid, r, xs, [&](double) { return o.pressure; }));
-            ++snaps_here;
-          }
-          while (next < st.stations.size() && st.stations[next] < r.t - 1e-12) ++next;
-          if (next < st.stations.size() && std::abs(st.stations[next] - r.t) <= 1e-12) {
-            SweepRow row = measure(solid, xs, corners, setup.exclusion_radius, its, o.pressure, 0.25 * setup.wall_thickness_mm);
-            row.snaps_passed = snaps_here;
-            row.unstable_modes = r.unstable_modes >= 0 ? r.unstable_modes : modes;
-            res.rows.push_back(row);
-            if (progress) {
-              // A station reached: what a person follows (fem::NewtonSummary::progress_only carries the line).
-              fem::NewtonSummary note;
-              note.progress_only = true;
-              note.converged = true;
-              note.reason = format("station %zu of %zu: x = %.4g mm, F = %.4g N", next + 1, st.stations.size(),
-                                   row.x_mm, row.F_N);
-              progress(branch + format(" at %g MPa", o.pressure) + " station", static_cast<int>(next + 1), r.t, 0,
-                       note);
-            }
-            if (on_station) on_station(solid, xs, &res.rows.back());
-            its = 0;
-            ++next;
-          } else if (on_station) {
-            on_station(solid, xs, nullptr);
-          }
-          return true;
-        },
-        attempt(branch));
-    account(res, sum);
-    account(res, *ls);
-    workers_cpu += solid.worker_cpu_seconds();
-    res.pattern_changes += solid.pattern_changes();
-    if (sum.stopped) {
-      const fem::SurfaceCompression c = fem::surface_compression(solid, x, corners, setup.exclusion_radius);
-      res.stops.push_back({x_end >= 0 ? "stroke +" : "stroke -",
-                           o.force_control ? solid.shaft_force(x) : solid.shaft_displacement(x), x_end, c.ratio,
-                           sum.stop_reason});
-    }
-    if (!sum.completed) {
-      res.failure = branch + " (towards " + (o.force_control ? "F = " : "x = ") + num(x_end) +
-                    (o.force_control ? " N): " : " mm): ") + sum.failure;
-      res.failed_phase = x_end >= 0 ? "stroke +" : "stroke -", res.failed_target = x_end;
-      res.failed_t_reached = sum.t_reached, res.failed_steps = static_cast<int>(sum.steps.size());
-      if (on_failed) on_failed(solid, x, res);
-      break;
-    }
-  }
-  std::sort(res.rows.begin(), res.rows.end(), [](const SweepRow& a, const SweepRow& b) { return a.x_mm < b.x_mm; });
-  res.completed = res.failure.empty();
-  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  res.cpu_seconds = cpu_now() - c0 + workers_cpu;
-  return res;
+  return StrokeSweep(setup, o, on_station, progress, on_failed).run();
 }
 
 SweepResult ramp_pressure_once(const DiaphragmSetup& setup, const PressureRampOptions& o,
