@@ -108,123 +108,160 @@ DiaphragmResult diaphragm_result(const Case& c, const DiaphragmCase& d, std::vec
 
 }  // namespace
 
-Result characterise(const Case& c, const Observer& obs) {
-  if (c.amplifier) check_pair(c);
-  for (const DiaphragmCase& d : c.diaphragms) d.options.validate();
-  // Every sweep of every diaphragm is an independent job (its own solid and solver, from the mounted state):
-  // they run concurrently, `workers` at a time, each assembling on threads / workers threads. On two cores
-  // two sweeps at once use them better than one sweep's threaded assembly, whose factorisation is serial.
-  // A sweep's result does not depend on what ran beside it, and what is kept does not depend on the order
-  // the jobs ended in: the sweeps of a diaphragm up to its first failed one, and (stop_on_failure) the
-  // diaphragms up to the first failed one in the case's order. A job whose result would be dropped by that
-  // rule is skipped when a failure is already known.
-  struct Job {
-    std::size_t diaphragm;
-    int sweep;
-    double cost;  // estimate, for the order: the longest first
-  };
+namespace {
+
+// Every sweep of every diaphragm is an independent job (its own solid and solver, from the mounted state).
+struct Job {
+  std::size_t diaphragm;
+  int sweep;
+  double cost;  // estimate, for the order: the longest first
+};
+
+std::vector<Job> plan_jobs(const Case& c) {
   std::vector<Job> jobs;
-  std::vector<std::vector<SweepResult>> sweeps(c.diaphragms.size());
-  std::vector<std::vector<char>> ran(c.diaphragms.size());
-  std::vector<std::optional<DiaphragmResult>> fitted(c.diaphragms.size());  // diaphragms whose sweeps all completed
   for (std::size_t i = 0; i < c.diaphragms.size(); ++i) {
     const DiaphragmCase& d = c.diaphragms[i];
     const CharacterisationOptions& o = d.options;
-    const int n = sweep_count(o);
-    sweeps[i].resize(static_cast<std::size_t>(n));
-    ran[i].assign(static_cast<std::size_t>(n), 0);
-    for (int k = 0; k < n; ++k) {
+    for (int k = 0; k < sweep_count(o); ++k) {
       const bool pressurised = o.load_case == LoadCase::pressure || o.pressures[static_cast<std::size_t>(k)] != 0;
       jobs.push_back({i, k, static_cast<double>(d.setup.mesh->element_count()) * (pressurised ? 1.2 : 1.0)});
     }
   }
   std::stable_sort(jobs.begin(), jobs.end(), [](const Job& a, const Job& b) { return a.cost > b.cost; });
-  const int threads = resolved_threads(c);
-  const int workers = std::max(1, std::min(threads, static_cast<int>(jobs.size())));
-  const int assembly_threads = std::max(1, threads / workers);
-  std::mutex m;
-  std::vector<std::pair<std::size_t, int>> failed;  // (diaphragm, sweep) of every failed sweep so far
-  auto dropped = [&](std::size_t i, int k) {        // by a failure already known (under m)
-    for (const auto& [fi, fk] : failed)
-      if ((fi == i && fk < k) || (c.stop_on_failure && fi < i)) return true;
-    return false;
-  };
-  parallel_for(jobs.size(), workers, [&](std::size_t j) {
-    const Job& job = jobs[j];
+  return jobs;
+}
+
+// The jobs' results as they end, on any thread: each sweep in its slot, and a diaphragm fitted as soon as its
+// last sweep has ended with every one completed. A sweep's result does not depend on what ran beside it, and
+// what is kept does not depend on the order the jobs ended in: the sweeps of a diaphragm up to its first
+// failed one, and (stop_on_failure) the diaphragms up to the first failed one in the case's order. A job whose
+// result would be dropped by that rule is skipped when a failure is already known.
+class Jobs {
+ public:
+  Jobs(const Case& c, const Observer& obs, int assembly_threads)
+      : c_(c), obs_(obs), assembly_threads_(assembly_threads), sweeps_(c.diaphragms.size()), ran_(c.diaphragms.size()),
+        fitted_(c.diaphragms.size()) {
+    for (std::size_t i = 0; i < c.diaphragms.size(); ++i) {
+      const auto n = static_cast<std::size_t>(sweep_count(c.diaphragms[i].options));
+      sweeps_[i].resize(n);
+      ran_[i].assign(n, 0);
+    }
+  }
+
+  void run(const Job& job) {
     {
-      std::lock_guard<std::mutex> lock(m);
+      std::lock_guard<std::mutex> lock(m_);
       if (dropped(job.diaphragm, job.sweep)) return;
     }
-    const DiaphragmCase& d = c.diaphragms[job.diaphragm];
-    DiaphragmSetup setup = d.setup;
-    setup.solver.threads = assembly_threads;
-    StationCallback on_state;
-    SweepRestart on_restart;
-    if (obs.on_state && job.sweep == 0) {
-      on_state = [&](const fem::AxisymmetricSolid& solid, const fem::Vector& x, const SweepRow* row) {
-        obs.on_state(d, solid, x, row);
-      };
-      if (obs.on_restart) on_restart = [&] { obs.on_restart(d); };
-    } else if (obs.on_station && job.sweep > 0) {
-      on_state = [&](const fem::AxisymmetricSolid& solid, const fem::Vector& x, const SweepRow* row) {
-        if (row) obs.on_station(d, job.sweep, solid, x, *row);
-      };
-      if (obs.on_sweep_restart) on_restart = [&] { obs.on_sweep_restart(d, job.sweep); };
-    }
-    FailedStateCallback on_failed;
-    if (obs.on_failed_state)
-      on_failed = [&](const fem::AxisymmetricSolid& solid, const fem::Vector& x, const SweepResult& so_far) {
-        obs.on_failed_state(d, job.sweep, solid, x, so_far);
-      };
-    SweepResult s = run_sweep(setup, d.options, job.sweep, on_state, obs.progress, on_restart, on_failed);
+    const DiaphragmCase& d = c_.diaphragms[job.diaphragm];
+    SweepResult s = sweep(d, job.sweep);
     bool whole = false;  // this was the diaphragm's last sweep to end, and every one completed
     {
-      std::lock_guard<std::mutex> lock(m);
-      if (!s.completed) failed.push_back({job.diaphragm, job.sweep});
-      sweeps[job.diaphragm][static_cast<std::size_t>(job.sweep)] = std::move(s);
-      ran[job.diaphragm][static_cast<std::size_t>(job.sweep)] = 1;
+      std::lock_guard<std::mutex> lock(m_);
+      if (!s.completed) failed_.push_back({job.diaphragm, job.sweep});
+      sweeps_[job.diaphragm][static_cast<std::size_t>(job.sweep)] = std::move(s);
+      ran_[job.diaphragm][static_cast<std::size_t>(job.sweep)] = 1;
       whole = true;
-      for (std::size_t k = 0; k < sweeps[job.diaphragm].size(); ++k)
-        whole = whole && ran[job.diaphragm][k] && sweeps[job.diaphragm][k].completed;
+      for (std::size_t k = 0; k < sweeps_[job.diaphragm].size(); ++k)
+        whole = whole && ran_[job.diaphragm][k] && sweeps_[job.diaphragm][k].completed;
     }
     // Its slots are final now (no other job writes them): fit it while other sweeps run, once, and report it.
     if (whole) {
-      DiaphragmResult r = diaphragm_result(c, d, std::move(sweeps[job.diaphragm]));
-      if (!r.failure && obs.on_diaphragm) obs.on_diaphragm(d, r);
-      std::lock_guard<std::mutex> lock(m);
-      fitted[job.diaphragm] = std::move(r);
+      DiaphragmResult r = diaphragm_result(c_, d, std::move(sweeps_[job.diaphragm]));
+      if (!r.failure && obs_.on_diaphragm) obs_.on_diaphragm(d, r);
+      std::lock_guard<std::mutex> lock(m_);
+      fitted_[job.diaphragm] = std::move(r);
     }
-  });
+  }
+
+  // After every job: diaphragm i's result, fitted as its last sweep ended, or from its sweeps in order up to
+  // the first that failed (every one before it ran: none was dropped).
+  DiaphragmResult result(std::size_t i) {
+    if (fitted_[i]) return std::move(*fitted_[i]);
+    std::vector<SweepResult> kept;
+    for (std::size_t k = 0; k < sweeps_[i].size() && ran_[i][k]; ++k) {
+      const bool completed = sweeps_[i][k].completed;
+      kept.push_back(std::move(sweeps_[i][k]));
+      if (!completed) break;
+    }
+    return diaphragm_result(c_, c_.diaphragms[i], std::move(kept));
+  }
+
+ private:
+  bool dropped(std::size_t i, int k) const {  // by a failure already known (under m_)
+    for (const auto& [fi, fk] : failed_)
+      if ((fi == i && fk < k) || (c_.stop_on_failure && fi < i)) return true;
+    return false;
+  }
+
+  // The sweep with the observer's callbacks: the first sweep's states, the others' stations.
+  SweepResult sweep(const DiaphragmCase& d, int k) const {
+    DiaphragmSetup setup = d.setup;
+    setup.solver.threads = assembly_threads_;
+    StationCallback on_state;
+    SweepRestart on_restart;
+    if (obs_.on_state && k == 0) {
+      on_state = [&](const fem::AxisymmetricSolid& solid, const fem::Vector& x, const SweepRow* row) {
+        obs_.on_state(d, solid, x, row);
+      };
+      if (obs_.on_restart) on_restart = [&] { obs_.on_restart(d); };
+    } else if (obs_.on_station && k > 0) {
+      on_state = [&, k](const fem::AxisymmetricSolid& solid, const fem::Vector& x, const SweepRow* row) {
+        if (row) obs_.on_station(d, k, solid, x, *row);
+      };
+      if (obs_.on_sweep_restart) on_restart = [&, k] { obs_.on_sweep_restart(d, k); };
+    }
+    FailedStateCallback on_failed;
+    if (obs_.on_failed_state)
+      on_failed = [&, k](const fem::AxisymmetricSolid& solid, const fem::Vector& x, const SweepResult& so_far) {
+        obs_.on_failed_state(d, k, solid, x, so_far);
+      };
+    return run_sweep(setup, d.options, k, on_state, obs_.progress, on_restart, on_failed);
+  }
+
+  const Case& c_;
+  const Observer& obs_;
+  const int assembly_threads_;
+  std::mutex m_;
+  std::vector<std::vector<SweepResult>> sweeps_;
+  std::vector<std::vector<char>> ran_;
+  std::vector<std::optional<DiaphragmResult>> fitted_;  // diaphragms whose sweeps all completed
+  std::vector<std::pair<std::size_t, int>> failed_;    // (diaphragm, sweep) of every failed sweep so far
+};
+
+std::string timing_note(const DiaphragmCase& d, const SweepResult& s) {
+  return format(
+      "timing %s %s=%g MPa: %.2f s wall, %.2f s CPU; assembly %.2f s, factorisation %.2f s (%d, "
+      "%d LU fallbacks), solves %.2f s, rest %.2f s; %d equations, %d load steps (%d failed "
+      "attempts), %d Newton iterations (%d attempted); unstable modes %d; snaps %d (%d relaxations, %d "
+      "unstable and %d off-path attempts rejected); %s%s%s",
+      d.name().c_str(), d.options.load_case == LoadCase::pressure ? "p_max" : "p", s.pressure, s.seconds,
+      s.cpu_seconds, s.assembly_seconds, s.factorization_seconds, s.factorizations, s.lu_fallbacks, s.solve_seconds,
+      s.seconds - s.assembly_seconds - s.factorization_seconds - s.solve_seconds, s.equations, s.load_steps,
+      s.failed_attempts, s.newton_iterations, s.attempted_iterations, s.max_unstable_modes,
+      static_cast<int>(s.snaps.size()), s.relaxations, s.unstable_rejected, s.jumps_rejected, s.stepping.c_str(),
+      s.stable_path_after_stall ? " after plain stepping stalled" : "", s.completed ? "" : "; DID NOT COMPLETE");
+}
+
+}  // namespace
+
+// Plan the jobs, run them, pair the results. The jobs run concurrently, `workers` at a time, each assembling on
+// threads / workers threads: on two cores two sweeps at once use them better than one sweep's threaded
+// assembly, whose factorisation is serial.
+Result characterise(const Case& c, const Observer& obs) {
+  if (c.amplifier) check_pair(c);
+  for (const DiaphragmCase& d : c.diaphragms) d.options.validate();
+  const std::vector<Job> plan = plan_jobs(c);
+  const int threads = resolved_threads(c);
+  const int workers = std::max(1, std::min(threads, static_cast<int>(plan.size())));
+  Jobs jobs(c, obs, std::max(1, threads / workers));
+  parallel_for(plan.size(), workers, [&](std::size_t j) { jobs.run(plan[j]); });
 
   Result res;
   for (std::size_t i = 0; i < c.diaphragms.size(); ++i) {
-    const DiaphragmCase& d = c.diaphragms[i];
-    DiaphragmResult r;
-    if (fitted[i]) {
-      r = std::move(*fitted[i]);  // every sweep completed: fitted as its last one ended
-    } else {
-      // The sweeps in order up to the first that failed (every one before it ran: none was dropped).
-      std::vector<SweepResult> kept;
-      for (std::size_t k = 0; k < sweeps[i].size() && ran[i][k]; ++k) {
-        const bool completed = sweeps[i][k].completed;
-        kept.push_back(std::move(sweeps[i][k]));
-        if (!completed) break;
-      }
-      r = diaphragm_result(c, d, std::move(kept));
-    }
+    DiaphragmResult r = jobs.result(i);
     if (obs.note)
-      for (const auto& s : r.coefficients.sweeps)
-        obs.note(format(
-            "timing %s %s=%g MPa: %.2f s wall, %.2f s CPU; assembly %.2f s, factorisation %.2f s (%d, "
-            "%d LU fallbacks), solves %.2f s, rest %.2f s; %d equations, %d load steps (%d failed "
-            "attempts), %d Newton iterations (%d attempted); unstable modes %d; snaps %d (%d relaxations, %d "
-            "unstable and %d off-path attempts rejected); %s%s%s",
-            d.name().c_str(), d.options.load_case == LoadCase::pressure ? "p_max" : "p", s.pressure, s.seconds,
-            s.cpu_seconds, s.assembly_seconds, s.factorization_seconds, s.factorizations, s.lu_fallbacks,
-            s.solve_seconds, s.seconds - s.assembly_seconds - s.factorization_seconds - s.solve_seconds, s.equations,
-            s.load_steps, s.failed_attempts, s.newton_iterations, s.attempted_iterations, s.max_unstable_modes,
-            static_cast<int>(s.snaps.size()), s.relaxations, s.unstable_rejected, s.jumps_rejected, s.stepping.c_str(),
-            s.stable_path_after_stall ? " after plain stepping stalled" : "", s.completed ? "" : "; DID NOT COMPLETE"));
+      for (const auto& s : r.coefficients.sweeps) obs.note(timing_note(c.diaphragms[i], s));
     const bool failed_here = r.failure.has_value();
     res.diaphragms.push_back(std::move(r));
     if (failed_here && c.stop_on_failure) break;
