@@ -381,17 +381,16 @@ std::vector<calib::ResponseSample> read_response_csv(const std::string& path) {
   return out;
 }
 
-void write_amplifier_files(const OutputFolder& out, const AmplifierRun& run) {
-  const calib::Case& c = *run.c;
-  const calib::AmplifierPlan& plan = *run.plan;
-  const auto& a = run.analysis;
-  const std::string rd = c.amplifier->driver, cd = c.amplifier->driven;
-  write_text_atomically(out.path(rd + "_response.csv"), response_csv(run.driver_samples));
-  write_text_atomically(out.path(cd + "_response.csv"), response_csv(run.driven_samples));
-  write_text_atomically(out.path("far_map.csv"), far_map_csv(a.map));
+// The parts of the amplifier's files: each CSV or JSON, then report.md section by section.
+struct Stresses {
+  EnvelopeStress s1, s1c, s2;  // the driver's (and past its crease onset), the driven one's
+  double allowable = 0;
+};
 
-  // Critical curves: the points, and the polynomials in the form of Table 5.
-  {
+// Critical curves: the points, and the polynomials in the form of Table 5.
+void write_curve_files(const OutputFolder& out, const AmplifierRun& run) {
+  const calib::Case& c = *run.c;
+  const auto& a = run.analysis;
     std::ostringstream o;
     o << "FAR,x1_mm,x2_set_mm\n";
     for (const auto& k : a.curves)
@@ -413,8 +412,12 @@ void write_amplifier_files(const OutputFolder& out, const AmplifierRun& run) {
     doc["case_hash"] = c.provenance.case_hash;
     doc["curves"] = j;
     write_text_atomically(out.path("critical_curves.json"), doc.dump(2) + "\n");
-  }
-  // The comparison with measurements.
+  
+}
+
+// The comparison with measurements.
+void write_comparison_csv(const OutputFolder& out, const AmplifierRun& run) {
+  const auto& a = run.analysis;
   if (!a.comparison.empty()) {
     std::ostringstream o;
     o << "group,quantity,unit,measured,model,model_fitted_chamber,note\n";
@@ -423,8 +426,10 @@ void write_amplifier_files(const OutputFolder& out, const AmplifierRun& run) {
         << cell(r.model_fitted) << ",\"" << r.note << "\"\n";
     write_text_atomically(out.path("comparison.csv"), o.str());
   }
-  // The FE check.
-  {
+}
+
+// The FE check.
+void write_fe_check_csv(const OutputFolder& out, const AmplifierRun& run) {
     std::ostringstream o;
     o << "x1_mm,x2_set_mm,status,p_fe_MPa,p_surface_MPa,F1_fe_N,F1_surface_N,F2_fe_N,F2_surface_N,rel_p,rel_F1,rel_F2,fe_solves\n";
     for (const auto& k : run.checks)
@@ -434,20 +439,33 @@ void write_amplifier_files(const OutputFolder& out, const AmplifierRun& run) {
         << cell(k.ok ? k.rel_p : NAN) << "," << cell(k.ok ? k.rel_F1 : NAN) << "," << cell(k.ok ? k.rel_F2 : NAN) << ","
         << k.fe_solves << "\n";
     write_text_atomically(out.path("fe_check.csv"), o.str());
-  }
+  
+}
 
-  // Stresses over the envelope the map visits.
+// Stresses over the envelope the map visits.
+Stresses envelope_stresses(const AmplifierRun& run) {
+  const calib::Case& c = *run.c;
+  const calib::AmplifierPlan& plan = *run.plan;
+  const auto& a = run.analysis;
   double x2_lo = 1e300, x2_hi = -1e300;
   for (const auto& m : a.map)
     if (m.state.ok) x2_lo = std::min(x2_lo, m.state.x2_mm), x2_hi = std::max(x2_hi, m.state.x2_mm);
-  const EnvelopeStress s1 = envelope_stress(run.driver_samples, plan.map.x1_mm.front(), plan.map.x1_mm.back(),
+  Stresses st;
+  st.s1 = envelope_stress(run.driver_samples, plan.map.x1_mm.front(), plan.map.x1_mm.back(),
                                             a.p_min_MPa, a.p_max_MPa, false);
-  const EnvelopeStress s1c = envelope_stress(run.driver_samples, plan.map.x1_mm.front(), plan.map.x1_mm.back(),
+  st.s1c = envelope_stress(run.driver_samples, plan.map.x1_mm.front(), plan.map.x1_mm.back(),
                                              a.p_min_MPa, a.p_max_MPa, true);
-  const EnvelopeStress s2 = envelope_stress(run.driven_samples, -x2_hi, -x2_lo, a.p_min_MPa, a.p_max_MPa, false);
-  const double allowable = c.material.strength.allowable();
+  st.s2 = envelope_stress(run.driven_samples, -x2_hi, -x2_lo, a.p_min_MPa, a.p_max_MPa, false);
+  st.allowable = c.material.strength.allowable();
+  return st;
+}
 
-  // amplifier.json: everything a script reads.
+// amplifier.json: everything a script reads.
+json amplifier_json(const AmplifierRun& run, const Stresses& st) {
+  const calib::Case& c = *run.c;
+  const calib::AmplifierPlan& plan = *run.plan;
+  const auto& a = run.analysis;
+  const std::string rd = c.amplifier->driver, cd = c.amplifier->driven;
   json j;
   j["tool"] = c.provenance.tool;
   j["case_hash"] = c.provenance.case_hash;
@@ -493,10 +511,10 @@ void write_amplifier_files(const OutputFolder& out, const AmplifierRun& run) {
     checks.push_back(e);
   }
   j["fe_check"] = checks;
-  j["stress"] = {{"allowable_MPa", allowable},
-                 {rd, {{"max_MPa", s1.max_MPa}, {"x_mm", s1.x_mm}, {"p_MPa", s1.p_MPa},
-                       {"max_past_crease_MPa", s1c.max_MPa}, {"pass", s1.max_MPa <= allowable}}},
-                 {cd, {{"max_MPa", s2.max_MPa}, {"x_mm", s2.x_mm}, {"p_MPa", s2.p_MPa}, {"pass", s2.max_MPa <= allowable}}}};
+  j["stress"] = {{"allowable_MPa", st.allowable},
+                 {rd, {{"max_MPa", st.s1.max_MPa}, {"x_mm", st.s1.x_mm}, {"p_MPa", st.s1.p_MPa},
+                       {"max_past_crease_MPa", st.s1c.max_MPa}, {"pass", st.s1.max_MPa <= st.allowable}}},
+                 {cd, {{"max_MPa", st.s2.max_MPa}, {"x_mm", st.s2.x_mm}, {"p_MPa", st.s2.p_MPa}, {"pass", st.s2.max_MPa <= st.allowable}}}};
   j["initial_volume"] = {{"dF1_per_180deg_N", jnum(a.dF1_per_180_N)}, {"dF2_per_180deg_N", jnum(a.dF2_per_180_N)}};
   if (a.inverse && a.inverse->ok)
     j["initial_volume"]["inverse"] = {{"dV0_from_F1_mm3", a.inverse->dV0_from_F1_mm3},
@@ -511,18 +529,13 @@ void write_amplifier_files(const OutputFolder& out, const AmplifierRun& run) {
     cmp.push_back({{"group", r.group}, {"quantity", r.what}, {"unit", r.unit}, {"measured", jnum(r.measured)},
                    {"model", jnum(r.model)}, {"model_fitted_chamber", jnum(r.model_fitted)}, {"note", r.note}});
   j["comparison"] = cmp;
-  write_text_atomically(out.path("amplifier.json"), j.dump(2) + "\n");
-  write_text_atomically(out.path("provenance.json"), c.provenance.to_json().dump(2) + "\n");
+  return j;
+}
 
-  // Pictures.
-  far_heat_map(out, run);
-  against_x1(out, run);
-  critical_curves_plot(out, run);
-  initial_volume_plot(out, run);
-  if (plan.experiments) comparison_plot(out, run);
-
-  // report.md
-  std::ostringstream r;
+void report_model(std::ostream& r, const AmplifierRun& run) {
+  const calib::Case& c = *run.c;
+  const calib::AmplifierPlan& plan = *run.plan;
+  const std::string rd = c.amplifier->driver, cd = c.amplifier->driven;
   r << "# Coupled amplifier: " << rd << " drives " << cd << "\n\n";
   r << c.provenance.tool << ", case " << c.provenance.case_hash << " (input, overrides and the resolved configuration in "
     << "`provenance.json`).";
@@ -541,7 +554,11 @@ void write_amplifier_files(const OutputFolder& out, const AmplifierRun& run) {
     << " mm^3 per 180 deg (pitch " << num(plan.map.shaft.thread_pitch_mm) << " mm, diameter "
     << num(plan.map.shaft.diameter_mm) << " mm: the paper gives neither; these are assumed, see the inverse below). "
     << "Frictionless, no hysteresis: the model is the average of the forward and return strokes the paper reports.\n\n";
+}
 
+void report_surfaces(std::ostream& r, const AmplifierRun& run) {
+  const calib::Case& c = *run.c;
+  const std::string rd = c.amplifier->driver, cd = c.amplifier->driven;
   r << "## Response surfaces\n\n"
     << "Stroke sweeps of each diaphragm at the pressures " ;
   for (std::size_t i = 0; i < run.estimate.grid.size(); ++i) r << (i ? ", " : "") << num(run.estimate.grid[i]);
@@ -561,6 +578,9 @@ void write_amplifier_files(const OutputFolder& out, const AmplifierRun& run) {
     for (const auto& e : *h)
       r << "| " << (h == &run.driver_holdout ? rd : cd) << " | " << e.how << " | " << e.points << " | " << num(e.max_F_N, 3)
         << " | " << num(e.rms_F_N, 3) << " | " << num(e.max_V_mm3, 3) << " | " << num(e.rms_V_mm3, 3) << " |\n";
+}
+
+void report_fe_check(std::ostream& r, const AmplifierRun& run) {
   r << "\n## The surfaces against the two FE models coupled directly\n\n"
     << "At each point the two FE models are solved at the same chamber pressure, which a secant iteration adjusts until "
        "the volumes balance (each evaluation: both diaphragms pressurised at x = 0, then stroked).\n\n"
@@ -576,7 +596,11 @@ void write_amplifier_files(const OutputFolder& out, const AmplifierRun& run) {
       << num(k.surface.F2_N, 5) << " | " << format("%.2f %%", 100 * std::max({k.rel_p, k.rel_F1, k.rel_F2})) << " |\n";
   }
   if (run.checks.empty()) r << "| (no check points configured) ||||||||\n";
+}
 
+void report_map(std::ostream& r, const AmplifierRun& run) {
+  const calib::AmplifierPlan& plan = *run.plan;
+  const auto& a = run.analysis;
   r << "\n## FAR map\n\n"
     << a.map.size() << " points (`far_map.csv`), " << a.unknown_points
     << " outside the characterised responses, " << [&] {
@@ -614,7 +638,10 @@ void write_amplifier_files(const OutputFolder& out, const AmplifierRun& run) {
   }
   r << "\nFAR at the initial volume 0 deg; \"(free)\": the CD is short of its stop there (F2 = the load).\n\n"
     << "![FAR map](far_map.png)\n\n![FAR and forces against x1](far_vs_x1.png)\n\n";
+}
 
+void report_curves(std::ostream& r, const AmplifierRun& run) {
+  const auto& a = run.analysis;
   r << "## Critical curves\n\n| FAR | x2 = f(x1) (mm), least squares | points | x1 range (mm) | rms (mm) |\n|---|---|---|---|---|\n";
   for (const auto& k : a.curves) {
     if (k.x1_mm.empty()) {
@@ -626,7 +653,11 @@ void write_amplifier_files(const OutputFolder& out, const AmplifierRun& run) {
   }
   r << "\nBelow a curve FAR is above its level (the CD is held nearer its rest position). `critical_curves.csv`, "
        "`critical_curves.json`.\n\n![critical curves](critical_curves.png)\n\n";
+}
 
+void report_initial_volume(std::ostream& r, const AmplifierRun& run) {
+  const calib::AmplifierPlan& plan = *run.plan;
+  const auto& a = run.analysis;
   r << "## Initial volume\n\nAt x1 = " << num(plan.experiments && plan.experiments->initial_volume ? plan.experiments->initial_volume->x1_mm : plan.map.x1_mm.back())
     << " mm each 180 deg of the replenishment shaft (" << num(plan.map.shaft.volume_mm3(180), 4) << " mm^3) raises F1 by "
     << cell4(a.dF1_per_180_N) << " N and F2 by " << cell4(a.dF2_per_180_N) << " N.";
@@ -646,16 +677,22 @@ void write_amplifier_files(const OutputFolder& out, const AmplifierRun& run) {
           "areas, while the measured increments are in the ratio " + num(v.dF2_target_N / v.dF1_target_N, 3) + ".");
   }
   r << "\n\n![initial volume](initial_volume.png)\n\n";
+}
 
-  r << "## Stress over the operating envelope\n\nAllowable " << num(allowable, 3) << " MPa (tensile strength / safety factor). "
+void report_stress(std::ostream& r, const AmplifierRun& run, const Stresses& st) {
+  const calib::Case& c = *run.c;
+  const calib::AmplifierPlan& plan = *run.plan;
+  const auto& a = run.analysis;
+  const std::string rd = c.amplifier->driver, cd = c.amplifier->driven;
+  r << "## Stress over the operating envelope\n\nAllowable " << num(st.allowable, 3) << " MPa (tensile strength / safety factor). "
     << "The largest von Mises stress outside the singular corners' exclusion radius over the FE samples the map's states "
        "lie among:\n\n| diaphragm | max (MPa) | at x (mm, sweep frame) | at p (MPa) | pressures covered (MPa) | verdict |\n|---|---|---|---|---|---|\n"
-    << "| " << rd << " | " << num(s1.max_MPa, 3) << " | " << num(s1.x_mm) << " | " << num(s1.p_MPa) << " | " << num(s1.p_lo)
-    << ".." << num(s1.p_hi) << " | " << (s1.max_MPa <= allowable ? "PASS" : "FAIL") << " |\n"
-    << "| " << cd << " | " << num(s2.max_MPa, 3) << " | " << num(s2.x_mm) << " | " << num(s2.p_MPa) << " | " << num(s2.p_lo)
-    << ".." << num(s2.p_hi) << " | " << (s2.max_MPa <= allowable ? "PASS" : "FAIL") << " |\n\n";
-  if (s1c.max_MPa > 0)
-    r << "Past the " << rd << "'s crease onset the stations reach " << num(s1c.max_MPa, 3)
+    << "| " << rd << " | " << num(st.s1.max_MPa, 3) << " | " << num(st.s1.x_mm) << " | " << num(st.s1.p_MPa) << " | " << num(st.s1.p_lo)
+    << ".." << num(st.s1.p_hi) << " | " << (st.s1.max_MPa <= st.allowable ? "PASS" : "FAIL") << " |\n"
+    << "| " << cd << " | " << num(st.s2.max_MPa, 3) << " | " << num(st.s2.x_mm) << " | " << num(st.s2.p_MPa) << " | " << num(st.s2.p_lo)
+    << ".." << num(st.s2.p_hi) << " | " << (st.s2.max_MPa <= st.allowable ? "PASS" : "FAIL") << " |\n\n";
+  if (st.s1c.max_MPa > 0)
+    r << "Past the " << rd << "'s crease onset the stations reach " << num(st.s1c.max_MPa, 3)
       << " MPa (mesh-dependent at the crease tip; not the verdict).\n\n";
   {
     // The paper's CD maximum (5.42 MPa at 1.2 mm) against ours at 1.2 mm under the pressure the map has there.
@@ -671,7 +708,11 @@ void write_amplifier_files(const OutputFolder& out, const AmplifierRun& run) {
           << " MPa) is " << num(best, 3) << " MPa (the paper reports 5.42 MPa for its CD at 1.2 mm).\n\n";
     }
   }
+}
 
+void report_measurements(std::ostream& r, const AmplifierRun& run) {
+  const calib::AmplifierPlan& plan = *run.plan;
+  const auto& a = run.analysis;
   if (plan.experiments) {
     const auto& ex = *plan.experiments;
     r << "## Beside the measurements\n\n" << ex.source << " (`" << ex.path << "`). The model is frictionless and "
@@ -688,10 +729,46 @@ void write_amplifier_files(const OutputFolder& out, const AmplifierRun& run) {
     for (const auto& n : ex.not_modelled) r << "- " << n << "\n";
     r << "\n";
   }
+}
+
+void report_files(std::ostream& r, const AmplifierRun& run) {
+  const calib::Case& c = *run.c;
+  const std::string rd = c.amplifier->driver, cd = c.amplifier->driven;
   r << "## Files\n\n`far_map.csv` (" << "x1_mm, x2_set_mm, initial_volume_deg, cd_on_stop, F1_N, F2_N, p_MPa, FAR, x2_mm, "
     << "past_crease, unstable, extrapolated, status), `critical_curves.csv`/`.json`, `" << rd << "_response.csv`, `" << cd << "_response.csv` "
     << "(x_mm, p_MPa, F_N, V_mm3, W_mJ, max_von_mises_MPa, past_crease, unstable; each diaphragm's own sweep frame), "
     << "`fe_check.csv`, `comparison.csv`, `amplifier.json`, `provenance.json`, the pictures as PNG and SVG.\n";
+}
+
+void write_amplifier_files(const OutputFolder& out, const AmplifierRun& run) {
+  const calib::Case& c = *run.c;
+  const std::string rd = c.amplifier->driver, cd = c.amplifier->driven;
+  write_text_atomically(out.path(rd + "_response.csv"), response_csv(run.driver_samples));
+  write_text_atomically(out.path(cd + "_response.csv"), response_csv(run.driven_samples));
+  write_text_atomically(out.path("far_map.csv"), far_map_csv(run.analysis.map));
+  write_curve_files(out, run);
+  write_comparison_csv(out, run);
+  write_fe_check_csv(out, run);
+  const Stresses st = envelope_stresses(run);
+  write_text_atomically(out.path("amplifier.json"), amplifier_json(run, st).dump(2) + "\n");
+  write_text_atomically(out.path("provenance.json"), c.provenance.to_json().dump(2) + "\n");
+  // Pictures.
+  far_heat_map(out, run);
+  against_x1(out, run);
+  critical_curves_plot(out, run);
+  initial_volume_plot(out, run);
+  if (run.plan->experiments) comparison_plot(out, run);
+
+  std::ostringstream r;
+  report_model(r, run);
+  report_surfaces(r, run);
+  report_fe_check(r, run);
+  report_map(r, run);
+  report_curves(r, run);
+  report_initial_volume(r, run);
+  report_stress(r, run, st);
+  report_measurements(r, run);
+  report_files(r, run);
   write_text_atomically(out.path("report.md"), r.str());
 }
 
