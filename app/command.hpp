@@ -50,5 +50,6 @@ Command add_calibrate_command(CLI::App& app);
 Command add_amplifier_command(CLI::App& app);
 Command add_study_command(CLI::App& app);
 Command add_export_inp_command(CLI::App& app);
+Command add_config_keys_command(CLI::App& app);
 
 }  // namespace diaphragm::app

@@ -61,6 +61,7 @@ int run(int argc, char** argv) {
       add_amplifier_command(app),
       add_study_command(app),
       add_export_inp_command(app),
+      add_config_keys_command(app),
   };
 
   try {

@@ -555,6 +555,12 @@ int time_response(Run& run) {
 
 }  // namespace
 
+void read_dynamics_config(ConfigTable& root, const std::string& config_path) {
+  DynamicsArgs args;
+  args.config = config_path;
+  (void)read_settings(root, args);
+}
+
 int dynamics_command(const DynamicsArgs& args) {
   ConfigTable root =
       args.config.empty() ? ConfigTable::parse_string("", "(defaults)") : ConfigTable::parse_file(args.config);

@@ -1,4 +1,6 @@
 #pragma once
+#include "common/config.hpp"
+
 #include <limits>
 #include <string>
 #include <vector>
@@ -31,5 +33,8 @@ struct DynamicsArgs {
 // voltage series. Returns 0 on success, 1 when a frequency does not reach periodic steady state or the
 // integration fails; bad input throws ConfigError/InputError (exit 2).
 int dynamics_command(const DynamicsArgs& args);
+
+// Reads a dynamics configuration as the command does (config-keys: what its readers declare).
+void read_dynamics_config(ConfigTable& root, const std::string& config_path);
 
 }  // namespace diaphragm::app

@@ -104,12 +104,9 @@ std::string csv(const std::vector<Row>& rows) {
 
 }  // namespace
 
-int mesh_command(const MeshArgs& args) {
-  std::vector<Override> overrides;
-  for (const auto& s : args.set) overrides.push_back(parse_override(s));
-  ConfigTable root = ConfigTable::parse_file(args.config, overrides);
+std::vector<GeometryConfig> read_mesh_config(ConfigTable& root) {
   calib::check_case_tables(root);
-  const std::vector<GeometryConfig> geometries = read_geometries(root);
+  std::vector<GeometryConfig> geometries = read_geometries(root);
   // The same file may hold [material] and [solver] for `diaphragm characterise`: checked here, not used; the
   // characterisation's other tables are left to it (calib::case_tables() lists what a file may hold).
   if (root.has("material")) materials::read_material(root);
@@ -117,6 +114,14 @@ int mesh_command(const MeshArgs& args) {
   for (const std::string& t : calib::case_tables())
     if (root.has(t) && t != "profile") (void)root.subtable(t);
   root.finish();
+  return geometries;
+}
+
+int mesh_command(const MeshArgs& args) {
+  std::vector<Override> overrides;
+  for (const auto& s : args.set) overrides.push_back(parse_override(s));
+  ConfigTable root = ConfigTable::parse_file(args.config, overrides);
+  const std::vector<GeometryConfig> geometries = read_mesh_config(root);
 
   std::vector<std::vector<mesh::SizeLevel>> levels;
   for (const GeometryConfig& g : geometries) levels.push_back(chosen_levels(g, args));

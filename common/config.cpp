@@ -333,8 +333,96 @@ static std::optional<double> as_number(const toml::node& n) {
   return std::nullopt;
 }
 
+namespace {
+thread_local KeyCatalogue* recording = nullptr;
+
+// "profile[0].segments[2].end" -> "profile[].segments[].end"
+std::string generic_key(const std::string& key) {
+  std::string out;
+  for (std::size_t i = 0; i < key.size(); ++i) {
+    out += key[i];
+    if (key[i] == '[') {
+      while (i + 1 < key.size() && key[i + 1] != ']') ++i;
+    }
+  }
+  return out;
+}
+
+std::string range_text(const Range& r) {
+  const std::string d = r.describe();
+  return d == "finite" ? "" : d;
+}
+
+std::string numbers_text(const std::vector<double>& v) {
+  std::string t = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) t += (i ? ", " : "") + num(v[i], 12);
+  return t + "]";
+}
+
+std::string strings_text(const std::vector<std::string>& v) {
+  std::string t = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) t += (i ? ", " : "") + ("\"" + v[i] + "\"");
+  return t + "]";
+}
+
+std::string choices_text(const std::vector<std::string>& c) {
+  std::string s;
+  for (std::size_t i = 0; i < c.size(); ++i) s += (i ? " | " : "") + c[i];
+  return s;
+}
+}  // namespace
+
+KeyCatalogue::Recording::Recording(KeyCatalogue& catalogue) : previous_(recording) { recording = &catalogue; }
+KeyCatalogue::Recording::~Recording() { recording = previous_; }
+KeyCatalogue::Paused::Paused() : previous_(recording) { recording = nullptr; }
+KeyCatalogue::Paused::~Paused() { recording = previous_; }
+KeyCatalogue* KeyCatalogue::active() { return recording; }
+
+void KeyCatalogue::add(KeyDeclaration d) {
+  auto it = std::lower_bound(keys_.begin(), keys_.end(), d.key,
+                             [](const KeyDeclaration& a, const std::string& k) { return a.key < k; });
+  if (it != keys_.end() && it->key == d.key) {
+    if (it->default_value != d.default_value) it->default_value = "(varies)";
+    return;
+  }
+  keys_.insert(it, std::move(d));
+}
+
+std::string KeyCatalogue::text() const {
+  std::string out;
+  for (const auto& k : keys_) {
+    out += k.key + "  " + k.type + "  " + k.default_value;
+    if (!k.range.empty()) out += "  (" + k.range + ")";
+    out += "  " + k.doc + "\n";
+  }
+  return out;
+}
+
+std::string KeyCatalogue::markdown() const {
+  auto cell = [](std::string s) {
+    std::string o;
+    for (char c : s) o += c == '|' ? std::string("\\|") : std::string(1, c);
+    return o;
+  };
+  std::string out = "| key | type | default | accepts | description |\n|---|---|---|---|---|\n";
+  for (const auto& k : keys_)
+    out += "| `" + k.key + "` | " + k.type + " | `" + cell(k.default_value) + "` | " + cell(k.range) + " | " +
+           cell(k.doc) + " |\n";
+  return out;
+}
+
+void ConfigTable::declare(std::string_view key, const char* type, const std::string& def, const std::string& range,
+                          std::string_view doc) const {
+  if (!recording) return;
+  recording->add({generic_key(full_key(key)), type, def, range, std::string(doc)});
+}
+
 std::optional<double> ConfigTable::optional_number(std::string_view key, std::string_view doc, Range range) {
-  (void)doc;
+  declare(key, "number", "(none)", range_text(range), doc);
+  return read_number(key, range);
+}
+
+std::optional<double> ConfigTable::read_number(std::string_view key, Range range) {
   const toml::node* n = node(key);
   if (!n) return std::nullopt;
   auto v = as_number(*n);
@@ -345,20 +433,24 @@ std::optional<double> ConfigTable::optional_number(std::string_view key, std::st
 }
 
 double ConfigTable::get_number(std::string_view key, double def, std::string_view doc, Range range) {
-  auto v = optional_number(key, doc, range);
+  declare(key, "number", num(def, 12), range_text(range), doc);
+  auto v = read_number(key, range);
   if (v) return *v;
   mark(key, num(def, 12));
   return def;
 }
 
 double ConfigTable::require_number(std::string_view key, std::string_view doc, Range range) {
-  auto v = optional_number(key, doc, range);
+  declare(key, "number", "(required)", range_text(range), doc);
+  auto v = read_number(key, range);
   if (!v) fail(key, std::string("missing (") + std::string(doc) + ")");
   return *v;
 }
 
 long ConfigTable::get_int(std::string_view key, long def, std::string_view doc, Range range) {
-  (void)doc;
+  // A 32-bit integer's own bounds are no range worth listing.
+  const bool int32 = range.lo <= -2147483648.0 && range.hi >= 2147483647.0;
+  declare(key, "integer", std::to_string(def), int32 ? "" : range_text(range), doc);
   const toml::node* n = node(key);
   if (!n) {
     mark(key, std::to_string(def));
@@ -373,7 +465,7 @@ long ConfigTable::get_int(std::string_view key, long def, std::string_view doc, 
 }
 
 bool ConfigTable::get_bool(std::string_view key, bool def, std::string_view doc) {
-  (void)doc;
+  declare(key, "boolean", def ? "true" : "false", "", doc);
   const toml::node* n = node(key);
   if (!n) {
     mark(key, def ? "true" : "false");
@@ -393,7 +485,12 @@ static std::string choice_list(const std::vector<std::string>& c) {
 
 std::string ConfigTable::get_string(std::string_view key, std::string def, std::string_view doc,
                                     const std::vector<std::string>& choices) {
-  (void)doc;
+  declare(key, "string", "\"" + def + "\"", choices_text(choices), doc);
+  return read_string(key, def, choices);
+}
+
+std::string ConfigTable::read_string(std::string_view key, const std::string& def,
+                                     const std::vector<std::string>& choices) {
   const toml::node* n = node(key);
   std::string v = def;
   if (n) {
@@ -409,13 +506,14 @@ std::string ConfigTable::get_string(std::string_view key, std::string def, std::
 
 std::string ConfigTable::require_string(std::string_view key, std::string_view doc,
                                         const std::vector<std::string>& choices) {
+  declare(key, "string", "(required)", choices_text(choices), doc);
   if (!node(key)) fail(key, std::string("missing (") + std::string(doc) + ")");
-  return get_string(key, "", doc, choices);
+  return read_string(key, "", choices);
 }
 
 std::vector<double> ConfigTable::get_numbers(std::string_view key, std::vector<double> def, std::string_view doc,
                                              Range range) {
-  (void)doc;
+  declare(key, "numbers", numbers_text(def), range_text(range), doc);
   const toml::node* n = node(key);
   std::vector<double> out = def;
   if (n) {
@@ -438,7 +536,7 @@ std::vector<double> ConfigTable::get_numbers(std::string_view key, std::vector<d
 
 std::vector<std::string> ConfigTable::get_strings(std::string_view key, std::vector<std::string> def,
                                                   std::string_view doc) {
-  (void)doc;
+  declare(key, "strings", strings_text(def), "", doc);
   const toml::node* n = node(key);
   std::vector<std::string> out = def;
   if (n) {
@@ -459,7 +557,11 @@ std::vector<std::string> ConfigTable::get_strings(std::string_view key, std::vec
 
 std::optional<std::array<double, 2>> ConfigTable::optional_pair(std::string_view key, std::string_view doc,
                                                                 Range range) {
-  (void)doc;
+  declare(key, "pair", "(none)", range_text(range), doc);
+  return read_pair(key, doc, range);
+}
+
+std::optional<std::array<double, 2>> ConfigTable::read_pair(std::string_view key, std::string_view doc, Range range) {
   const toml::node* n = node(key);
   if (!n) return std::nullopt;
   const toml::array* a = n->as_array();
@@ -477,7 +579,8 @@ std::optional<std::array<double, 2>> ConfigTable::optional_pair(std::string_view
 }
 
 std::array<double, 2> ConfigTable::require_pair(std::string_view key, std::string_view doc, Range range) {
-  auto v = optional_pair(key, doc, range);
+  declare(key, "pair", "(required)", range_text(range), doc);
+  auto v = read_pair(key, doc, range);
   if (!v) fail(key, "missing (" + std::string(doc) + ")");
   return *v;
 }

@@ -60,6 +60,53 @@ struct ResolvedConfig {
   std::string to_toml() const;  // flat "key = value" listing
 };
 
+// Every key the readers declare as they read it (ConfigTable's getters), for `diaphragm config-keys`: the
+// reference of docs/configuration.md is generated from these declarations, so it cannot go stale. Off unless
+// a KeyCatalogue::Recording lives on the calling thread.
+struct KeyDeclaration {
+  std::string key;            // dotted, array elements as [] ("profile[].segments[].end")
+  std::string type;           // number, integer, boolean, string, numbers, strings, pair
+  std::string default_value;  // as TOML; "(required)" or "(none)" where there is no default
+  std::string range;          // the accepted values: a range, the choices, or ""
+  std::string doc;            // the reader's description (with the unit)
+};
+
+class KeyCatalogue {
+ public:
+  // While alive, the calling thread's ConfigTable getters add their declarations to `catalogue`.
+  class Recording {
+   public:
+    explicit Recording(KeyCatalogue& catalogue);
+    ~Recording();
+    Recording(const Recording&) = delete;
+    Recording& operator=(const Recording&) = delete;
+
+   private:
+    KeyCatalogue* previous_;
+  };
+  // While alive, nothing is recorded on the calling thread (a built-in table read as data, not configuration).
+  class Paused {
+   public:
+    Paused();
+    ~Paused();
+    Paused(const Paused&) = delete;
+    Paused& operator=(const Paused&) = delete;
+
+   private:
+    KeyCatalogue* previous_;
+  };
+  static KeyCatalogue* active();
+  // A key declared again keeps its first declaration (readers run in a fixed order: deterministic), but a
+  // default that differs between declarations (one computed from other values) is shown as "(varies)".
+  void add(KeyDeclaration d);
+  const std::vector<KeyDeclaration>& keys() const { return keys_; }  // sorted by key
+  std::string text() const;      // one key per line: key  type  default  range  description
+  std::string markdown() const;  // a table
+
+ private:
+  std::vector<KeyDeclaration> keys_;
+};
+
 class ConfigTable {
  public:
   // Parse a TOML file, then apply the overrides in order; malformed TOML throws ConfigError
@@ -120,6 +167,12 @@ class ConfigTable {
               std::shared_ptr<const std::vector<Override>> overrides);
   const toml::node* node(std::string_view key) const;
   void mark(std::string_view key, const std::string& value);
+  // Records the key's declaration while a KeyCatalogue::Recording is alive.
+  void declare(std::string_view key, const char* type, const std::string& def, const std::string& range,
+               std::string_view doc) const;
+  std::optional<double> read_number(std::string_view key, Range range);
+  std::string read_string(std::string_view key, const std::string& def, const std::vector<std::string>& choices);
+  std::optional<std::array<double, 2>> read_pair(std::string_view key, std::string_view doc, Range range);
   std::string location(const toml::node* n) const;
 
   std::shared_ptr<void> doc_;  // keeps the parsed document alive

@@ -65,7 +65,7 @@ RubberSpec rubber_from_config(ConfigTable& t, std::string default_name) {
     } else if (t.has("library")) {
       if (const char* k = shore_key ? shore_key : const_key)
         t.fail(k, "give either a library material or its constants, not both");
-      const std::string lib = t.require_string("library", "name of a built-in rubber", builtin_rubber_names());
+      const std::string lib = t.get_string("library", "", "name of a built-in rubber", builtin_rubber_names());
       r = builtin_rubber(lib);
     } else if (shore_key && const_key) {
       t.fail(const_key, "give either shore_A and kr or C10 and C01, not both");
@@ -99,10 +99,12 @@ RubberSpec rubber_from_config(ConfigTable& t, std::string default_name) {
 }
 
 std::vector<std::string> builtin_rubber_names() {
+  const KeyCatalogue::Paused data;
   return ConfigTable::parse_string(builtin_library_toml(), kLibraryFile).keys();
 }
 
 RubberSpec builtin_rubber(std::string_view name) {
+  const KeyCatalogue::Paused data;  // the library's entries are data, not keys of the user's file
   ConfigTable lib = ConfigTable::parse_string(builtin_library_toml(), kLibraryFile);
   if (auto t = lib.subtable(name)) return rubber_from_config(*t, std::string(name));
   std::string known;
