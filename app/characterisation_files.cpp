@@ -114,6 +114,8 @@ nlohmann::ordered_json fit_json(const calib::LinearFit& f, const char* slope_uni
   return j;
 }
 
+// characterisation.json's entry of one diaphragm (long: one JSON object written field after field in the
+// order docs/output-files.md documents).
 nlohmann::ordered_json coefficients_json(const calib::DiaphragmCase& d, const calib::DiaphragmResult& r) {
   const auto& c = r.coefficients;
   nlohmann::ordered_json j;
@@ -302,6 +304,8 @@ std::string params_m(const calib::Case& c, const calib::AmplifierResult& a, bool
   return m.str();
 }
 
+// report.md of a characterisation (long: one document written top to bottom, its sections in the order a
+// reader meets them; each section is a few lines of the same stream).
 std::string report(const calib::Case& c, const calib::Result& r, const std::map<std::string, std::string>* captions) {
   const auto& R = c.reference;
   const bool has_ref = !R.empty();

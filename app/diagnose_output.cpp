@@ -386,6 +386,7 @@ std::vector<std::string> measured_stroke_warnings(const Diagnosis& d, const std:
   return out;
 }
 
+// report.md of the discrepancy workflow (long: one document written top to bottom, in its sections' order).
 std::string report(const Diagnosis& d, const std::string& params_path, const Provenance& prov,
                    const std::vector<std::string>& traces) {
   std::ostringstream r;

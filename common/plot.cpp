@@ -223,6 +223,7 @@ void legend_headroom(const Panel& p, double xa, double xb, double& ya, double& y
 }
 
 // x0..y1 in normalised device coordinates; px is one pixel's width in them.
+// (long: one panel's layers in painting order: frame, axes and grid, fills, series, labels, legend.)
 void draw_panel(const Panel& p, double x0, double x1, double y0, double y1, double px) {
   // Room for the colour bar, its numbers and its label (about 125 px at the text size used), so that a wide
   // panel's bar stays clear of the panel to its right.

@@ -353,6 +353,8 @@ std::vector<Eigen::Vector2d> AxisymmetricSolid::deformed_nodes(const Vector& x) 
   return positions(full_state(x));
 }
 
+// Residual and tangent at x (long: the assembly's two passes over the thread team are kept together so that
+// the order of every sum, and so the bits of the result, can be read in one place).
 std::optional<double> AxisymmetricSolid::assemble(const Vector& x, Vector& r_full, SparseMatrix* K, const Vector* dgdt,
                                                   Vector* kd) const {
   const Vector u = full_state(x);

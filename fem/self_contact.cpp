@@ -272,6 +272,8 @@ bool SelfContactGeometry::allowed(const PairSet& set, int slave, int master) con
   return false;
 }
 
+// (long: the candidates' filter, the per-point search of the closest admissible master and the loop over the
+// pieces share the state's normals and turning; split, each part would take all of them.)
 std::vector<SelfContactGeometry::Pair> SelfContactGeometry::find(const std::vector<V2>& x, double search_gap,
                                                                  const Segmentation& cuts, const PairSet* allow,
                                                                  double approach,

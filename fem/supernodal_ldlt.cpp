@@ -10,6 +10,8 @@ namespace {
 constexpr int kPanel = 32;  // columns per panel of a front's dense factorisation
 }  // namespace
 
+// The symbolic analysis: ordering, elimination tree, supernodes and the fronts' layout (long: one pass whose
+// stages share the tree's arrays; split, each stage would take and return all of them).
 void SupernodalLdlt::analyze(const SparseMatrix& upper, int relax) {
   if (upper.rows() != upper.cols() || !upper.isCompressed())
     throw std::invalid_argument("SupernodalLdlt: a square, compressed matrix is needed");

@@ -127,6 +127,7 @@ VtuWriter& VtuWriter::add_cell_scalar(std::string name, std::vector<double> valu
   return add_cell_array(std::move(name), 1, std::move(values));
 }
 
+// The VTU document (long: the XML of one file in its schema's order, every array compressed and appended).
 std::string VtuWriter::to_string() const {
   if (encoding_ == Encoding::zlib) return to_zlib_string();
   const Mesh& m = mesh_;
@@ -495,6 +496,8 @@ double nice_length(double span) {
   return p;
 }
 
+// The section drawn into a cairo context (long: one picture's layers in painting order: cells coloured by
+// the field, edges, rigid parts, the colour bar).
 void draw(cairo_t* cr, const Mesh& m, const std::vector<RigidPart>& rigid, const PictureOptions& opt, const View& v,
           double width, double height, double legend_top) {
   cairo_set_source_rgb(cr, 1, 1, 1);

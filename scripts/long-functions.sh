@@ -16,10 +16,10 @@ list() {
     sort -k1,1nr -k3,3 -k2,2
 }
 
-table() {  # the markdown table of the N longest
-  echo "| lines | function | where |"
+table() {  # the markdown table of the N longest (files without line numbers: an edit above a function moves it)
+  echo "| lines | function | file |"
   echo "|---:|---|---|"
-  list | awk -v n="$1" 'NR <= n' | awk '{ printf "| %d | `%s` | `%s` |\n", $1, $2, $3 }'
+  list | awk -v n="$1" 'NR <= n' | awk '{ sub(/:[0-9]+$/, "", $3); printf "| %d | `%s` | `%s` |\n", $1, $2, $3 }'
 }
 
 if [ "${1:-}" != "--check" ]; then
