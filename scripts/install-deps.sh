@@ -20,6 +20,7 @@ PACKAGES=(
   libplplot-dev            # plotting library (common/plot.hpp): axes, log scales, legends, no code of our own
   plplot-driver-cairo      # PLplot's headless pngcairo/svgcairo output devices (loaded at run time)
   libopenmpi-dev openmpi-bin  # study run --mpi (built only when present); its test runs under mpirun
+  universal-ctags          # scripts/long-functions.sh (the longest-functions check of the tests)
 )
 if [ "${1:-}" = "--fuzz" ]; then
   PACKAGES+=(clang libclang-rt-dev)  # libFuzzer and the sanitizer runtimes for clang
