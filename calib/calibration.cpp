@@ -503,11 +503,9 @@ Measures measure(const CalibrationPlan& plan, const std::vector<const DiaphragmR
     bool extrapolated = false;
     std::optional<double> v;
     if (g.quantity == Quantity::kp1) {
-      // kp1 = kv_driven / kv_driver (Eq. 15).
       const DiaphragmResult* a = find_run(runs, plan.driver);
       const DiaphragmResult* b = find_run(runs, plan.driven);
-      if (a && b && a->coefficients.volume_fit.slope != 0)
-        v = b->coefficients.volume_fit.slope / a->coefficients.volume_fit.slope;
+      if (a && b && a->coefficients.volume_fit.slope != 0) v = stroke_ratio_kp1(a->coefficients, b->coefficients);
     } else {
       const DiaphragmCoefficients& c = find_run(runs, g.diaphragm)->coefficients;
       switch (g.quantity) {

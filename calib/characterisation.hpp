@@ -126,6 +126,12 @@ struct DiaphragmCoefficients {
   StressCheck stress;
 };
 
+// The amplifier's stroke ratio kp1 = kv_driven / kv_driver: x1 / x2 at equal displaced volume (Yang et al.
+// Eq. 15); 0 where the driver displaces no volume.
+inline double stroke_ratio_kp1(const DiaphragmCoefficients& driver, const DiaphragmCoefficients& driven) {
+  return driver.volume_fit.slope != 0 ? driven.volume_fit.slope / driver.volume_fit.slope : 0.0;
+}
+
 // The sweeps converged, but too few of the strokes they reached lie in the fit window (force control only:
 // there the strokes are known after the solve).
 class FitError : public std::runtime_error {

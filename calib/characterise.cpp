@@ -63,7 +63,7 @@ AmplifierResult pair_result(const Case& c, const DiaphragmResult& R, const Diaph
   a.driver = p.driver, a.driven = p.driven;
   a.kv1_mm3_per_mm = r.volume_fit.slope;
   a.kv2_mm3_per_mm = d.volume_fit.slope;
-  a.kp1 = a.kv2_mm3_per_mm / a.kv1_mm3_per_mm;  // x1 / x2 at equal displaced volume (Eq. 15)
+  a.kp1 = stroke_ratio_kp1(r, d);
   const double d1 = c.find(p.driver)->nominal_diameter_mm, d2 = c.find(p.driven)->nominal_diameter_mm;
   a.kp2_nominal = (d1 > 0 && d2 > 0) ? (d1 / d2) * (d1 / d2) : 0.0;  // F1V / F2V = A1 / A2 (Eq. 5)
   const double A1 = r.area_from_pressure_mm2.value_or(r.area_from_volume_mm2);
