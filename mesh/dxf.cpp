@@ -98,11 +98,9 @@ Vec2 nurbs(int p, const std::vector<double>& U, const std::vector<Vec2>& P, cons
   return Vec2(q.x() / q.z(), q.y() / q.z());
 }
 
-}  // namespace
-
-DxfDrawing read_dxf(std::istream& in, const std::string& source, double spline_tolerance) {
-  Reader rd(in, source);
-  DxfDrawing d;
+// The drawing's entities (each with its pairs) and, from the HEADER, $INSUNITS into d; the other sections'
+// pairs are skipped.
+std::vector<Entity> read_entities(Reader& rd, DxfDrawing& d) {
   std::vector<Entity> entities;
   std::string section;
   bool in_entities = false, saw_entities = false;
@@ -140,150 +138,211 @@ DxfDrawing read_dxf(std::istream& in, const std::string& source, double spline_t
     if (cur) cur->pairs.push_back(p);
   }
   if (!saw_entities) rd.fail(1, "no ENTITIES section (is this an ASCII DXF?)");
+  return entities;
+}
 
-  for (const Entity& e : entities) {
-    auto num = [&](int code, std::optional<double> def = std::nullopt) {
-      for (const Pair& q : e.pairs)
-        if (q.code == code) return rd.number(q, e.name());
-      if (def) return *def;
-      rd.fail(e.line, e.name() + ": group " + std::to_string(code) + " missing");
-    };
-    std::string layer = "0";
-    int colour = 256;
-    for (const Pair& q : e.pairs) {
-      if (q.code == 8) layer = q.value;
-      if (q.code == 62) colour = static_cast<int>(rd.number(q, e.name()));
-      // Drawn in plan: z = 0 everywhere and the default extrusion (0, 0, 1).
-      if ((q.code == 30 || q.code == 31) && rd.number(q, e.name()) != 0)
-        rd.fail(q.line, e.name() + ": a point off the z = 0 plane; draw the section in plan");
-      if (q.code == 230 && rd.number(q, e.name()) != 1)
-        rd.fail(q.line, e.name() + ": extrusion direction not (0, 0, 1); draw the section in plan");
+// The entity's number of group `code` (its first), else `def`; an error when missing without a default.
+double group(const Reader& rd, const Entity& e, int code, std::optional<double> def = std::nullopt) {
+  for (const Pair& q : e.pairs)
+    if (q.code == code) return rd.number(q, e.name());
+  if (def) return *def;
+  rd.fail(e.line, e.name() + ": group " + std::to_string(code) + " missing");
+}
+
+// The entity's layer and colour, after checking that it is drawn in plan.
+struct Style {
+  std::string layer = "0";
+  int colour = 256;
+};
+Style entity_style(const Reader& rd, const Entity& e) {
+  Style s;
+  for (const Pair& q : e.pairs) {
+    if (q.code == 8) s.layer = q.value;
+    if (q.code == 62) s.colour = static_cast<int>(rd.number(q, e.name()));
+    // Drawn in plan: z = 0 everywhere and the default extrusion (0, 0, 1).
+    if ((q.code == 30 || q.code == 31) && rd.number(q, e.name()) != 0)
+      rd.fail(q.line, e.name() + ": a point off the z = 0 plane; draw the section in plan");
+    if (q.code == 230 && rd.number(q, e.name()) != 1)
+      rd.fail(q.line, e.name() + ": extrusion direction not (0, 0, 1); draw the section in plan");
+  }
+  return s;
+}
+
+// A LINE's segment.
+Edge line_edge(const Reader& rd, const Entity& e) {
+  auto num = [&](int code) { return group(rd, e, code); };
+  Edge g;
+  g.start = Vec2(num(10), num(20));
+  g.end = Vec2(num(11), num(21));
+  if ((g.end - g.start).norm() == 0) rd.fail(e.line, e.name() + ": zero length");
+  return g;
+}
+
+// An ARC's edge, counter-clockwise from its start angle to its end angle.
+Edge arc_edge(const Reader& rd, const Entity& e) {
+  auto num = [&](int code) { return group(rd, e, code); };
+  const Vec2 c(num(10), num(20));
+  const double r = num(40), a0 = num(50), a1 = num(51);
+  if (!(r > 0)) rd.fail(e.line, e.name() + ": radius must be > 0");
+  double sweep = std::fmod(a1 - a0, 360.0);
+  if (sweep <= 0) sweep += 360;
+  if (sweep >= 360 - 1e-9) rd.fail(e.line, e.name() + ": a full circle is not an edge of a section");
+  Edge g;
+  g.start = at_angle(c, r, a0);
+  g.end = at_angle(c, r, a0 + sweep);
+  g.radius = r;
+  g.centre = c;
+  g.large_arc = sweep > 180;
+  return g;
+}
+
+// An LWPOLYLINE's segments, each straight or (with a bulge) an arc; the closing one when flagged closed.
+std::vector<Edge> lwpolyline_edges(const Reader& rd, const Entity& e) {
+  std::vector<Vec2> v;
+  std::vector<double> bulge;
+  int flags = 0;
+  for (std::size_t i = 0; i < e.pairs.size(); ++i) {
+    const Pair& q = e.pairs[i];
+    if (q.code == 70) flags = static_cast<int>(rd.number(q, e.name()));
+    if (q.code == 10) {
+      v.emplace_back(rd.number(q, e.name()), 0.0);
+      bulge.push_back(0);
     }
-    auto add = [&](Edge edge) { d.edges.push_back({edge, layer, colour, e.name()}); };
+    if (q.code == 20) {
+      if (v.empty()) rd.fail(q.line, e.name() + ": a y coordinate (20) before its x (10)");
+      v.back().y() = rd.number(q, e.name());
+    }
+    if (q.code == 42) {
+      if (v.empty()) rd.fail(q.line, e.name() + ": a bulge (42) before any vertex");
+      bulge.back() = rd.number(q, e.name());
+    }
+  }
+  if (v.size() < 2) rd.fail(e.line, e.name() + ": needs at least two vertices");
+  const bool closed = flags & 1;
+  const std::size_t n = closed ? v.size() : v.size() - 1;
+  std::vector<Edge> edges;
+  for (std::size_t i = 0; i < n; ++i) {
+    Edge g;
+    g.start = v[i];
+    g.end = v[(i + 1) % v.size()];
+    if ((g.end - g.start).norm() == 0)
+      rd.fail(e.line, e.name() + ": vertices " + std::to_string(i) + " and " + std::to_string(i + 1) + " coincide");
+    const double b = bulge[i];
+    if (b != 0) {
+      // Bulge = tan(theta / 4), theta the included angle, > 0 counter-clockwise: radius = chord / (2 sin(theta / 2)).
+      const double theta = 4 * std::atan(std::abs(b));
+      const double chord = (g.end - g.start).norm();
+      const double r = chord / (2 * std::sin(theta / 2));
+      const Vec2 mid = 0.5 * (g.start + g.end), dir = (g.end - g.start) / chord;
+      const Vec2 left(-dir.y(), dir.x());
+      // The centre's signed distance from the chord, to the left of a counter-clockwise arc (b > 0) while
+      // it is minor; cos(theta / 2) < 0 puts a major arc's centre on the other side.
+      const double h = r * std::cos(theta / 2);
+      g.centre = mid + (b > 0 ? 1.0 : -1.0) * h * left;
+      g.radius = b > 0 ? r : -r;
+      g.large_arc = theta > std::numbers::pi;
+    }
+    edges.push_back(g);
+  }
+  return edges;
+}
+
+// A SPLINE's definition by control points, checked.
+struct Spline {
+  int deg = 0;
+  std::vector<double> knots, weights;
+  std::vector<Vec2> ctrl;
+};
+Spline read_spline(const Reader& rd, const Entity& e) {
+  const int deg = static_cast<int>(group(rd, e, 71));
+  std::vector<double> knots, weights;
+  std::vector<Vec2> ctrl;
+  for (const Pair& q : e.pairs) {
+    if (q.code == 40) knots.push_back(rd.number(q, e.name()));
+    if (q.code == 41) weights.push_back(rd.number(q, e.name()));
+    if (q.code == 10) ctrl.emplace_back(rd.number(q, e.name()), 0.0);
+    if (q.code == 20) {
+      if (ctrl.empty()) rd.fail(q.line, e.name() + ": a y coordinate (20) before its x (10)");
+      ctrl.back().y() = rd.number(q, e.name());
+    }
+  }
+  if (deg < 1 || deg > 10) rd.fail(e.line, e.name() + ": degree (71) must be 1..10");
+  if (ctrl.size() < static_cast<std::size_t>(deg + 1))
+    rd.fail(e.line, e.name() + ": needs at least degree + 1 control points (fit-point splines are not read)");
+  if (knots.size() != ctrl.size() + static_cast<std::size_t>(deg) + 1)
+    rd.fail(e.line, e.name() + ": needs control points + degree + 1 knots, got " + std::to_string(knots.size()));
+  for (std::size_t i = 1; i < knots.size(); ++i)
+    if (knots[i] < knots[i - 1]) rd.fail(e.line, e.name() + ": knots must not decrease");
+  if (weights.empty()) weights.assign(ctrl.size(), 1.0);
+  if (weights.size() != ctrl.size()) rd.fail(e.line, e.name() + ": one weight (41) per control point");
+  for (double w : weights)
+    if (!(w > 0)) rd.fail(e.line, e.name() + ": weights must be > 0");
+  return {deg, std::move(knots), std::move(weights), std::move(ctrl)};
+}
+
+// A SPLINE flattened into chords, each within spline_tolerance of the curve.
+std::vector<Edge> spline_edges(const Reader& rd, const Entity& e, double spline_tolerance) {
+  const Spline s = read_spline(rd, e);
+  const int deg = s.deg;
+  const std::vector<double>& knots = s.knots;
+  const std::vector<double>& weights = s.weights;
+  const std::vector<Vec2>& ctrl = s.ctrl;
+  const double u0 = knots[static_cast<std::size_t>(deg)], u1 = knots[ctrl.size()];
+  if (!(u1 > u0)) rd.fail(e.line, e.name() + ": empty parameter range");
+  // Chords by recursive halving until the curve's midpoint lies within the tolerance of each chord.
+  std::vector<Vec2> pts = {nurbs(deg, knots, ctrl, weights, u0)};
+  const std::function<void(double, double, const Vec2&, const Vec2&, int)> refine =
+      [&](double a, double b, const Vec2& pa, const Vec2& pb, int depth) {
+        const double m = 0.5 * (a + b);
+        const Vec2 pm = nurbs(deg, knots, ctrl, weights, m);
+        const Vec2 ch = pb - pa;
+        const double dev = ch.norm() > 0 ? std::abs(ch.x() * (pm - pa).y() - ch.y() * (pm - pa).x()) / ch.norm()
+                                         : (pm - pa).norm();
+        if (depth < 20 && (dev > spline_tolerance || depth < 3)) {
+          refine(a, m, pa, pm, depth + 1);
+          refine(m, b, pm, pb, depth + 1);
+        } else {
+          pts.push_back(pb);
+        }
+      };
+  // Each knot span on its own, so that a span's interior is smooth.
+  double a = u0;
+  Vec2 pa = pts.front();
+  for (std::size_t i = static_cast<std::size_t>(deg) + 1; i <= ctrl.size(); ++i) {
+    const double b = knots[i];
+    if (b <= a) continue;
+    const Vec2 pb = nurbs(deg, knots, ctrl, weights, i == ctrl.size() ? b - 1e-12 * (u1 - u0) : b);
+    refine(a, b, pa, pb, 0);
+    a = b, pa = pb;
+  }
+  std::vector<Edge> edges;
+  for (std::size_t i = 1; i < pts.size(); ++i) {
+    if ((pts[i] - pts[i - 1]).norm() == 0) continue;
+    Edge g;
+    g.start = pts[i - 1];
+    g.end = pts[i];
+    edges.push_back(g);
+  }
+  return edges;
+}
+
+}  // namespace
+
+DxfDrawing read_dxf(std::istream& in, const std::string& source, double spline_tolerance) {
+  Reader rd(in, source);
+  DxfDrawing d;
+  const std::vector<Entity> entities = read_entities(rd, d);
+  for (const Entity& e : entities) {
+    const Style s = entity_style(rd, e);
+    auto add = [&](Edge edge) { d.edges.push_back({edge, s.layer, s.colour, e.name()}); };
     if (e.type == "LINE") {
-      Edge g;
-      g.start = Vec2(num(10), num(20));
-      g.end = Vec2(num(11), num(21));
-      if ((g.end - g.start).norm() == 0) rd.fail(e.line, e.name() + ": zero length");
-      add(g);
+      add(line_edge(rd, e));
     } else if (e.type == "ARC") {
-      const Vec2 c(num(10), num(20));
-      const double r = num(40), a0 = num(50), a1 = num(51);
-      if (!(r > 0)) rd.fail(e.line, e.name() + ": radius must be > 0");
-      double sweep = std::fmod(a1 - a0, 360.0);
-      if (sweep <= 0) sweep += 360;
-      if (sweep >= 360 - 1e-9) rd.fail(e.line, e.name() + ": a full circle is not an edge of a section");
-      Edge g;
-      g.start = at_angle(c, r, a0);
-      g.end = at_angle(c, r, a0 + sweep);
-      g.radius = r;
-      g.centre = c;
-      g.large_arc = sweep > 180;
-      add(g);
+      add(arc_edge(rd, e));
     } else if (e.type == "LWPOLYLINE") {
-      std::vector<Vec2> v;
-      std::vector<double> bulge;
-      int flags = 0;
-      for (std::size_t i = 0; i < e.pairs.size(); ++i) {
-        const Pair& q = e.pairs[i];
-        if (q.code == 70) flags = static_cast<int>(rd.number(q, e.name()));
-        if (q.code == 10) {
-          v.emplace_back(rd.number(q, e.name()), 0.0);
-          bulge.push_back(0);
-        }
-        if (q.code == 20) {
-          if (v.empty()) rd.fail(q.line, e.name() + ": a y coordinate (20) before its x (10)");
-          v.back().y() = rd.number(q, e.name());
-        }
-        if (q.code == 42) {
-          if (v.empty()) rd.fail(q.line, e.name() + ": a bulge (42) before any vertex");
-          bulge.back() = rd.number(q, e.name());
-        }
-      }
-      if (v.size() < 2) rd.fail(e.line, e.name() + ": needs at least two vertices");
-      const bool closed = flags & 1;
-      const std::size_t n = closed ? v.size() : v.size() - 1;
-      for (std::size_t i = 0; i < n; ++i) {
-        Edge g;
-        g.start = v[i];
-        g.end = v[(i + 1) % v.size()];
-        if ((g.end - g.start).norm() == 0) rd.fail(e.line, e.name() + ": vertices " + std::to_string(i) + " and " + std::to_string(i + 1) + " coincide");
-        const double b = bulge[i];
-        if (b != 0) {
-          // Bulge = tan(theta / 4), theta the included angle, > 0 counter-clockwise: radius = chord / (2 sin(theta / 2)).
-          const double theta = 4 * std::atan(std::abs(b));
-          const double chord = (g.end - g.start).norm();
-          const double r = chord / (2 * std::sin(theta / 2));
-          const Vec2 mid = 0.5 * (g.start + g.end), dir = (g.end - g.start) / chord;
-          const Vec2 left(-dir.y(), dir.x());
-          // The centre's signed distance from the chord, to the left of a counter-clockwise arc (b > 0) while
-          // it is minor; cos(theta / 2) < 0 puts a major arc's centre on the other side.
-          const double h = r * std::cos(theta / 2);
-          g.centre = mid + (b > 0 ? 1.0 : -1.0) * h * left;
-          g.radius = b > 0 ? r : -r;
-          g.large_arc = theta > std::numbers::pi;
-        }
-        add(g);
-      }
+      for (const Edge& g : lwpolyline_edges(rd, e)) add(g);
     } else if (e.type == "SPLINE") {
-      const int deg = static_cast<int>(num(71));
-      std::vector<double> knots, weights;
-      std::vector<Vec2> ctrl;
-      for (const Pair& q : e.pairs) {
-        if (q.code == 40) knots.push_back(rd.number(q, e.name()));
-        if (q.code == 41) weights.push_back(rd.number(q, e.name()));
-        if (q.code == 10) ctrl.emplace_back(rd.number(q, e.name()), 0.0);
-        if (q.code == 20) {
-          if (ctrl.empty()) rd.fail(q.line, e.name() + ": a y coordinate (20) before its x (10)");
-          ctrl.back().y() = rd.number(q, e.name());
-        }
-      }
-      if (deg < 1 || deg > 10) rd.fail(e.line, e.name() + ": degree (71) must be 1..10");
-      if (ctrl.size() < static_cast<std::size_t>(deg + 1))
-        rd.fail(e.line, e.name() + ": needs at least degree + 1 control points (fit-point splines are not read)");
-      if (knots.size() != ctrl.size() + static_cast<std::size_t>(deg) + 1)
-        rd.fail(e.line, e.name() + ": needs control points + degree + 1 knots, got " + std::to_string(knots.size()));
-      for (std::size_t i = 1; i < knots.size(); ++i)
-        if (knots[i] < knots[i - 1]) rd.fail(e.line, e.name() + ": knots must not decrease");
-      if (weights.empty()) weights.assign(ctrl.size(), 1.0);
-      if (weights.size() != ctrl.size()) rd.fail(e.line, e.name() + ": one weight (41) per control point");
-      for (double w : weights)
-        if (!(w > 0)) rd.fail(e.line, e.name() + ": weights must be > 0");
-      const double u0 = knots[static_cast<std::size_t>(deg)], u1 = knots[ctrl.size()];
-      if (!(u1 > u0)) rd.fail(e.line, e.name() + ": empty parameter range");
-      // Chords by recursive halving until the curve's midpoint lies within the tolerance of each chord.
-      std::vector<Vec2> pts = {nurbs(deg, knots, ctrl, weights, u0)};
-      const std::function<void(double, double, const Vec2&, const Vec2&, int)> refine =
-          [&](double a, double b, const Vec2& pa, const Vec2& pb, int depth) {
-            const double m = 0.5 * (a + b);
-            const Vec2 pm = nurbs(deg, knots, ctrl, weights, m);
-            const Vec2 ch = pb - pa;
-            const double dev = ch.norm() > 0 ? std::abs(ch.x() * (pm - pa).y() - ch.y() * (pm - pa).x()) / ch.norm()
-                                             : (pm - pa).norm();
-            if (depth < 20 && (dev > spline_tolerance || depth < 3)) {
-              refine(a, m, pa, pm, depth + 1);
-              refine(m, b, pm, pb, depth + 1);
-            } else {
-              pts.push_back(pb);
-            }
-          };
-      // Each knot span on its own, so that a span's interior is smooth.
-      double a = u0;
-      Vec2 pa = pts.front();
-      for (std::size_t i = static_cast<std::size_t>(deg) + 1; i <= ctrl.size(); ++i) {
-        const double b = knots[i];
-        if (b <= a) continue;
-        const Vec2 pb = nurbs(deg, knots, ctrl, weights, i == ctrl.size() ? b - 1e-12 * (u1 - u0) : b);
-        refine(a, b, pa, pb, 0);
-        a = b, pa = pb;
-      }
-      for (std::size_t i = 1; i < pts.size(); ++i) {
-        if ((pts[i] - pts[i - 1]).norm() == 0) continue;
-        Edge g;
-        g.start = pts[i - 1];
-        g.end = pts[i];
-        add(g);
-      }
+      for (const Edge& g : spline_edges(rd, e, spline_tolerance)) add(g);
     }
     // Other entities (TEXT, DIMENSION, POINT, ...) carry no section geometry: skipped.
   }
