@@ -146,25 +146,24 @@ double mesh_tag_length(const Mesh& mesh, int tag) {
   return L;
 }
 
-QualityReport assess_quality(const Mesh& m) {
-  QualityReport q;
-  q.nodes = static_cast<int>(m.nodes.size());
-  q.triangles = static_cast<int>(m.triangles.size());
-  q.quadrilaterals = static_cast<int>(m.quads.size());
-  q.boundary_edges = static_cast<int>(m.edges.size());
-  q.min_angle = 180;
-  q.max_angle = 0;
-  q.min_area = q.min_edge = std::numeric_limits<double>::infinity();
-  q.min_jacobian_ratio = std::numeric_limits<double>::infinity();
-  double sum_ar = 0;
-  // Every element as the polygon of its corners (3 or 4, counter-clockwise).
-  struct Cell {
-    std::array<int, 4> c;
-    int n;
-  };
+namespace {
+
+// Every element as the polygon of its corners (3 or 4, counter-clockwise): triangles first, then quadrilaterals.
+struct Cell {
+  std::array<int, 4> c;
+  int n;
+};
+std::vector<Cell> element_cells(const Mesh& m) {
   std::vector<Cell> cells;
   for (const auto& t : m.triangles) cells.push_back({{t[0], t[1], t[2], -1}, 3});
   for (const auto& t : m.quads) cells.push_back({{t[0], t[1], t[2], t[3]}, 4});
+  return cells;
+}
+
+// The elements' angles, edges, areas, aspect and Jacobian ratios into q (their extremes, the mean aspect
+// ratio, the inverted count).
+void assess_elements(const Mesh& m, const std::vector<Cell>& cells, QualityReport& q) {
+  double sum_ar = 0;
   for (std::size_t i = 0; i < cells.size(); ++i) {
     const Cell& cell = cells[i];
     const int n = cell.n;
@@ -204,9 +203,12 @@ QualityReport assess_quality(const Mesh& m) {
     if (!(jr > 0)) ++q.inverted;
   }
   if (!cells.empty()) q.mean_aspect_ratio = sum_ar / cells.size();
+}
 
-  // Elements through the thickness along inward normals from sampled boundary edges.
-  std::vector<std::array<double, 4>> box(cells.size());  // rmin, rmax, zmin, zmax
+// Each cell's bounding box: rmin, rmax, zmin, zmax (what a ray is tested against before clipping).
+using Box = std::array<double, 4>;
+std::vector<Box> cell_boxes(const Mesh& m, const std::vector<Cell>& cells) {
+  std::vector<Box> box(cells.size());
   for (std::size_t i = 0; i < cells.size(); ++i) {
     box[i] = {1e300, -1e300, 1e300, -1e300};
     for (int k = 0; k < cells[i].n; ++k) {
@@ -215,79 +217,121 @@ QualityReport assess_quality(const Mesh& m) {
                 std::max(box[i][3], x.y())};
     }
   }
+  return box;
+}
+
+// The distance from o (the midpoint of boundary edge s, from a to b) along d to the nearest other boundary
+// edge; infinite when d meets none.
+double distance_across(const Mesh& m, std::size_t s, const Vec2& a, const Vec2& b, const Vec2& o, const Vec2& d) {
+  double T = std::numeric_limits<double>::infinity();
+  for (std::size_t j = 0; j < m.edges.size(); ++j) {
+    if (j == s) continue;
+    const Vec2 c = m.nodes[m.edges[j].nodes[0]], e = m.nodes[m.edges[j].nodes[1]] - c;
+    const double den = cross(d, e);
+    if (std::abs(den) < 1e-14 * e.norm()) continue;
+    const double t = cross(c - o, e) / den, u = cross(c - o, d) / den;
+    if (t > 1e-9 * (b - a).norm() && u >= 0 && u <= 1) T = std::min(T, t);
+  }
+  return T;
+}
+
+// One ray through the thickness: its length T, the cells it crosses, and T over their mean size (layers).
+struct Ray {
+  double T;
+  int crossed;
+  double layers;
+};
+Ray ray_across(const Mesh& m, const std::vector<Cell>& cells, const std::vector<Box>& box, const Vec2& o,
+               const Vec2& d, double T) {
+  int n = 0;
+  double sum_size = 0;
+  const Vec2 end = o + T * d;
+  const double lo_r = std::min(o.x(), end.x()), hi_r = std::max(o.x(), end.x());
+  const double lo_z = std::min(o.y(), end.y()), hi_z = std::max(o.y(), end.y());
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    if (box[i][1] < lo_r || box[i][0] > hi_r || box[i][3] < lo_z || box[i][2] > hi_z) continue;
+    const Cell& cell = cells[i];
+    // Clip the ray to the (convex) corner polygon (Cyrus-Beck).
+    double t0 = 0, t1 = T, longest = 0;
+    for (int k = 0; k < cell.n && t0 < t1; ++k) {
+      const Vec2 p = m.nodes[cell.c[k]], e = m.nodes[cell.c[(k + 1) % cell.n]] - p;
+      longest = std::max(longest, e.norm());
+      const Vec2 nrm(-e.y(), e.x());  // inward for a counter-clockwise polygon
+      const double num = nrm.dot(o - p), den = nrm.dot(d);
+      if (den == 0) {
+        if (num < 0) t1 = t0 - 1;
+      } else if (den > 0) {
+        t0 = std::max(t0, -num / den);
+      } else {
+        t1 = std::min(t1, -num / den);
+      }
+    }
+    if (t1 - t0 > 1e-6 * T) {
+      ++n;
+      sum_size += longest;
+    }
+  }
+  return {T, n, n > 0 ? T / (sum_size / n) : 0.0};
+}
+
+// Rays along inward normals from sampled boundary edges (about 400 of them) that meet the boundary again.
+std::vector<Ray> thickness_rays(const Mesh& m, const std::vector<Cell>& cells) {
+  const std::vector<Box> box = cell_boxes(m, cells);
   const std::size_t ne = m.edges.size();
   const std::size_t stride = std::max<std::size_t>(1, ne / 400);
-  struct Ray {
-    double T;
-    int crossed;
-    double layers;
-  };
   std::vector<Ray> rays;
   for (std::size_t s = 0; s < ne; s += stride) {
     const Vec2 a = m.nodes[m.edges[s].nodes[0]], b = m.nodes[m.edges[s].nodes[1]];
     const Vec2 o = 0.5 * (a + b);
     const Vec2 d = Vec2(-(b - a).y(), (b - a).x()).normalized();
-    double T = std::numeric_limits<double>::infinity();
-    for (std::size_t j = 0; j < ne; ++j) {
-      if (j == s) continue;
-      const Vec2 c = m.nodes[m.edges[j].nodes[0]], e = m.nodes[m.edges[j].nodes[1]] - c;
-      const double den = cross(d, e);
-      if (std::abs(den) < 1e-14 * e.norm()) continue;
-      const double t = cross(c - o, e) / den, u = cross(c - o, d) / den;
-      if (t > 1e-9 * (b - a).norm() && u >= 0 && u <= 1) T = std::min(T, t);
-    }
+    const double T = distance_across(m, s, a, b, o, d);
     if (!std::isfinite(T)) continue;
-    int n = 0;
-    double sum_size = 0;
-    const Vec2 end = o + T * d;
-    const double lo_r = std::min(o.x(), end.x()), hi_r = std::max(o.x(), end.x());
-    const double lo_z = std::min(o.y(), end.y()), hi_z = std::max(o.y(), end.y());
-    for (std::size_t i = 0; i < cells.size(); ++i) {
-      if (box[i][1] < lo_r || box[i][0] > hi_r || box[i][3] < lo_z || box[i][2] > hi_z) continue;
-      const Cell& cell = cells[i];
-      // Clip the ray to the (convex) corner polygon (Cyrus-Beck).
-      double t0 = 0, t1 = T, longest = 0;
-      for (int k = 0; k < cell.n && t0 < t1; ++k) {
-        const Vec2 p = m.nodes[cell.c[k]], e = m.nodes[cell.c[(k + 1) % cell.n]] - p;
-        longest = std::max(longest, e.norm());
-        const Vec2 nrm(-e.y(), e.x());  // inward for a counter-clockwise polygon
-        const double num = nrm.dot(o - p), den = nrm.dot(d);
-        if (den == 0) {
-          if (num < 0) t1 = t0 - 1;
-        } else if (den > 0) {
-          t0 = std::max(t0, -num / den);
-        } else {
-          t1 = std::min(t1, -num / den);
-        }
-      }
-      if (t1 - t0 > 1e-6 * T) {
-        ++n;
-        sum_size += longest;
-      }
-    }
-    rays.push_back({T, n, n > 0 ? T / (sum_size / n) : 0.0});
+    rays.push_back(ray_across(m, cells, box, o, d, T));
   }
-  if (!rays.empty()) {
-    q.min_thickness = std::numeric_limits<double>::infinity();
-    q.through_thickness_min = std::numeric_limits<int>::max();
-    for (const Ray& r : rays) {
-      q.min_thickness = std::min(q.min_thickness, r.T);
-      if (r.crossed < q.through_thickness_min) {
-        q.through_thickness_min = r.crossed;
-        q.thickness_at_min = r.T;
-      }
+  return rays;
+}
+
+// The thinnest wall, the fewest elements through the thickness, and the median and layers where the wall is
+// within 1.5 times the thinnest, into q.
+void summarise_thickness(const std::vector<Ray>& rays, QualityReport& q) {
+  if (rays.empty()) return;
+  q.min_thickness = std::numeric_limits<double>::infinity();
+  q.through_thickness_min = std::numeric_limits<int>::max();
+  for (const Ray& r : rays) {
+    q.min_thickness = std::min(q.min_thickness, r.T);
+    if (r.crossed < q.through_thickness_min) {
+      q.through_thickness_min = r.crossed;
+      q.thickness_at_min = r.T;
     }
-    std::vector<int> thin;
-    q.layers_min = std::numeric_limits<double>::infinity();
-    for (const Ray& r : rays)
-      if (r.T <= 1.5 * q.min_thickness) {
-        thin.push_back(r.crossed);
-        q.layers_min = std::min(q.layers_min, r.layers);
-      }
-    std::sort(thin.begin(), thin.end());
-    const std::size_t h = thin.size() / 2;
-    q.through_thickness_median = thin.size() % 2 ? thin[h] : 0.5 * (thin[h - 1] + thin[h]);
   }
+  std::vector<int> thin;
+  q.layers_min = std::numeric_limits<double>::infinity();
+  for (const Ray& r : rays)
+    if (r.T <= 1.5 * q.min_thickness) {
+      thin.push_back(r.crossed);
+      q.layers_min = std::min(q.layers_min, r.layers);
+    }
+  std::sort(thin.begin(), thin.end());
+  const std::size_t h = thin.size() / 2;
+  q.through_thickness_median = thin.size() % 2 ? thin[h] : 0.5 * (thin[h - 1] + thin[h]);
+}
+
+}  // namespace
+
+QualityReport assess_quality(const Mesh& m) {
+  QualityReport q;
+  q.nodes = static_cast<int>(m.nodes.size());
+  q.triangles = static_cast<int>(m.triangles.size());
+  q.quadrilaterals = static_cast<int>(m.quads.size());
+  q.boundary_edges = static_cast<int>(m.edges.size());
+  q.min_angle = 180;
+  q.max_angle = 0;
+  q.min_area = q.min_edge = std::numeric_limits<double>::infinity();
+  q.min_jacobian_ratio = std::numeric_limits<double>::infinity();
+  const std::vector<Cell> cells = element_cells(m);
+  assess_elements(m, cells, q);
+  // Elements through the thickness along inward normals from sampled boundary edges.
+  summarise_thickness(thickness_rays(m, cells), q);
 
   q.area = mesh_area(m);
   q.volume = mesh_volume(m);
