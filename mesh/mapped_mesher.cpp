@@ -132,6 +132,119 @@ int side_elements(const Curve& c, double s0, double s1, double h, double curvatu
   return std::max(n, static_cast<int>(std::ceil(len / spacing - 1e-9)));
 }
 
+// Columns along the strip: per pair of curves, the union of both sides' vertices cut it into stretches of
+// n elements each; a column every half element (mid-side and centre nodes), and each element's middle.
+struct Column {
+  int pair;
+  double s;
+};
+struct ElementColumn {
+  int pair;
+  double s_mid;
+};
+struct Columns {
+  std::vector<Column> cols;
+  std::vector<ElementColumn> ecols;
+};
+Columns columns_along(const Strip& strip, double h, double curvature_rad, double level_scale) {
+  std::vector<Column> cols;
+  std::vector<ElementColumn> ecols;
+  const int K = strip.layout.curves;
+  for (int k = 0; k < K; ++k) {
+    const Curve& L = strip.lower[k];
+    const Curve& U = strip.upper[k];
+    std::vector<double> cuts(L.ends);
+    cuts.insert(cuts.end(), U.ends.begin(), U.ends.end());
+    std::sort(cuts.begin(), cuts.end());
+    std::vector<double> s{cuts.front()};
+    for (double c : cuts)
+      if (c - s.back() > 1e-9) s.push_back(c);
+    s.back() = 1.0;
+    if (k == 0) cols.push_back({0, 0.0});
+    for (std::size_t a = 0; a + 1 < s.size(); ++a) {
+      const int n = std::max(side_elements(L, s[a], s[a + 1], h, curvature_rad, level_scale),
+                             side_elements(U, s[a], s[a + 1], h, curvature_rad, level_scale));
+      for (int q = 1; q <= 2 * n; ++q)
+        cols.push_back({k, q == 2 * n ? s[a + 1] : s[a] + (s[a + 1] - s[a]) * q / (2 * n)});
+      for (int q = 0; q < n; ++q) ecols.push_back({k, s[a] + (s[a + 1] - s[a]) * (q + 0.5) / n});
+    }
+  }
+  return {std::move(cols), std::move(ecols)};
+}
+
+// The node numbers of the C columns by rows = 2 nt + 1 grid (nt elements through the thickness).
+struct Grid {
+  int C = 0, nt = 0, rows = 0;
+  std::vector<int> id;
+  int& node(int c, int J) { return id[static_cast<std::size_t>(c) * rows + J]; }
+  int node(int c, int J) const { return id[static_cast<std::size_t>(c) * rows + J]; }
+};
+
+// The nodes into m, the columns spanning the strip with elements no longer than h through its widest:
+// corners first (even column, even row), then mid-side and centre nodes, each column by column.
+Grid add_nodes(Mesh& m, const Strip& strip, const std::vector<Column>& cols, double h) {
+  Grid g;
+  const int C = g.C = static_cast<int>(cols.size());
+  std::vector<Vec2> lo(C), hi(C);
+  double widest = 0;
+  for (int c = 0; c < C; ++c) {
+    lo[c] = strip.lower[cols[c].pair].at(cols[c].s);
+    hi[c] = strip.upper[cols[c].pair].at(cols[c].s);
+    widest = std::max(widest, (hi[c] - lo[c]).norm());
+  }
+  g.nt = std::max(1, static_cast<int>(std::ceil(widest / h - 1e-9)));
+  const int rows = g.rows = 2 * g.nt + 1;
+
+  g.id.assign(static_cast<std::size_t>(C) * rows, -1);
+  for (int pass = 0; pass < 2; ++pass)
+    for (int c = 0; c < C; ++c)
+      for (int J = 0; J < rows; ++J) {
+        const bool corner = c % 2 == 0 && J % 2 == 0;
+        if (corner != (pass == 0)) continue;
+        g.node(c, J) = static_cast<int>(m.nodes.size());
+        const double v = static_cast<double>(J) / (rows - 1);
+        m.nodes.push_back(J == 0 ? lo[c] : J == rows - 1 ? hi[c] : Vec2(lo[c] + v * (hi[c] - lo[c])));
+      }
+  return g;
+}
+
+// Boundary edges around the strip into res's mesh: lower side, end cap, upper side backwards, start cap; then
+// from the first edge on profile edge 0, as the profile runs.
+void add_boundary_edges(MeshResult& res, const Strip& strip, const Grid& g, const std::vector<ElementColumn>& ecols) {
+  const Profile& prof = res.profile;
+  const int C = g.C, nt = g.nt, rows = g.rows;
+  const int ne = (C - 1) / 2;
+  auto node = [&](int c, int J) { return g.node(c, J); };
+  std::vector<BoundaryEdge> edges;
+  std::vector<int> source;
+  auto add = [&](int a, int b, int mid, int src) {
+    edges.push_back({{a, b, mid}, prof.edges[src].tags});
+    source.push_back(src);
+  };
+  auto src_of = [&](const std::vector<Curve>& side, int e) {
+    const Curve& c = side[ecols[e].pair];
+    return c.source[c.piece_at(ecols[e].s_mid)];
+  };
+  for (int e = 0; e < ne; ++e) add(node(2 * e, 0), node(2 * e + 2, 0), node(2 * e + 1, 0), src_of(strip.lower, e));
+  for (int l = 0; l < nt; ++l)
+    add(node(C - 1, 2 * l), node(C - 1, 2 * l + 2), node(C - 1, 2 * l + 1), static_cast<int>(strip.layout.end_cap));
+  for (int e = ne - 1; e >= 0; --e)
+    add(node(2 * e + 2, rows - 1), node(2 * e, rows - 1), node(2 * e + 1, rows - 1), src_of(strip.upper, e));
+  for (int l = nt - 1; l >= 0; --l)
+    add(node(0, 2 * l + 2), node(0, 2 * l), node(0, 2 * l + 1), static_cast<int>(strip.layout.start_cap));
+  std::size_t first = 0;
+  for (std::size_t i = 0; i < edges.size(); ++i)
+    if (source[i] == 0 && source[(i + edges.size() - 1) % edges.size()] != 0) {
+      first = i;
+      break;
+    }
+  Mesh& m = res.mesh;
+  for (std::size_t i = 0; i < edges.size(); ++i) {
+    m.edges.push_back(edges[(first + i) % edges.size()]);
+    res.edge_source.push_back(source[(first + i) % edges.size()]);
+  }
+}
+
 }  // namespace
 
 std::optional<StripLayout> find_strip(const Profile& normalized_profile) {
@@ -159,102 +272,22 @@ MeshResult mapped_mesh(const Profile& profile_in, const MeshOptions& opt) {
     throw InputError("size", "an element size of " + num(h) + " mm would give about " + num(estimate) +
                                  " quadrilaterals; increase size or level_scale");
   const double curvature_rad = opt.curvature_angle * kPi / 180;
+  const Columns columns = columns_along(*strip, h, curvature_rad, opt.level_scale);
 
-  // Columns along the strip: per pair of curves, the union of both sides' vertices cut it into stretches of
-  // n elements each; a column every half element (mid-side and centre nodes).
-  struct Column {
-    int pair;
-    double s;
-  };
-  struct ElementColumn {
-    int pair;
-    double s_mid;
-  };
-  std::vector<Column> cols;
-  std::vector<ElementColumn> ecols;
-  const int K = strip->layout.curves;
-  for (int k = 0; k < K; ++k) {
-    const Curve& L = strip->lower[k];
-    const Curve& U = strip->upper[k];
-    std::vector<double> cuts(L.ends);
-    cuts.insert(cuts.end(), U.ends.begin(), U.ends.end());
-    std::sort(cuts.begin(), cuts.end());
-    std::vector<double> s{cuts.front()};
-    for (double c : cuts)
-      if (c - s.back() > 1e-9) s.push_back(c);
-    s.back() = 1.0;
-    if (k == 0) cols.push_back({0, 0.0});
-    for (std::size_t a = 0; a + 1 < s.size(); ++a) {
-      const int n = std::max(side_elements(L, s[a], s[a + 1], h, curvature_rad, opt.level_scale),
-                             side_elements(U, s[a], s[a + 1], h, curvature_rad, opt.level_scale));
-      for (int q = 1; q <= 2 * n; ++q)
-        cols.push_back({k, q == 2 * n ? s[a + 1] : s[a] + (s[a + 1] - s[a]) * q / (2 * n)});
-      for (int q = 0; q < n; ++q) ecols.push_back({k, s[a] + (s[a + 1] - s[a]) * (q + 0.5) / n});
-    }
-  }
-  const int C = static_cast<int>(cols.size());
-  std::vector<Vec2> lo(C), hi(C);
-  double widest = 0;
-  for (int c = 0; c < C; ++c) {
-    lo[c] = strip->lower[cols[c].pair].at(cols[c].s);
-    hi[c] = strip->upper[cols[c].pair].at(cols[c].s);
-    widest = std::max(widest, (hi[c] - lo[c]).norm());
-  }
-  const int nt = std::max(1, static_cast<int>(std::ceil(widest / h - 1e-9)));
-  const int rows = 2 * nt + 1;
-
-  // Nodes: corners first (even column, even row), then mid-side and centre nodes, each column by column.
   Mesh& m = res.mesh;
   for (std::string_view name : kRoleNames) m.add_tag(name);
-  std::vector<int> id(static_cast<std::size_t>(C) * rows, -1);
-  auto node = [&](int c, int J) -> int& { return id[static_cast<std::size_t>(c) * rows + J]; };
-  for (int pass = 0; pass < 2; ++pass)
-    for (int c = 0; c < C; ++c)
-      for (int J = 0; J < rows; ++J) {
-        const bool corner = c % 2 == 0 && J % 2 == 0;
-        if (corner != (pass == 0)) continue;
-        node(c, J) = static_cast<int>(m.nodes.size());
-        const double v = static_cast<double>(J) / (rows - 1);
-        m.nodes.push_back(J == 0 ? lo[c] : J == rows - 1 ? hi[c] : Vec2(lo[c] + v * (hi[c] - lo[c])));
-      }
+  const Grid g = add_nodes(m, *strip, columns.cols, h);
+  const int C = g.C, nt = g.nt;
   res.vertex_count = ((C + 1) / 2) * (nt + 1);
   const int ne = (C - 1) / 2;
+  auto node = [&](int c, int J) { return g.node(c, J); };
   for (int e = 0; e < ne; ++e)
     for (int l = 0; l < nt; ++l) {
       const int c = 2 * e, J = 2 * l;
       m.quads.push_back({node(c, J), node(c + 2, J), node(c + 2, J + 2), node(c, J + 2), node(c + 1, J),
                          node(c + 2, J + 1), node(c + 1, J + 2), node(c, J + 1), node(c + 1, J + 1)});
     }
-
-  // Boundary edges around the strip: lower side, end cap, upper side backwards, start cap; then from the
-  // first edge on profile edge 0, as the profile runs.
-  std::vector<BoundaryEdge> edges;
-  std::vector<int> source;
-  auto add = [&](int a, int b, int mid, int src) {
-    edges.push_back({{a, b, mid}, prof.edges[src].tags});
-    source.push_back(src);
-  };
-  auto src_of = [&](const std::vector<Curve>& side, int e) {
-    const Curve& c = side[ecols[e].pair];
-    return c.source[c.piece_at(ecols[e].s_mid)];
-  };
-  for (int e = 0; e < ne; ++e) add(node(2 * e, 0), node(2 * e + 2, 0), node(2 * e + 1, 0), src_of(strip->lower, e));
-  for (int l = 0; l < nt; ++l)
-    add(node(C - 1, 2 * l), node(C - 1, 2 * l + 2), node(C - 1, 2 * l + 1), static_cast<int>(strip->layout.end_cap));
-  for (int e = ne - 1; e >= 0; --e)
-    add(node(2 * e + 2, rows - 1), node(2 * e, rows - 1), node(2 * e + 1, rows - 1), src_of(strip->upper, e));
-  for (int l = nt - 1; l >= 0; --l)
-    add(node(0, 2 * l + 2), node(0, 2 * l), node(0, 2 * l + 1), static_cast<int>(strip->layout.start_cap));
-  std::size_t first = 0;
-  for (std::size_t i = 0; i < edges.size(); ++i)
-    if (source[i] == 0 && source[(i + edges.size() - 1) % edges.size()] != 0) {
-      first = i;
-      break;
-    }
-  for (std::size_t i = 0; i < edges.size(); ++i) {
-    m.edges.push_back(edges[(first + i) % edges.size()]);
-    res.edge_source.push_back(source[(first + i) % edges.size()]);
-  }
+  add_boundary_edges(res, *strip, g, columns.ecols);
 
   for (std::size_t i = 0; i < m.quads.size(); ++i)
     if (!(jacobian_ratio(m, m.quads[i]) > 0)) {

@@ -222,6 +222,131 @@ std::vector<Point> odt_positions(const CDT& cdt) {
   return out;
 }
 
+// The constrained Delaunay triangulation of the boundary points refined to the size and angle bounds (and
+// smoothed when asked); its boundary chain.
+std::vector<ChainPoint> triangulate(CDT& cdt, const std::vector<BoundaryPoint>& bpts, const MeshOptions& opt,
+                                    double h) {
+  std::vector<ChainPoint> chain;
+  for (int i = 0; i < static_cast<int>(bpts.size()); ++i) chain.push_back({Point(bpts[i].p.x(), bpts[i].p.y()), i});
+
+  build(cdt, chain, {});
+  const double s = std::sin(opt.min_angle * kPi / 180);
+  CGAL::refine_Delaunay_mesh_2(cdt, Criteria(s * s, h));
+  if (opt.smoothing == Smoothing::odt)
+    for (int it = 0; it < opt.smoothing_iterations; ++it) {
+      chain = boundary_chain(cdt);
+      build(cdt, chain, odt_positions(cdt));
+      mark_domain(cdt);
+    }
+  return boundary_chain(cdt);
+}
+
+// The domain's triangles and their vertices in a provisional numbering: the boundary chain first, then the
+// rest as met.
+struct Extracted {
+  std::vector<CDT::Face_handle> faces;
+  std::unordered_map<const void*, int> vid;
+  std::vector<VH> verts;
+  std::vector<Vec2> pos;
+};
+Extracted extract(CDT& cdt, const std::vector<ChainPoint>& chain) {
+  Extracted x;
+  for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f)
+    if (f->is_in_domain()) x.faces.push_back(f);
+  auto number = [&](const VH& v) {
+    if (x.vid.emplace(&*v, static_cast<int>(x.verts.size())).second) x.verts.push_back(v);
+    return x.vid.at(&*v);
+  };
+  std::vector<VH> chain_vh;
+  for (const ChainPoint& c : chain) chain_vh.push_back(c.vertex);
+  for (const VH& v : chain_vh) number(v);
+  for (const auto& f : x.faces)
+    for (int k = 0; k < 3; ++k) number(f->vertex(k));
+  const int nv = static_cast<int>(x.verts.size());
+  x.pos.resize(nv);
+  for (int i = 0; i < nv; ++i) x.pos[i] = Vec2(x.verts[i]->point().x(), x.verts[i]->point().y());
+  return x;
+}
+
+// A boundary edge: its two corners and the profile edge it lies on.
+struct BEdge {
+  int a, b, src;
+};
+
+// Boundary edges along the chain; every chain point lies on the chord that starts at the last original
+// boundary point before it, so on that chord's profile edge. Mesher points on arcs move onto the arc (in pos).
+std::vector<BEdge> boundary_edges(const std::vector<ChainPoint>& chain, const std::vector<BoundaryPoint>& bpts,
+                                  const Profile& prof, std::vector<Vec2>& pos) {
+  std::vector<BEdge> bedges;
+  const int nc = static_cast<int>(chain.size());
+  int last = -1;
+  for (int i = 0; i < nc; ++i) {
+    if (chain[i].id >= 0) {
+      if (chain[i].id != last + 1)
+        throw std::runtime_error("generate_mesh: the boundary lost a point (chords cross?); reduce size");
+      last = chain[i].id;
+    } else {
+      pos[i] = onto_edge(prof.edges[bpts[last].edge], pos[i]);
+    }
+    bedges.push_back({i, (i + 1) % nc, bpts[last].edge});
+  }
+  if (last + 1 != static_cast<int>(bpts.size()))
+    throw std::runtime_error("generate_mesh: the boundary lost a point (chords cross?); reduce size");
+  return bedges;
+}
+
+// Canonical numbering: each provisional vertex's place among the corners sorted by (r, z).
+std::vector<int> canonical_ids(const std::vector<Vec2>& pos) {
+  const int nv = static_cast<int>(pos.size());
+  std::vector<int> order(nv);
+  for (int i = 0; i < nv; ++i) order[i] = i;
+  std::sort(order.begin(), order.end(),
+            [&](int a, int b) { return pos[a].x() != pos[b].x() ? pos[a].x() < pos[b].x() : pos[a].y() < pos[b].y(); });
+  std::vector<int> new_id(nv);
+  for (int i = 0; i < nv; ++i) new_id[order[i]] = i;
+  return new_id;
+}
+
+// The triangles' corners in the canonical numbering, each starting at its lowest, sorted.
+std::vector<std::array<int, 3>> corner_triangles(const Extracted& x, const std::vector<int>& new_id) {
+  std::vector<std::array<int, 3>> tris;
+  tris.reserve(x.faces.size());
+  for (const auto& f : x.faces) {
+    std::array<int, 3> t{new_id[x.vid.at(&*f->vertex(0))], new_id[x.vid.at(&*f->vertex(1))],
+                         new_id[x.vid.at(&*f->vertex(2))]};
+    std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());  // keeps the orientation
+    tris.push_back(t);
+  }
+  std::sort(tris.begin(), tris.end());
+  return tris;
+}
+
+// The 6-node triangles into m, a mid-side node per edge as first met (on the arc for a boundary edge on
+// one); the mid-side node of each (min, max) corner pair.
+std::map<std::pair<int, int>, int> add_triangles(Mesh& m, const Profile& prof, const std::vector<BEdge>& bedges,
+                                                 const std::vector<std::array<int, 3>>& tris) {
+  std::map<std::pair<int, int>, int> boundary_src;  // (min, max) corner pair -> profile edge
+  for (const BEdge& be : bedges) boundary_src[{std::min(be.a, be.b), std::max(be.a, be.b)}] = be.src;
+  std::map<std::pair<int, int>, int> mid_node;
+  auto mid = [&](int a, int b) {
+    const std::pair<int, int> key{std::min(a, b), std::max(a, b)};
+    auto it = mid_node.find(key);
+    if (it != mid_node.end()) return it->second;
+    Vec2 p = 0.5 * (m.nodes[a] + m.nodes[b]);
+    auto bs = boundary_src.find(key);
+    if (bs != boundary_src.end() && prof.edges[bs->second].is_arc())
+      p = arc_midpoint(prof.edges[bs->second], m.nodes[a], m.nodes[b]);
+    const int id = static_cast<int>(m.nodes.size());
+    m.nodes.push_back(p);
+    mid_node.emplace(key, id);
+    return id;
+  };
+  m.triangles.reserve(tris.size());
+  for (const auto& t : tris)
+    m.triangles.push_back({t[0], t[1], t[2], mid(t[0], t[1]), mid(t[1], t[2]), mid(t[2], t[0])});
+  return mid_node;
+}
+
 }  // namespace
 
 void MeshOptions::validate() const {
@@ -270,108 +395,24 @@ MeshResult generate_mesh(const Profile& profile_in, const MeshOptions& opt) {
 
   const std::vector<BoundaryPoint> bpts =
       discretize(prof, h, opt.curvature_angle * kPi / 180, opt.level_scale, res.thickness);
-  std::vector<ChainPoint> chain;
-  for (int i = 0; i < static_cast<int>(bpts.size()); ++i) chain.push_back({Point(bpts[i].p.x(), bpts[i].p.y()), i});
-
   CDT cdt;
-  build(cdt, chain, {});
-  const double s = std::sin(opt.min_angle * kPi / 180);
-  CGAL::refine_Delaunay_mesh_2(cdt, Criteria(s * s, h));
-  if (opt.smoothing == Smoothing::odt)
-    for (int it = 0; it < opt.smoothing_iterations; ++it) {
-      chain = boundary_chain(cdt);
-      build(cdt, chain, odt_positions(cdt));
-      mark_domain(cdt);
-    }
-  chain = boundary_chain(cdt);
+  const std::vector<ChainPoint> chain = triangulate(cdt, bpts, opt, h);
 
-  // --- extract ---------------------------------------------------------------------------------------------
-  std::vector<CDT::Face_handle> faces;
-  for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f)
-    if (f->is_in_domain()) faces.push_back(f);
-  // Provisional vertex numbering: the boundary chain first, then the rest as met.
-  std::unordered_map<const void*, int> vid;
-  std::vector<VH> verts;
-  auto number = [&](const VH& v) {
-    if (vid.emplace(&*v, static_cast<int>(verts.size())).second) verts.push_back(v);
-    return vid.at(&*v);
-  };
-  std::vector<VH> chain_vh;
-  for (const ChainPoint& c : chain) chain_vh.push_back(c.vertex);
-  for (const VH& v : chain_vh) number(v);
-  for (const auto& f : faces)
-    for (int k = 0; k < 3; ++k) number(f->vertex(k));
-  const int nv = static_cast<int>(verts.size());
-  std::vector<Vec2> pos(nv);
-  for (int i = 0; i < nv; ++i) pos[i] = Vec2(verts[i]->point().x(), verts[i]->point().y());
-
-  // Boundary edges along the chain; every chain point lies on the chord that starts at the last original
-  // boundary point before it, so on that chord's profile edge. Mesher points on arcs move onto the arc.
-  struct BEdge {
-    int a, b, src;
-  };
-  std::vector<BEdge> bedges;
-  const int nc = static_cast<int>(chain.size());
-  int last = -1;
-  for (int i = 0; i < nc; ++i) {
-    if (chain[i].id >= 0) {
-      if (chain[i].id != last + 1)
-        throw std::runtime_error("generate_mesh: the boundary lost a point (chords cross?); reduce size");
-      last = chain[i].id;
-    } else {
-      pos[i] = onto_edge(prof.edges[bpts[last].edge], pos[i]);
-    }
-    bedges.push_back({i, (i + 1) % nc, bpts[last].edge});
-  }
-  if (last + 1 != static_cast<int>(bpts.size()))
-    throw std::runtime_error("generate_mesh: the boundary lost a point (chords cross?); reduce size");
-
-  // Canonical numbering: corners sorted by (r, z).
-  std::vector<int> order(nv);
-  for (int i = 0; i < nv; ++i) order[i] = i;
-  std::sort(order.begin(), order.end(),
-            [&](int a, int b) { return pos[a].x() != pos[b].x() ? pos[a].x() < pos[b].x() : pos[a].y() < pos[b].y(); });
-  std::vector<int> new_id(nv);
-  for (int i = 0; i < nv; ++i) new_id[order[i]] = i;
+  Extracted x = extract(cdt, chain);
+  std::vector<BEdge> bedges = boundary_edges(chain, bpts, prof, x.pos);
+  const int nv = static_cast<int>(x.verts.size());
+  const std::vector<int> new_id = canonical_ids(x.pos);
 
   Mesh& m = res.mesh;
   for (std::string_view name : kRoleNames) m.add_tag(name);
   m.nodes.resize(nv);
-  for (int i = 0; i < nv; ++i) m.nodes[new_id[i]] = pos[i];
-
-  std::vector<std::array<int, 3>> tris;
-  tris.reserve(faces.size());
-  for (const auto& f : faces) {
-    std::array<int, 3> t{new_id[vid.at(&*f->vertex(0))], new_id[vid.at(&*f->vertex(1))],
-                         new_id[vid.at(&*f->vertex(2))]};
-    std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());  // keeps the orientation
-    tris.push_back(t);
-  }
-  std::sort(tris.begin(), tris.end());
-
-  std::map<std::pair<int, int>, int> boundary_src;  // (min, max) corner pair -> profile edge
+  for (int i = 0; i < nv; ++i) m.nodes[new_id[i]] = x.pos[i];
+  const std::vector<std::array<int, 3>> tris = corner_triangles(x, new_id);
   for (BEdge& be : bedges) {
     be.a = new_id[be.a];
     be.b = new_id[be.b];
-    boundary_src[{std::min(be.a, be.b), std::max(be.a, be.b)}] = be.src;
   }
-  std::map<std::pair<int, int>, int> mid_node;
-  auto mid = [&](int a, int b) {
-    const std::pair<int, int> key{std::min(a, b), std::max(a, b)};
-    auto it = mid_node.find(key);
-    if (it != mid_node.end()) return it->second;
-    Vec2 p = 0.5 * (m.nodes[a] + m.nodes[b]);
-    auto bs = boundary_src.find(key);
-    if (bs != boundary_src.end() && prof.edges[bs->second].is_arc())
-      p = arc_midpoint(prof.edges[bs->second], m.nodes[a], m.nodes[b]);
-    const int id = static_cast<int>(m.nodes.size());
-    m.nodes.push_back(p);
-    mid_node.emplace(key, id);
-    return id;
-  };
-  m.triangles.reserve(tris.size());
-  for (const auto& t : tris)
-    m.triangles.push_back({t[0], t[1], t[2], mid(t[0], t[1]), mid(t[1], t[2]), mid(t[2], t[0])});
+  const std::map<std::pair<int, int>, int> mid_node = add_triangles(m, prof, bedges, tris);
   res.vertex_count = nv;
 
   for (const BEdge& be : bedges) {
