@@ -85,106 +85,136 @@ std::string where(const DiaphragmResponse& r, const char* name, double x, double
   return w;
 }
 
-}  // namespace
+// One static solve at an operating point: on the stop when one is set and it pushes, else shaft 2 free; the
+// state it builds and where a response was last unknown (for the message when the solve fails).
+class StaticSolve {
+ public:
+  StaticSolve(const DiaphragmResponse& driver, const DiaphragmResponse& driven, const Chamber& chamber,
+              const OperatingPoint& op)
+      : driver_(driver), driven_(driven), chamber_(chamber), op_(op), x1_(op.x1_mm) {}
 
-AmplifierState solve_static(const DiaphragmResponse& driver, const DiaphragmResponse& driven, const Chamber& chamber,
-                            const OperatingPoint& op, const AmplifierState* guess) {
-  AmplifierState s;
-  s.x1_mm = op.x1_mm;
-  const double x1 = op.x1_mm;
-  std::string last_unknown;
-  double p = guess && guess->ok ? guess->p_MPa : 0.0;
-  if (!(guess && guess->ok) && !driver.at(x1, p)) {
-    // The driver is not known at p = 0 there (its p = 0 sweep stopped short): start inside its pressures.
-    const auto [lo, hi] = driver.pressures();
-    for (double f : {0.5, 0.25, 0.75, 0.125, 0.875})
-      if (driver.at(x1, lo + f * (hi - lo))) {
-        p = lo + f * (hi - lo);
-        break;
+  AmplifierState run(const AmplifierState* guess) {
+    s_.x1_mm = op_.x1_mm;
+    const double p = start_pressure(guess);
+    const double x2_free = guess && guess->ok ? guess->x2_mm : 0.0;
+    // The volume scale of the tolerance: what the driver displaces over a millimetre.
+    if (const auto a = driver_.at(x1_, p)) vscale_ = std::max(1.0, std::abs(a->V_x));
+    vtol_ = 1e-12 * vscale_ * (1 + std::abs(x1_)) + 1e-12 * std::abs(op_.dV0_mm3);
+
+    std::string held_why;
+    // Not on the stop (or unknown there): shaft 2 may be short of it, free.
+    if (op_.x2_stop_mm && on_stop(p, held_why)) return s_;
+    double x2 = x2_free, q = p;
+    if (free_state(x2, q)) {
+      if (op_.x2_stop_mm && x2 > *op_.x2_stop_mm + 1e-9) {
+        s_.why = "shaft 2 free would pass its stop (x2 = " + num(x2, 4) + " mm > " + num(*op_.x2_stop_mm) +
+                 " mm) and on the stop " + held_why;
+        if (held_why.rfind("the stop would pull", 0) != 0)
+          s_.why = "on the stop the state lies outside the characterised responses: " + held_why;
+        return s_;
       }
+      finish(x2, q, false);
+      return s_;
+    }
+    const std::string why = "no convergence of the free state";
+    s_.why = "the state lies outside the characterised responses: " + (last_unknown_.empty() ? why : last_unknown_);
+    return s_;
   }
-  const double x2_free = guess && guess->ok ? guess->x2_mm : 0.0;
 
-  // The volume balance g(p) at a fixed x2 (held) or with x2 following the force balance (free), and dg/dp.
-  auto balance_held = [&](double x2, double q, double& g, double& dg) {
-    const auto a = driver.at(x1, q);
-    const auto b = driven.at(-x2, q);
+ private:
+  // The guess's pressure, else 0; where the driver is not known at p = 0 there (its p = 0 sweep stopped
+  // short), a pressure inside its sweeps'.
+  double start_pressure(const AmplifierState* guess) const {
+    double p = guess && guess->ok ? guess->p_MPa : 0.0;
+    if (!(guess && guess->ok) && !driver_.at(x1_, p)) {
+      const auto [lo, hi] = driver_.pressures();
+      for (double f : {0.5, 0.25, 0.75, 0.125, 0.875})
+        if (driver_.at(x1_, lo + f * (hi - lo))) {
+          p = lo + f * (hi - lo);
+          break;
+        }
+    }
+    return p;
+  }
+
+  // The volume balance g(p) at a fixed x2 (held), and dg/dp; false where a response is unknown.
+  bool balance_held(double x2, double q, double& g, double& dg) {
+    const auto a = driver_.at(x1_, q);
+    const auto b = driven_.at(-x2, q);
     if (!a || !b) {
-      last_unknown = !a ? where(driver, "the driver", x1, q) : where(driven, "the driven diaphragm", -x2, q);
+      last_unknown_ = !a ? where(driver_, "the driver", x1_, q) : where(driven_, "the driven diaphragm", -x2, q);
       return false;
     }
-    g = a->V + b->V + op.dV0_mm3 - chamber.taken_mm3(q);
-    dg = a->V_p + b->V_p - chamber.taken_per_MPa(q);
+    g = a->V + b->V + op_.dV0_mm3 - chamber_.taken_mm3(q);
+    dg = a->V_p + b->V_p - chamber_.taken_per_MPa(q);
     return true;
-  };
-  auto finish = [&](double x2, double q, bool held) {
-    const auto a = driver.at(x1, q);
-    const auto b = driven.at(-x2, q);
-    s.x2_mm = x2, s.p_MPa = q, s.on_stop = held;
-    s.F1_N = a->F;
-    s.F2_N = held ? b->F : op.load_N;  // free: the load, exactly (the balance holds it to round-off)
-    s.FAR = s.F1_N != 0 ? s.F2_N / s.F1_N : std::numeric_limits<double>::quiet_NaN();
-    s.past_crease = a->past_crease || b->past_crease;
-    s.extrapolated = a->extrapolated || b->extrapolated;
-    s.unstable = a->unstable || b->unstable;
-    s.W1_mJ = a->W, s.W2_mJ = b->W;
-    s.liquid_energy_mJ = chamber.energy_mJ(q);
-    s.ok = true;
-  };
-  // The volume scale of the tolerance: what the driver displaces over a millimetre.
-  double vscale = 1;
-  if (const auto a = driver.at(x1, p)) vscale = std::max(1.0, std::abs(a->V_x));
-  const double vtol = 1e-12 * vscale * (1 + std::abs(x1)) + 1e-12 * std::abs(op.dV0_mm3);
+  }
 
-  std::string held_why;
-  if (op.x2_stop_mm) {
-    // On the stop: valid when the stop pushes (F2 >= load); else shaft 2 is short of it and free.
-    const double x2 = *op.x2_stop_mm;
+  // The state at (x2, q) from the responses there.
+  void finish(double x2, double q, bool held) {
+    const auto a = driver_.at(x1_, q);
+    const auto b = driven_.at(-x2, q);
+    s_.x2_mm = x2, s_.p_MPa = q, s_.on_stop = held;
+    s_.F1_N = a->F;
+    s_.F2_N = held ? b->F : op_.load_N;  // free: the load, exactly (the balance holds it to round-off)
+    s_.FAR = s_.F1_N != 0 ? s_.F2_N / s_.F1_N : std::numeric_limits<double>::quiet_NaN();
+    s_.past_crease = a->past_crease || b->past_crease;
+    s_.extrapolated = a->extrapolated || b->extrapolated;
+    s_.unstable = a->unstable || b->unstable;
+    s_.W1_mJ = a->W, s_.W2_mJ = b->W;
+    s_.liquid_energy_mJ = chamber_.energy_mJ(q);
+    s_.ok = true;
+  }
+
+  // On the stop: valid when the stop pushes (F2 >= load); true with the state finished, else false with why
+  // not in held_why.
+  bool on_stop(double p, std::string& held_why) {
+    const double x2 = *op_.x2_stop_mm;
     double q = p;
     std::string why;
-    last_unknown.clear();
+    last_unknown_.clear();
     auto g = [&](double y, double& gy, double& dg) { return balance_held(x2, y, gy, dg); };
-    if (newton_1d(g, q, vtol, s.iterations, why)) {
-      const auto b = driven.at(-x2, q);
-      if (b && b->F >= op.load_N - 1e-12 * (1 + std::abs(op.load_N))) {
+    if (newton_1d(g, q, vtol_, s_.iterations, why)) {
+      const auto b = driven_.at(-x2, q);
+      if (b && b->F >= op_.load_N - 1e-12 * (1 + std::abs(op_.load_N))) {
         finish(x2, q, true);
-        return s;
+        return true;
       }
       held_why = "the stop would pull (F2 = " + (b ? num(b->F, 4) : std::string("?")) + " N)";
     } else {
-      held_why = last_unknown.empty() ? why : last_unknown;
+      held_why = last_unknown_.empty() ? why : last_unknown_;
     }
-    // Not on the stop (or unknown there): shaft 2 may be short of it, free.
+    return false;
   }
-  // Free: Newton on (x2, p) for the force balance of shaft 2 and the volume balance, backtracking on the
-  // scaled residual (N and mm^3 over the driver's mm^3/mm, i.e. N against mm).
-  last_unknown.clear();
-  auto residual = [&](double x2, double q, Eigen::Vector2d& g, Eigen::Matrix2d& J) {
-    const auto a = driver.at(x1, q);
-    const auto b = driven.at(-x2, q);
+
+  // The force balance of shaft 2 and the volume balance at (x2, q), and their Jacobian; false where a
+  // response is unknown.
+  bool residual(double x2, double q, Eigen::Vector2d& g, Eigen::Matrix2d& J) {
+    const auto a = driver_.at(x1_, q);
+    const auto b = driven_.at(-x2, q);
     if (!a || !b) {
-      last_unknown = !a ? where(driver, "the driver", x1, q) : where(driven, "the driven diaphragm", -x2, q);
+      last_unknown_ = !a ? where(driver_, "the driver", x1_, q) : where(driven_, "the driven diaphragm", -x2, q);
       return false;
     }
-    g << b->F - op.load_N, a->V + b->V + op.dV0_mm3 - chamber.taken_mm3(q);
-    J << -b->F_x, b->F_p, -b->V_x, a->V_p + b->V_p - chamber.taken_per_MPa(q);
+    g << b->F - op_.load_N, a->V + b->V + op_.dV0_mm3 - chamber_.taken_mm3(q);
+    J << -b->F_x, b->F_p, -b->V_x, a->V_p + b->V_p - chamber_.taken_per_MPa(q);
     return true;
-  };
-  const double ftol = 1e-11 * (1 + std::abs(op.load_N));
-  auto merit = [&](const Eigen::Vector2d& g) { return std::hypot(g[0], g[1] / vscale); };
-  double x2 = x2_free, q = p;
-  Eigen::Vector2d g;
-  Eigen::Matrix2d J;
-  bool converged = false;
-  if (residual(x2, q, g, J)) {
+  }
+
+  // Free: Newton on (x2, p) from (x2, q) for the force balance of shaft 2 and the volume balance, backtracking
+  // on the scaled residual (N and mm^3 over the driver's mm^3/mm, i.e. N against mm); true when converged.
+  bool free_state(double& x2, double& q) {
+    last_unknown_.clear();
+    const double ftol = 1e-11 * (1 + std::abs(op_.load_N));
+    auto merit = [&](const Eigen::Vector2d& g) { return std::hypot(g[0], g[1] / vscale_); };
+    Eigen::Vector2d g;
+    Eigen::Matrix2d J;
+    if (!residual(x2, q, g, J)) return false;
     for (int it = 0; it < kMaxIterations; ++it) {
-      if (std::abs(g[0]) <= ftol && std::abs(g[1]) <= vtol) {
-        converged = true;
-        break;
-      }
-      ++s.iterations;
+      if (std::abs(g[0]) <= ftol && std::abs(g[1]) <= vtol_) return true;
+      ++s_.iterations;
       const Eigen::Vector2d d = J.fullPivLu().solve(-g);
-      if (!d.allFinite()) break;
+      if (!d.allFinite()) return false;
       bool moved = false;
       for (double a = 1; a > 1e-6; a *= 0.5) {
         Eigen::Vector2d ga;
@@ -195,23 +225,26 @@ AmplifierState solve_static(const DiaphragmResponse& driver, const DiaphragmResp
           break;
         }
       }
-      if (!moved) break;
+      if (!moved) return false;
     }
+    return false;
   }
-  if (converged) {
-    if (op.x2_stop_mm && x2 > *op.x2_stop_mm + 1e-9) {
-      s.why = "shaft 2 free would pass its stop (x2 = " + num(x2, 4) + " mm > " + num(*op.x2_stop_mm) +
-              " mm) and on the stop " + held_why;
-      if (held_why.rfind("the stop would pull", 0) != 0)
-        s.why = "on the stop the state lies outside the characterised responses: " + held_why;
-      return s;
-    }
-    finish(x2, q, false);
-    return s;
-  }
-  const std::string why = "no convergence of the free state";
-  s.why = "the state lies outside the characterised responses: " + (last_unknown.empty() ? why : last_unknown);
-  return s;
+
+  const DiaphragmResponse& driver_;
+  const DiaphragmResponse& driven_;
+  const Chamber& chamber_;
+  const OperatingPoint& op_;
+  const double x1_;
+  AmplifierState s_;
+  std::string last_unknown_;
+  double vscale_ = 1, vtol_ = 0;
+};
+
+}  // namespace
+
+AmplifierState solve_static(const DiaphragmResponse& driver, const DiaphragmResponse& driven, const Chamber& chamber,
+                            const OperatingPoint& op, const AmplifierState* guess) {
+  return StaticSolve(driver, driven, chamber, op).run(guess);
 }
 
 std::vector<MapPoint> far_map(const DiaphragmResponse& driver, const DiaphragmResponse& driven, const Chamber& chamber,
