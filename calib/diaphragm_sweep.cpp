@@ -484,6 +484,177 @@ SweepResult sweep_stroke_once(const DiaphragmSetup& setup, const StrokeSweepOpti
   return StrokeSweep(setup, o, on_station, progress, on_failed).run();
 }
 
+// One pressure ramp in its phases: mount (install the natural state, move the shaft to hold_x with no
+// pressure), then hold it there and ramp the pressure, landing on every station; one solid throughout.
+class PressureRamp {
+ public:
+  PressureRamp(const DiaphragmSetup& setup, const PressureRampOptions& o, const StationCallback& on_station,
+               const SweepProgress& progress, const FailedStateCallback& on_failed)
+      : setup_(setup), o_(o), on_station_(on_station), progress_(progress), on_failed_(on_failed),
+        t0_(std::chrono::steady_clock::now()), c0_(cpu_now()), res_(named(setup, o)),
+        corners_(singular_corners(*setup.mesh)), model_(diaphragm_model(setup, o.hold_x_mm, o.p_max, false)),
+        ls_name_(setup.solver.linear_solver == "auto" ? fem::auto_linear_solver(model_) : setup.solver.linear_solver),
+        solid_(model_) {
+    solid_.set_threads(setup.solver.threads);
+    ls_ = fem::make_linear_solver(ls_name_);
+    res_.equations = static_cast<int>(solid_.size());
+    res_.elements = static_cast<int>(setup.mesh->element_count());
+    res_.nodes = static_cast<int>(setup.mesh->nodes.size());
+    res_.gap_tolerance_mm = solid_.gap_tolerance();
+  }
+
+  SweepResult run() {
+    x_ = fem::Vector::Zero(solid_.size());
+    if (mount()) ramp();
+    return finish();
+  }
+
+ private:
+  // The result's name, pressure and rigid parts' names, before anything is solved.
+  static SweepResult named(const DiaphragmSetup& setup, const PressureRampOptions& o) {
+    SweepResult res;
+    res.name = setup.name;
+    res.pressure = o.p_max;
+    for (const auto& p : setup.rigid) res.part_names.push_back(p.name);
+    return res;
+  }
+  fem::AttemptCallback attempt(const std::string& what) const {
+    return [this, what](int step, double t, double dt, const fem::NewtonSummary& s) {
+      if (progress_) progress_(what, step, t, dt, s);
+    };
+  }
+  SweepResult finish() {
+    res_.completed = res_.failure.empty();
+    res_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+    res_.cpu_seconds = cpu_now() - c0_ + solid_.worker_cpu_seconds();
+    account(res_, *ls_);
+    return res_;
+  }
+
+  // 0. Install a moulded part; 1. move the shaft to hold_x with no pressure. False on a failure (res_ says it).
+  bool mount() {
+    if (const std::string why = install(solid_, *ls_, x_, setup_, corners_, res_, attempt(setup_.name + " install"));
+        !why.empty()) {
+      res_.failure = why;
+      if (on_failed_) on_failed_(solid_, x_, res_);
+      return false;
+    }
+    if (o_.hold_x_mm != 0) {
+      solid_.set_liquid_scale(0.0);
+      solid_.set_shaft_scale(-1);
+      solid_.set_parameter(0.0);
+      auto sum = fem::step_load(solid_, *ls_, x_, setup_.solver.newton, setup_.solver.stepping, {},
+                                attempt(setup_.name + " move to hold"));
+      account(res_, sum);
+      if (!sum.completed) {
+        res_.failure = setup_.name + ": moving the shaft to x = " + num(o_.hold_x_mm) + " mm: " + sum.failure;
+        res_.failed_phase = "move to hold", res_.failed_target = o_.hold_x_mm, res_.failed_t_reached = sum.t_reached;
+        res_.failed_steps = static_cast<int>(sum.steps.size());
+        if (on_failed_) on_failed_(solid_, x_, res_);
+        return false;
+      }
+    }
+    return true;
+  }
+
+  // The stepping of the ramp: a station every o.p_step, steps no longer than the station spacing, and a
+  // failure past the crease onset ends it.
+  fem::LoadSteppingOptions ramp_stepping() const {
+    fem::LoadSteppingOptions st = setup_.solver.stepping;
+    const double span = std::abs(o_.p_max);
+    const int n = std::max(1, static_cast<int>(std::ceil(span / o_.p_step - 1e-9)));
+    st.stations.clear();
+    for (int k = 1; k <= n; ++k) st.stations.push_back(std::min(1.0, k * o_.p_step / span));
+    st.max_step = std::min(st.max_step, o_.p_step / span);
+    st.initial_step = std::min(st.initial_step, st.max_step);
+    st.min_step = std::min(st.min_step, st.initial_step);
+    st.stop_on_failure = [this](const fem::Vector& xs) {
+      return past_crease_onset(solid_, xs, corners_, setup_.exclusion_radius);
+    };
+    return st;
+  }
+
+  // A converged step of the ramp: its stability, a snap, and the station it lands on (measured, reported).
+  void on_step(const fem::LoadSteppingOptions& st, const fem::StepRecord& r, const fem::Vector& xs) {
+    its_ += r.iterations;
+    modes_ = note_stability(res_, solid_, *ls_);
+    if (r.snapped) {
+      res_.snaps.push_back(record_snap(solid_, r, xs, [&](double t) { return t * o_.p_max; }));
+      ++snaps_;
+    }
+    while (next_ < st.stations.size() && st.stations[next_] < r.t - 1e-12) ++next_;
+    if (!(next_ < st.stations.size() && std::abs(st.stations[next_] - r.t) <= 1e-12)) {
+      if (on_station_) on_station_(solid_, xs, nullptr);
+      return;
+    }
+    res_.rows.push_back(
+        measure(solid_, xs, corners_, setup_.exclusion_radius, its_, r.t * o_.p_max, 0.25 * setup_.wall_thickness_mm));
+    res_.rows.back().snaps_passed = snaps_;
+    if (progress_) {
+      fem::NewtonSummary note;
+      note.progress_only = true;
+      note.converged = true;
+      note.reason = format("station %zu of %zu: p = %.4g MPa, F = %.4g N", next_ + 1, st.stations.size(),
+                           r.t * o_.p_max, res_.rows.back().F_N);
+      progress_(setup_.name + " pressure ramp station", static_cast<int>(next_ + 1), r.t, 0, note);
+    }
+    res_.rows.back().unstable_modes = r.unstable_modes >= 0 ? r.unstable_modes : modes_;
+    if (on_station_) on_station_(solid_, xs, &res_.rows.back());
+    its_ = 0;
+    ++next_;
+  }
+
+  // 2. Hold the shaft and ramp the pressure from the station at p = 0; a failure recorded in res_.
+  void ramp() {
+    solid_.set_shaft_scale(1.0);
+    solid_.set_liquid_scale(0.0);
+    solid_.set_parameter(0.0);
+    res_.rows.push_back(
+        measure(solid_, x_, corners_, setup_.exclusion_radius, 0, 0.0, 0.25 * setup_.wall_thickness_mm));
+    if (on_station_) on_station_(solid_, x_, &res_.rows.back());
+    solid_.set_liquid_scale(-1);
+    const fem::LoadSteppingOptions st = ramp_stepping();
+    note_self_contact(res_, solid_);
+    auto sum = fem::step_load(
+        solid_, *ls_, x_, setup_.solver.newton, st,
+        [&](const fem::StepRecord& r, const fem::Vector& xs) {
+          on_step(st, r, xs);
+          return true;
+        },
+        attempt(setup_.name + " pressure ramp"));
+    account(res_, sum);
+    res_.pattern_changes += solid_.pattern_changes();
+    if (sum.stopped)
+      res_.stops.push_back({"pressure ramp", sum.t_reached * o_.p_max, o_.p_max,
+                            fem::surface_compression(solid_, x_, corners_, setup_.exclusion_radius).ratio,
+                            sum.stop_reason});
+    if (!sum.completed) {
+      res_.failure = setup_.name + ": pressure ramp at x = " + num(o_.hold_x_mm) + " mm (towards p = " +
+                     num(o_.p_max) + " MPa): " + sum.failure;
+      res_.failed_phase = "pressure ramp", res_.failed_target = o_.p_max, res_.failed_t_reached = sum.t_reached;
+      res_.failed_steps = static_cast<int>(sum.steps.size());
+      if (on_failed_) on_failed_(solid_, x_, res_);
+    }
+  }
+
+  const DiaphragmSetup& setup_;
+  const PressureRampOptions& o_;
+  const StationCallback& on_station_;
+  const SweepProgress& progress_;
+  const FailedStateCallback& on_failed_;
+  std::chrono::steady_clock::time_point t0_;
+  double c0_;
+  SweepResult res_;
+  std::vector<Eigen::Vector2d> corners_;
+  const fem::Model model_;
+  std::string ls_name_;
+  fem::AxisymmetricSolid solid_;
+  std::unique_ptr<fem::LinearSolver> ls_;
+  fem::Vector x_;
+  int its_ = 0, snaps_ = 0, modes_ = -1;  // the ramp's iterations since its last station, snaps, unstable modes
+  std::size_t next_ = 0;                  // the next station
+};
+
 SweepResult ramp_pressure_once(const DiaphragmSetup& setup, const PressureRampOptions& o,
                                const StationCallback& on_station, const SweepProgress& progress,
                                const FailedStateCallback& on_failed) {
@@ -491,122 +662,7 @@ SweepResult ramp_pressure_once(const DiaphragmSetup& setup, const PressureRampOp
   if (!(std::isfinite(o.p_max) && o.p_max != 0)) throw InputError("p_max", "must be a finite pressure != 0");
   if (!(o.p_step > 0 && o.p_step <= std::abs(o.p_max)))
     throw InputError("p_step", "must be > 0 and at most |p_max| = " + num(std::abs(o.p_max)) + " MPa");
-  const auto t0 = std::chrono::steady_clock::now();
-  const double c0 = cpu_now();
-  SweepResult res;
-  res.name = setup.name;
-  res.pressure = o.p_max;
-  for (const auto& p : setup.rigid) res.part_names.push_back(p.name);
-  const auto corners = singular_corners(*setup.mesh);
-  const fem::Model model = diaphragm_model(setup, o.hold_x_mm, o.p_max, false);
-  const std::string ls_name =
-      setup.solver.linear_solver == "auto" ? fem::auto_linear_solver(model) : setup.solver.linear_solver;
-  fem::AxisymmetricSolid solid(model);
-  solid.set_threads(setup.solver.threads);
-  auto ls = fem::make_linear_solver(ls_name);
-  res.equations = static_cast<int>(solid.size());
-  res.elements = static_cast<int>(setup.mesh->element_count());
-  res.nodes = static_cast<int>(setup.mesh->nodes.size());
-  res.gap_tolerance_mm = solid.gap_tolerance();
-  auto attempt = [&](const std::string& what) {
-    return [&, what](int step, double t, double dt, const fem::NewtonSummary& s) {
-      if (progress) progress(what, step, t, dt, s);
-    };
-  };
-  auto finish = [&] {
-    res.completed = res.failure.empty();
-    res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    res.cpu_seconds = cpu_now() - c0 + solid.worker_cpu_seconds();
-    account(res, *ls);
-    return res;
-  };
-  fem::Vector x = fem::Vector::Zero(solid.size());
-  // 0. Install a moulded part.
-  if (const std::string why = install(solid, *ls, x, setup, corners, res, attempt(setup.name + " install"));
-      !why.empty()) {
-    res.failure = why;
-    if (on_failed) on_failed(solid, x, res);
-    return finish();
-  }
-  // 1. Move the shaft to hold_x with no pressure.
-  if (o.hold_x_mm != 0) {
-    solid.set_liquid_scale(0.0);
-    solid.set_shaft_scale(-1);
-    solid.set_parameter(0.0);
-    auto sum = fem::step_load(solid, *ls, x, setup.solver.newton, setup.solver.stepping, {},
-                              attempt(setup.name + " move to hold"));
-    account(res, sum);
-    if (!sum.completed) {
-      res.failure = setup.name + ": moving the shaft to x = " + num(o.hold_x_mm) + " mm: " + sum.failure;
-      res.failed_phase = "move to hold", res.failed_target = o.hold_x_mm, res.failed_t_reached = sum.t_reached;
-      res.failed_steps = static_cast<int>(sum.steps.size());
-      if (on_failed) on_failed(solid, x, res);
-      return finish();
-    }
-  }
-  // 2. Hold it there and ramp the pressure, landing on every station.
-  solid.set_shaft_scale(1.0);
-  solid.set_liquid_scale(0.0);
-  solid.set_parameter(0.0);
-  res.rows.push_back(measure(solid, x, corners, setup.exclusion_radius, 0, 0.0, 0.25 * setup.wall_thickness_mm));
-  if (on_station) on_station(solid, x, &res.rows.back());
-  solid.set_liquid_scale(-1);
-  fem::LoadSteppingOptions st = setup.solver.stepping;
-  const double span = std::abs(o.p_max);
-  const int n = std::max(1, static_cast<int>(std::ceil(span / o.p_step - 1e-9)));
-  st.stations.clear();
-  for (int k = 1; k <= n; ++k) st.stations.push_back(std::min(1.0, k * o.p_step / span));
-  st.max_step = std::min(st.max_step, o.p_step / span);
-  st.initial_step = std::min(st.initial_step, st.max_step);
-  st.min_step = std::min(st.min_step, st.initial_step);
-  st.stop_on_failure = [&](const fem::Vector& xs) { return past_crease_onset(solid, xs, corners, setup.exclusion_radius); };
-  note_self_contact(res, solid);
-  int its = 0, snaps_here = 0, modes = -1;
-  std::size_t next = 0;
-  auto sum = fem::step_load(
-      solid, *ls, x, setup.solver.newton, st,
-      [&](const fem::StepRecord& r, const fem::Vector& xs) {
-        its += r.iterations;
-        modes = note_stability(res, solid, *ls);
-        if (r.snapped) {
-          res.snaps.push_back(record_snap(solid, r, xs, [&](double t) { return t * o.p_max; }));
-          ++snaps_here;
-        }
-        while (next < st.stations.size() && st.stations[next] < r.t - 1e-12) ++next;
-        if (next < st.stations.size() && std::abs(st.stations[next] - r.t) <= 1e-12) {
-          res.rows.push_back(measure(solid, xs, corners, setup.exclusion_radius, its, r.t * o.p_max, 0.25 * setup.wall_thickness_mm));
-          res.rows.back().snaps_passed = snaps_here;
-          if (progress) {
-            fem::NewtonSummary note;
-            note.progress_only = true;
-            note.converged = true;
-            note.reason = format("station %zu of %zu: p = %.4g MPa, F = %.4g N", next + 1, st.stations.size(),
-                                 r.t * o.p_max, res.rows.back().F_N);
-            progress(setup.name + " pressure ramp station", static_cast<int>(next + 1), r.t, 0, note);
-          }
-          res.rows.back().unstable_modes = r.unstable_modes >= 0 ? r.unstable_modes : modes;
-          if (on_station) on_station(solid, xs, &res.rows.back());
-          its = 0;
-          ++next;
-        } else if (on_station) {
-          on_station(solid, xs, nullptr);
-        }
-        return true;
-      },
-      attempt(setup.name + " pressure ramp"));
-  account(res, sum);
-  res.pattern_changes += solid.pattern_changes();
-  if (sum.stopped)
-    res.stops.push_back({"pressure ramp", sum.t_reached * o.p_max, o.p_max,
-                         fem::surface_compression(solid, x, corners, setup.exclusion_radius).ratio, sum.stop_reason});
-  if (!sum.completed) {
-    res.failure = setup.name + ": pressure ramp at x = " + num(o.hold_x_mm) + " mm (towards p = " + num(o.p_max) +
-                  " MPa): " + sum.failure;
-    res.failed_phase = "pressure ramp", res.failed_target = o.p_max, res.failed_t_reached = sum.t_reached;
-    res.failed_steps = static_cast<int>(sum.steps.size());
-    if (on_failed) on_failed(solid, x, res);
-  }
-  return finish();
+  return PressureRamp(setup, o, on_station, progress, on_failed).run();
 }
 
 // A sweep whose plain stepping stalled, run again on the stable path (fem::SolverSettings::stable_path_on_stall).
