@@ -420,126 +420,180 @@ double average_slope(const std::vector<MapPoint>& map, bool against_x1, std::arr
   return n > 0 ? sum / n : ReferenceValues::none;
 }
 
+// The amplifier's analysis in its parts: the map, its pressures and critical curves, the initial volume's
+// increments; with static experiments, the chamber compliance fitted to them and the comparison with them
+// (points, slopes, critical curves, initial volume), each with the configured and the fitted chamber.
+class Analysis {
+ public:
+  Analysis(const AmplifierPlan& plan, const DiaphragmResponse& driver, const DiaphragmResponse& driven)
+      : plan_(plan), driver_(driver), driven_(driven), ex_(plan.experiments ? &*plan.experiments : nullptr),
+        x2_lo_(plan.map.x2_set_mm.front()), x2_hi_(plan.map.x2_set_mm.back()) {}
+
+  AmplifierAnalysis run() {
+    map_and_curves();
+    initial_volume_increments();
+    if (!ex_) return a_;
+    fit_chamber();
+    compare_points();
+    compare_slopes();
+    compare_curves();
+    if (ex_->initial_volume) compare_initial_volume();
+    return a_;
+  }
+
+ private:
+  // The map, the range of its pressures (and how many points are unknown), the critical curves.
+  void map_and_curves() {
+    a_.map = far_map(driver_, driven_, plan_.chamber, plan_.map);
+    a_.p_min_MPa = 1e300, a_.p_max_MPa = -1e300;
+    for (const auto& m : a_.map) {
+      if (!m.state.ok) {
+        ++a_.unknown_points;
+        continue;
+      }
+      a_.p_min_MPa = std::min(a_.p_min_MPa, m.state.p_MPa), a_.p_max_MPa = std::max(a_.p_max_MPa, m.state.p_MPa);
+    }
+    if (a_.p_min_MPa > a_.p_max_MPa) a_.p_min_MPa = a_.p_max_MPa = 0;
+    for (std::size_t i = 0; i < plan_.far_levels.size(); ++i)
+      a_.curves.push_back(critical_curve(driver_, driven_, plan_.chamber, plan_.far_levels[i], plan_.map.x1_mm, x2_lo_,
+                                         x2_hi_, plan_.curve_orders[i], plan_.map.load_N));
+  }
+
+  // The initial volume: increments per 180 degrees at (x1, x2_set).
+  void initial_volume_increments() {
+    const double iv_x1 = ex_ && ex_->initial_volume ? ex_->initial_volume->x1_mm : plan_.map.x1_mm.back();
+    const double iv_x2 = ex_ && ex_->initial_volume ? ex_->initial_volume->x2_set_mm : x2_lo_;
+    OperatingPoint op;
+    op.x1_mm = iv_x1, op.x2_stop_mm = iv_x2, op.load_N = plan_.map.load_N;
+    const AmplifierState s0 = solve_static(driver_, driven_, plan_.chamber, op);
+    op.dV0_mm3 = plan_.map.shaft.volume_mm3(180);
+    const AmplifierState s1 = solve_static(driver_, driven_, plan_.chamber, op, &s0);
+    if (s0.ok && s1.ok) a_.dF1_per_180_N = s1.F1_N - s0.F1_N, a_.dF2_per_180_N = s1.F2_N - s0.F2_N;
+  }
+
+  // The chamber compliance that explains the largest measured F2 at angle 0.
+  void fit_chamber() {
+    const StaticExperiments::Point* top = nullptr;
+    for (const auto& p : ex_->points)
+      if (p.angle_deg == 0 && std::isfinite(p.F2_N) && (!top || p.F2_N > top->F2_N)) top = &p;
+    fitted_ = plan_.chamber;
+    if (top) {
+      a_.fitted_compliance_mm3_per_MPa =
+          compliance_for_force(driver_, driven_, plan_.chamber, top->x1_mm, top->x2_set_mm, top->F2_N);
+      a_.fitted_at =
+          "x1 = " + num(top->x1_mm) + " mm, x2_set = " + num(top->x2_set_mm) + " mm, F2 = " + num(top->F2_N) + " N";
+      if (a_.fitted_compliance_mm3_per_MPa) fitted_.extra_compliance_mm3_per_MPa = *a_.fitted_compliance_mm3_per_MPa;
+    }
+    have_fit_ = a_.fitted_compliance_mm3_per_MPa.has_value();
+  }
+
+  AmplifierState state(const Chamber& ch, double x1, double x2, double angle) const {
+    OperatingPoint op;
+    op.x1_mm = x1, op.x2_stop_mm = x2, op.load_N = plan_.map.load_N, op.dV0_mm3 = plan_.map.shaft.volume_mm3(angle);
+    return solve_static(driver_, driven_, ch, op);
+  }
+  static double value(const AmplifierState& s, double v) { return s.ok ? v : ReferenceValues::none; }
+
+  // The measured points: FAR, F1, F2 against the model's, with the configured and the fitted chamber.
+  void compare_points() {
+    for (const auto& p : ex_->points) {
+      const AmplifierState m = state(plan_.chamber, p.x1_mm, p.x2_set_mm, p.angle_deg);
+      const AmplifierState f = have_fit_ ? state(fitted_, p.x1_mm, p.x2_set_mm, p.angle_deg) : AmplifierState{};
+      const std::string at = "x1 = " + num(p.x1_mm) + ", x2_set = " + num(p.x2_set_mm) + " mm" +
+                             (p.angle_deg != 0 ? ", " + num(p.angle_deg) + " deg" : "");
+      const std::string note =
+          p.note +
+          (m.ok && !m.on_stop ? (p.note.empty() ? "" : "; ") + std::string("the model's CD is short of its stop") : "");
+      if (std::isfinite(p.FAR))
+        a_.comparison.push_back({"FAR", "FAR at " + at, "", p.FAR, value(m, m.FAR), value(f, f.FAR), note});
+      if (std::isfinite(p.F1_N))
+        a_.comparison.push_back({"force", "F1 at " + at, "N", p.F1_N, value(m, m.F1_N), value(f, f.F1_N), ""});
+      if (std::isfinite(p.F2_N))
+        a_.comparison.push_back({"force", "F2 at " + at, "N", p.F2_N, value(m, m.F2_N), value(f, f.F2_N), ""});
+    }
+  }
+
+  // Slopes, the map's and with the fitted chamber.
+  void compare_slopes() {
+    const auto& sl = ex_->slopes;
+    std::vector<MapPoint>& fitted_map = a_.fitted_map;
+    if (have_fit_) {
+      MapOptions o = plan_.map;
+      o.angles_deg = {0};
+      fitted_map = far_map(driver_, driven_, fitted_, o);
+    }
+    auto slope_row = [&](const char* what, double measured, bool vs_x1, bool F1, std::array<double, 2> r) {
+      if (!std::isfinite(measured)) return;
+      const std::string over =
+          vs_x1 ? "x2_set " + num(r[0]) + ".." + num(r[1]) + " mm" : "x1 " + num(r[0]) + ".." + num(r[1]) + " mm";
+      a_.comparison.push_back({"slope", std::string(what) + " (average over " + over + ", CD on its stop)", "N/mm",
+                               measured, average_slope(a_.map, vs_x1, r, F1),
+                               have_fit_ ? average_slope(fitted_map, vs_x1, r, F1) : ReferenceValues::none, ""});
+    };
+    slope_row("dF1/dx1", sl.F1_vs_x1, true, true, sl.x2_set_range);
+    slope_row("dF2/dx1", sl.F2_vs_x1, true, false, sl.x2_set_range);
+    slope_row("dF1/dx2_set", sl.F1_vs_x2, false, true, sl.x1_set_range);
+    slope_row("dF2/dx2_set", sl.F2_vs_x2, false, false, sl.x1_set_range);
+  }
+
+  // Critical curves: the measured polynomial against the model's points at x1 = 2, 4, 6 mm.
+  void compare_curves() {
+    for (const auto& c : ex_->curves) {
+      const CriticalCurve* mine = nullptr;
+      for (const auto& k : a_.curves)
+        if (std::abs(k.level - c.level) < 1e-9) mine = &k;
+      const CriticalCurve fc = have_fit_ ? critical_curve(driver_, driven_, fitted_, c.level, plan_.map.x1_mm, x2_lo_,
+                                                          x2_hi_, 3, plan_.map.load_N)
+                                         : CriticalCurve{};
+      auto at = [](const CriticalCurve& k, double x1) {
+        for (std::size_t i = 0; i < k.x1_mm.size(); ++i)
+          if (std::abs(k.x1_mm[i] - x1) < 1e-9) return k.x2_mm[i];
+        return ReferenceValues::none;
+      };
+      for (double x1 : {2.0, 4.0, 6.0})
+        a_.comparison.push_back(
+            {"critical curve", "x2 where FAR = " + num(c.level) + " at x1 = " + num(x1) + " mm", "mm",
+             polyval(c.poly, x1), mine ? at(*mine, x1) : ReferenceValues::none,
+             have_fit_ ? at(fc, x1) : ReferenceValues::none,
+             mine && std::isnan(at(*mine, x1)) ? "the model's FAR does not reach the level there" : ""});
+    }
+  }
+
+  // The initial volume's measured increments against the model's, and the volume they ask for.
+  void compare_initial_volume() {
+    const auto& iv = *ex_->initial_volume;
+    double f1 = ReferenceValues::none, f2 = ReferenceValues::none;
+    if (have_fit_) {
+      const AmplifierState s0 = state(fitted_, iv.x1_mm, iv.x2_set_mm, 0),
+                           s1 = state(fitted_, iv.x1_mm, iv.x2_set_mm, 180);
+      if (s0.ok && s1.ok) f1 = s1.F1_N - s0.F1_N, f2 = s1.F2_N - s0.F2_N;
+    }
+    a_.comparison.push_back({"initial volume", "dF1 per 180 deg at x1 = " + num(iv.x1_mm) + " mm", "N",
+                             iv.dF1_per_180_N, a_.dF1_per_180_N, f1,
+                             "the shaft's pitch and diameter are assumed ([amplifier.chamber])"});
+    a_.comparison.push_back({"initial volume", "dF2 per 180 deg at x1 = " + num(iv.x1_mm) + " mm", "N",
+                             iv.dF2_per_180_N, a_.dF2_per_180_N, f2, ""});
+    // The volume the increments ask for: with the fitted chamber where there is one (the rig's), else as configured.
+    a_.inverse = volume_for_increments(driver_, driven_, have_fit_ ? fitted_ : plan_.chamber, iv.x1_mm, iv.x2_set_mm,
+                                       iv.dF1_per_180_N, iv.dF2_per_180_N);
+    a_.inverse_with_fitted_chamber = have_fit_;
+  }
+
+  const AmplifierPlan& plan_;
+  const DiaphragmResponse& driver_;
+  const DiaphragmResponse& driven_;
+  const StaticExperiments* ex_;
+  const double x2_lo_, x2_hi_;
+  AmplifierAnalysis a_;
+  Chamber fitted_;
+  bool have_fit_ = false;
+};
+
 }  // namespace
 
 AmplifierAnalysis analyse_amplifier(const AmplifierPlan& plan, const DiaphragmResponse& driver,
                                     const DiaphragmResponse& driven) {
-  AmplifierAnalysis a;
-  a.map = far_map(driver, driven, plan.chamber, plan.map);
-  a.p_min_MPa = 1e300, a.p_max_MPa = -1e300;
-  for (const auto& m : a.map) {
-    if (!m.state.ok) {
-      ++a.unknown_points;
-      continue;
-    }
-    a.p_min_MPa = std::min(a.p_min_MPa, m.state.p_MPa), a.p_max_MPa = std::max(a.p_max_MPa, m.state.p_MPa);
-  }
-  if (a.p_min_MPa > a.p_max_MPa) a.p_min_MPa = a.p_max_MPa = 0;
-  const double x2_lo = plan.map.x2_set_mm.front(), x2_hi = plan.map.x2_set_mm.back();
-  for (std::size_t i = 0; i < plan.far_levels.size(); ++i)
-    a.curves.push_back(critical_curve(driver, driven, plan.chamber, plan.far_levels[i], plan.map.x1_mm, x2_lo, x2_hi,
-                                      plan.curve_orders[i], plan.map.load_N));
-
-  const StaticExperiments* ex = plan.experiments ? &*plan.experiments : nullptr;
-  // The initial volume: increments per 180 degrees at (x1, x2_set).
-  const double iv_x1 = ex && ex->initial_volume ? ex->initial_volume->x1_mm : plan.map.x1_mm.back();
-  const double iv_x2 = ex && ex->initial_volume ? ex->initial_volume->x2_set_mm : x2_lo;
-  {
-    OperatingPoint op;
-    op.x1_mm = iv_x1, op.x2_stop_mm = iv_x2, op.load_N = plan.map.load_N;
-    const AmplifierState s0 = solve_static(driver, driven, plan.chamber, op);
-    op.dV0_mm3 = plan.map.shaft.volume_mm3(180);
-    const AmplifierState s1 = solve_static(driver, driven, plan.chamber, op, &s0);
-    if (s0.ok && s1.ok) a.dF1_per_180_N = s1.F1_N - s0.F1_N, a.dF2_per_180_N = s1.F2_N - s0.F2_N;
-  }
-  if (!ex) return a;
-
-  // The chamber compliance that explains the largest measured F2 at angle 0.
-  const StaticExperiments::Point* top = nullptr;
-  for (const auto& p : ex->points)
-    if (p.angle_deg == 0 && std::isfinite(p.F2_N) && (!top || p.F2_N > top->F2_N)) top = &p;
-  Chamber fitted = plan.chamber;
-  if (top) {
-    a.fitted_compliance_mm3_per_MPa = compliance_for_force(driver, driven, plan.chamber, top->x1_mm, top->x2_set_mm, top->F2_N);
-    a.fitted_at = "x1 = " + num(top->x1_mm) + " mm, x2_set = " + num(top->x2_set_mm) + " mm, F2 = " + num(top->F2_N) + " N";
-    if (a.fitted_compliance_mm3_per_MPa) fitted.extra_compliance_mm3_per_MPa = *a.fitted_compliance_mm3_per_MPa;
-  }
-  const bool have_fit = a.fitted_compliance_mm3_per_MPa.has_value();
-  auto state = [&](const Chamber& ch, double x1, double x2, double angle) {
-    OperatingPoint op;
-    op.x1_mm = x1, op.x2_stop_mm = x2, op.load_N = plan.map.load_N, op.dV0_mm3 = plan.map.shaft.volume_mm3(angle);
-    return solve_static(driver, driven, ch, op);
-  };
-  auto value = [](const AmplifierState& s, double v) { return s.ok ? v : ReferenceValues::none; };
-  for (const auto& p : ex->points) {
-    const AmplifierState m = state(plan.chamber, p.x1_mm, p.x2_set_mm, p.angle_deg);
-    const AmplifierState f = have_fit ? state(fitted, p.x1_mm, p.x2_set_mm, p.angle_deg) : AmplifierState{};
-    const std::string at = "x1 = " + num(p.x1_mm) + ", x2_set = " + num(p.x2_set_mm) + " mm" +
-                           (p.angle_deg != 0 ? ", " + num(p.angle_deg) + " deg" : "");
-    const std::string note = p.note + (m.ok && !m.on_stop ? (p.note.empty() ? "" : "; ") + std::string("the model's CD is short of its stop") : "");
-    if (std::isfinite(p.FAR))
-      a.comparison.push_back({"FAR", "FAR at " + at, "", p.FAR, value(m, m.FAR), value(f, f.FAR), note});
-    if (std::isfinite(p.F1_N))
-      a.comparison.push_back({"force", "F1 at " + at, "N", p.F1_N, value(m, m.F1_N), value(f, f.F1_N), ""});
-    if (std::isfinite(p.F2_N))
-      a.comparison.push_back({"force", "F2 at " + at, "N", p.F2_N, value(m, m.F2_N), value(f, f.F2_N), ""});
-  }
-  // Slopes, the map's and with the fitted chamber.
-  const auto& sl = ex->slopes;
-  std::vector<MapPoint>& fitted_map = a.fitted_map;
-  if (have_fit) {
-    MapOptions o = plan.map;
-    o.angles_deg = {0};
-    fitted_map = far_map(driver, driven, fitted, o);
-  }
-  auto slope_row = [&](const char* what, double measured, bool vs_x1, bool F1, std::array<double, 2> r) {
-    if (!std::isfinite(measured)) return;
-    const std::string over = vs_x1 ? "x2_set " + num(r[0]) + ".." + num(r[1]) + " mm" : "x1 " + num(r[0]) + ".." + num(r[1]) + " mm";
-    a.comparison.push_back({"slope", std::string(what) + " (average over " + over + ", CD on its stop)", "N/mm", measured,
-                            average_slope(a.map, vs_x1, r, F1),
-                            have_fit ? average_slope(fitted_map, vs_x1, r, F1) : ReferenceValues::none, ""});
-  };
-  slope_row("dF1/dx1", sl.F1_vs_x1, true, true, sl.x2_set_range);
-  slope_row("dF2/dx1", sl.F2_vs_x1, true, false, sl.x2_set_range);
-  slope_row("dF1/dx2_set", sl.F1_vs_x2, false, true, sl.x1_set_range);
-  slope_row("dF2/dx2_set", sl.F2_vs_x2, false, false, sl.x1_set_range);
-  // Critical curves: the measured polynomial against the model's points at x1 = 2, 4, 6 mm.
-  std::vector<CriticalCurve> fitted_curves;
-  for (const auto& c : ex->curves) {
-    const CriticalCurve* mine = nullptr;
-    for (const auto& k : a.curves)
-      if (std::abs(k.level - c.level) < 1e-9) mine = &k;
-    const CriticalCurve fc = have_fit ? critical_curve(driver, driven, fitted, c.level, plan.map.x1_mm, x2_lo, x2_hi, 3,
-                                                       plan.map.load_N)
-                                      : CriticalCurve{};
-    auto at = [](const CriticalCurve& k, double x1) {
-      for (std::size_t i = 0; i < k.x1_mm.size(); ++i)
-        if (std::abs(k.x1_mm[i] - x1) < 1e-9) return k.x2_mm[i];
-      return ReferenceValues::none;
-    };
-    for (double x1 : {2.0, 4.0, 6.0})
-      a.comparison.push_back({"critical curve", "x2 where FAR = " + num(c.level) + " at x1 = " + num(x1) + " mm", "mm",
-                              polyval(c.poly, x1), mine ? at(*mine, x1) : ReferenceValues::none,
-                              have_fit ? at(fc, x1) : ReferenceValues::none,
-                              mine && std::isnan(at(*mine, x1)) ? "the model's FAR does not reach the level there" : ""});
-  }
-  if (ex->initial_volume) {
-    const auto& iv = *ex->initial_volume;
-    double f1 = ReferenceValues::none, f2 = ReferenceValues::none;
-    if (have_fit) {
-      const AmplifierState s0 = state(fitted, iv.x1_mm, iv.x2_set_mm, 0), s1 = state(fitted, iv.x1_mm, iv.x2_set_mm, 180);
-      if (s0.ok && s1.ok) f1 = s1.F1_N - s0.F1_N, f2 = s1.F2_N - s0.F2_N;
-    }
-    a.comparison.push_back({"initial volume", "dF1 per 180 deg at x1 = " + num(iv.x1_mm) + " mm", "N", iv.dF1_per_180_N,
-                            a.dF1_per_180_N, f1, "the shaft's pitch and diameter are assumed ([amplifier.chamber])"});
-    a.comparison.push_back({"initial volume", "dF2 per 180 deg at x1 = " + num(iv.x1_mm) + " mm", "N", iv.dF2_per_180_N,
-                            a.dF2_per_180_N, f2, ""});
-    // The volume the increments ask for: with the fitted chamber where there is one (the rig's), else as configured.
-    a.inverse = volume_for_increments(driver, driven, have_fit ? fitted : plan.chamber, iv.x1_mm, iv.x2_set_mm,
-                                      iv.dF1_per_180_N, iv.dF2_per_180_N);
-    a.inverse_with_fitted_chamber = have_fit;
-  }
-  return a;
+  return Analysis(plan, driver, driven).run();
 }
 
 }  // namespace diaphragm::calib
