@@ -131,124 +131,168 @@ struct Linear {
   std::vector<double> theta;
 };
 
-std::optional<Linear> linearise_with(Engine& e, const std::vector<double>& theta, bool central, std::string* why,
-                                     std::shared_ptr<const Case> anchor = nullptr) {
-  const CalibrationPlan& p = e.plan();
-  Linear L;
-  L.theta = theta;
-  const bool fresh = !anchor;
-  try {
-    L.anchor = fresh ? e.anchor_at(theta) : std::move(anchor);
-  } catch (const std::exception& ex) {
-    if (why) *why = ex.what();
+// The linearisation in its phases: the anchor, the jobs (theta and each parameter's steps), the measures at
+// theta, then per parameter its finite-difference points (the other side once where one fails) and the
+// columns of J and G they give. A failure leaves why (when asked) and no linearisation.
+class Lineariser {
+ public:
+  Lineariser(Engine& e, const std::vector<double>& theta, bool central, std::string* why)
+      : e_(e), p_(e.plan()), theta_(theta), central_(central), why_(why), nd_(e.plan().diaphragms.size()) {}
+
+  std::optional<Linear> run(std::shared_ptr<const Case> anchor) {
+    L_.theta = theta_;
+    const bool fresh = !anchor;
+    try {
+      L_.anchor = fresh ? e_.anchor_at(theta_) : std::move(anchor);
+    } catch (const std::exception& ex) {
+      return fail(ex.what());
+    }
+    plan_jobs(fresh);
+    runs_ = e_.run(jobs_, L_.anchor.get());
+    for (std::size_t d = 0; d < nd_; ++d)
+      if (!runs_[d].failure.empty()) return fail(runs_[d].failure);
+    base_.assign(runs_.begin(), runs_.begin() + static_cast<std::ptrdiff_t>(nd_));
+    L_.at = measure(p_, pointers(base_));
+    if (!L_.at.ok) return fail(L_.at.failure);
+    const std::size_t n = theta_.size();
+    const std::vector<double> r0 = residuals(p_, L_.at);
+    L_.lin.residuals = r0;
+    L_.lin.constraints = L_.at.constraints;
+    L_.lin.J.resize(static_cast<Eigen::Index>(r0.size()), static_cast<Eigen::Index>(n));
+    L_.lin.G.resize(static_cast<Eigen::Index>(L_.at.constraints.size()), static_cast<Eigen::Index>(n));
+    std::size_t ci = 0;
+    for (const auto& par : p_.parameters) {
+      if (par.discrete()) continue;
+      std::vector<std::pair<double, Measures>> points;  // (step, measures)
+      if (!fd_points(par, ci, points)) return std::nullopt;
+      derivatives(ci, points, r0);
+      ++ci;
+    }
+    L_.lin.evaluations = static_cast<long>(runs_.size());
+    return L_;
+  }
+
+ private:
+  std::optional<Linear> fail(const std::string& why) const {
+    if (why_) *why_ = why;
     return std::nullopt;
   }
-  const std::size_t n = theta.size(), nd = p.diaphragms.size();
-  std::vector<Job> jobs;
-  for (const auto& d : p.diaphragms) jobs.push_back({theta, d, !fresh});
-  // Per parameter: the steps (signed) and their jobs' first index.
-  struct Step {
-    double h;
-    std::size_t first;
-  };
-  std::vector<std::vector<Step>> steps(n);
-  std::size_t ci = 0;
-  for (const auto& par : p.parameters) {
-    if (par.discrete()) continue;
-    const double h = p.fd_step * (par.hi - par.lo);
-    std::vector<double> hs;
-    if (central && theta[ci] - h >= par.lo && theta[ci] + h <= par.hi)
-      hs = {h, -h};
-    else
-      hs = {theta[ci] + h <= par.hi ? h : -h};
-    for (double s : hs) {
-      steps[ci].push_back({s, jobs.size()});
-      std::vector<double> t = theta;
-      t[ci] += s;
-      for (const auto& d : par.diaphragms) jobs.push_back({t, d, true});
+
+  // The jobs at theta (one per diaphragm), then per parameter the steps (signed; central where both sides
+  // are inside the bounds) and their jobs, the step's first index with it.
+  void plan_jobs(bool fresh) {
+    for (const auto& d : p_.diaphragms) jobs_.push_back({theta_, d, !fresh});
+    steps_.resize(theta_.size());
+    std::size_t ci = 0;
+    for (const auto& par : p_.parameters) {
+      if (par.discrete()) continue;
+      const double h = p_.fd_step * (par.hi - par.lo);
+      std::vector<double> hs;
+      if (central_ && theta_[ci] - h >= par.lo && theta_[ci] + h <= par.hi)
+        hs = {h, -h};
+      else
+        hs = {theta_[ci] + h <= par.hi ? h : -h};
+      for (double s : hs) {
+        steps_[ci].push_back({s, jobs_.size()});
+        std::vector<double> t = theta_;
+        t[ci] += s;
+        for (const auto& d : par.diaphragms) jobs_.push_back({t, d, true});
+      }
+      ++ci;
     }
-    ++ci;
   }
-  std::vector<Run> runs = e.run(jobs, L.anchor.get());
-  for (std::size_t d = 0; d < nd; ++d)
-    if (!runs[d].failure.empty()) {
-      if (why) *why = runs[d].failure;
-      return std::nullopt;
+
+  // The measures with the parameter's diaphragms from rs (from first on) and the others at theta; none when
+  // one of them failed or the measures cannot be taken.
+  std::optional<Measures> measures_with(const CalibParameter& par, const std::vector<Run>& rs,
+                                        std::size_t first) const {
+    std::vector<Run> at = base_;
+    for (std::size_t k = 0; k < par.diaphragms.size(); ++k) {
+      const Run& r = rs[first + k];
+      if (!r.failure.empty()) return std::nullopt;
+      for (std::size_t d = 0; d < nd_; ++d)
+        if (p_.diaphragms[d] == par.diaphragms[k]) at[d] = r;
     }
-  std::vector<Run> base(runs.begin(), runs.begin() + static_cast<std::ptrdiff_t>(nd));
-  L.at = measure(p, pointers(base));
-  if (!L.at.ok) {
-    if (why) *why = L.at.failure;
-    return std::nullopt;
+    Measures m = measure(p_, pointers(at));
+    if (!m.ok) return std::nullopt;
+    return m;
   }
-  const std::vector<double> r0 = residuals(p, L.at);
-  L.lin.residuals = r0;
-  L.lin.constraints = L.at.constraints;
-  L.lin.J.resize(static_cast<Eigen::Index>(r0.size()), static_cast<Eigen::Index>(n));
-  L.lin.G.resize(static_cast<Eigen::Index>(L.at.constraints.size()), static_cast<Eigen::Index>(n));
-  ci = 0;
-  for (const auto& par : p.parameters) {
-    if (par.discrete()) continue;
-    std::vector<std::pair<double, Measures>> points;  // (step, measures)
-    for (Step s : steps[ci]) {
-      auto assemble = [&](const std::vector<Run>& rs, std::size_t first) -> std::optional<Measures> {
-        std::vector<Run> at = base;
-        for (std::size_t k = 0; k < par.diaphragms.size(); ++k) {
-          const Run& r = rs[first + k];
-          if (!r.failure.empty()) return std::nullopt;
-          for (std::size_t d = 0; d < nd; ++d)
-            if (p.diaphragms[d] == par.diaphragms[k]) at[d] = r;
-        }
-        Measures m = measure(p, pointers(at));
-        if (!m.ok) return std::nullopt;
-        return m;
-      };
-      auto m = assemble(runs, s.first);
+
+  // The parameter's finite-difference points (step, measures) into points; where a step's point fails, the
+  // other side, once; false when both sides fail (why says it).
+  bool fd_points(const CalibParameter& par, std::size_t ci, std::vector<std::pair<double, Measures>>& points) {
+    for (Step s : steps_[ci]) {
+      auto m = measures_with(par, runs_, s.first);
       if (!m) {
         // The other side, once (a failed solve or an invalid geometry on this one).
         const double h2 = -s.h;
-        if (theta[ci] + h2 < par.lo || theta[ci] + h2 > par.hi) {
-          if (why) *why = par.name + ": the finite-difference point fails on both sides";
-          return std::nullopt;
+        if (theta_[ci] + h2 < par.lo || theta_[ci] + h2 > par.hi) {
+          fail(par.name + ": the finite-difference point fails on both sides");
+          return false;
         }
         std::vector<Job> again;
-        std::vector<double> t = theta;
+        std::vector<double> t = theta_;
         t[ci] += h2;
         for (const auto& d : par.diaphragms) again.push_back({t, d, true});
-        const std::vector<Run> r2 = e.run(again, L.anchor.get());
-        m = assemble(r2, 0);
+        const std::vector<Run> r2 = e_.run(again, L_.anchor.get());
+        m = measures_with(par, r2, 0);
         if (!m) {
-          if (why)
-            *why = par.name + ": the finite-difference points on both sides fail (" +
-                   (r2.empty() ? std::string() : r2.front().failure) + ")";
-          return std::nullopt;
+          fail(par.name + ": the finite-difference points on both sides fail (" +
+               (r2.empty() ? std::string() : r2.front().failure) + ")");
+          return false;
         }
         s.h = h2;
       }
       points.emplace_back(s.h, *m);
     }
+    return true;
+  }
+
+  // Column ci of J and G from the points: central differences where there are two opposite steps, else
+  // one-sided from theta's.
+  void derivatives(std::size_t ci, const std::vector<std::pair<double, Measures>>& points,
+                   const std::vector<double>& r0) {
     const bool two = points.size() == 2 && points[0].first == -points[1].first;
-    const std::vector<double> rps = residuals(p, points[0].second);
-    const std::vector<double> rms = two ? residuals(p, points[1].second) : rps;
+    const std::vector<double> rps = residuals(p_, points[0].second);
+    const std::vector<double> rms = two ? residuals(p_, points[1].second) : rps;
     for (std::size_t j = 0; j < r0.size(); ++j) {
       const double rp = rps[j];
       if (two) {
         const double rm = rms[j];
-        L.lin.J(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(ci)) = (rp - rm) / (2 * points[0].first);
+        L_.lin.J(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(ci)) = (rp - rm) / (2 * points[0].first);
       } else {
-        L.lin.J(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(ci)) = (rp - r0[j]) / points[0].first;
+        L_.lin.J(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(ci)) = (rp - r0[j]) / points[0].first;
       }
     }
-    for (std::size_t k = 0; k < L.at.constraints.size(); ++k) {
+    for (std::size_t k = 0; k < L_.at.constraints.size(); ++k) {
       const double gp = points[0].second.constraints[k];
-      L.lin.G(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(ci)) =
+      L_.lin.G(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(ci)) =
           two ? (gp - points[1].second.constraints[k]) / (2 * points[0].first)
-              : (gp - L.at.constraints[k]) / points[0].first;
+              : (gp - L_.at.constraints[k]) / points[0].first;
     }
-    ++ci;
   }
-  L.lin.evaluations = static_cast<long>(runs.size());
-  return L;
+
+  // A finite-difference step (signed) and its jobs' first index.
+  struct Step {
+    double h;
+    std::size_t first;
+  };
+
+  Engine& e_;
+  const CalibrationPlan& p_;
+  const std::vector<double>& theta_;
+  const bool central_;
+  std::string* why_;
+  const std::size_t nd_;
+  Linear L_;
+  std::vector<Job> jobs_;
+  std::vector<std::vector<Step>> steps_;  // per continuous parameter
+  std::vector<Run> runs_, base_;          // every job's; theta's (the first nd)
+};
+
+std::optional<Linear> linearise_with(Engine& e, const std::vector<double>& theta, bool central, std::string* why,
+                                     std::shared_ptr<const Case> anchor = nullptr) {
+  return Lineariser(e, theta, central, why).run(std::move(anchor));
 }
 
 double objective(const std::vector<double>& r) {
