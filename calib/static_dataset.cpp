@@ -235,107 +235,119 @@ std::optional<double> far_at(const StaticModel& m, const StaticPoint& p) {
   return *F2 / *F1;
 }
 
+// The observation's point at stations (i, j, k) of its strokes, stop settings and angles.
+StaticPoint point_of(const StaticObservation& o, std::size_t i = 0, std::size_t j = 0, std::size_t k = 0) {
+  StaticPoint p;
+  p.x1_mm = o.x1_mm.at(i), p.x2_set_mm = o.x2_set_mm.at(j), p.angle_deg = o.angle_deg.at(k);
+  p.direction = o.direction;
+  return p;
+}
+
+// No prediction: the model has no state at p (its why).
+StaticPrediction no_state(const StaticModel& m, const StaticPoint& p) {
+  const AmplifierState& s = m.state(p);
+  return fail("no state at x1 = " + num(p.x1_mm) + " mm, stop " + num(p.x2_set_mm) + " mm: " + s.why);
+}
+
+// The branch of a point: 1 with the CD on its stop, else 0.
+long on_stop(const StaticModel& m, const StaticPoint& p) { return m.state(p).on_stop ? 1L : 0L; }
+
+// One slope per value of the other variables, over the stations with the CD on its stop; their mean.
+StaticPrediction predict_slope(const StaticModel& m, const StaticObservation& o) {
+  std::vector<double> slopes;
+  long used = 0;  // the stations on the stop, as a count: which stations enter is the branch
+  const bool along_x1 = o.against == "x1_mm";
+  const std::size_t n_outer = along_x1 ? o.x2_set_mm.size() : o.x1_mm.size();
+  for (std::size_t k = 0; k < o.angle_deg.size(); ++k)
+    for (std::size_t u = 0; u < n_outer; ++u) {
+      std::vector<double> x, y;
+      const std::size_t n_inner = along_x1 ? o.x1_mm.size() : o.x2_set_mm.size();
+      for (std::size_t v = 0; v < n_inner; ++v) {
+        const StaticPoint p = along_x1 ? point_of(o, v, u, k) : point_of(o, u, v, k);
+        const AmplifierState& s = m.state(p);
+        if (!s.ok) return no_state(m, p);
+        if (!s.on_stop) continue;
+        ++used;
+        x.push_back(along_x1 ? p.x1_mm : p.x2_set_mm);
+        y.push_back(*m.force(o.of, p));
+      }
+      if (const auto s = slope(x, y)) slopes.push_back(*s);
+    }
+  if (slopes.empty()) return fail("the CD reaches its stop at fewer than two stations of every setting");
+  double mean = 0;
+  for (double s : slopes) mean += s;
+  return made(mean / static_cast<double>(slopes.size()), used);
+}
+
+// FAR falls as the stop is set further out: the first crossing of the level on a 0.1 mm scan, then the
+// Illinois variant of regula falsi to 1e-6 mm (FAR is smooth in the setting while the CD is on its stop).
+StaticPrediction predict_critical_x2(const StaticModel& m, const StaticObservation& o) {
+  StaticPoint p = point_of(o);
+  auto g = [&](double x2, bool& ok) {
+    p.x2_set_mm = x2;
+    const auto a = far_at(m, p);
+    ok = a.has_value();
+    return ok ? *a - o.level : 0.0;
+  };
+  bool ok = false;
+  double lo = 0, glo = g(lo, ok);
+  if (!ok) return no_state(m, p);
+  if (glo < 0) return fail("FAR is below " + num(o.level) + " even with the stop at 0");
+  long bracket = 0;
+  for (double hi = 0.1; hi <= 2.0 + 1e-9; hi += 0.1, ++bracket) {
+    double ghi = g(hi, ok);
+    if (!ok) return no_state(m, p);
+    if (ghi > 0) {
+      lo = hi, glo = ghi;
+      continue;
+    }
+    int side = 0;
+    for (int it = 0; it < 60 && hi - lo > 1e-6; ++it) {
+      const double x = (lo * ghi - hi * glo) / (ghi - glo), gx = g(x, ok);
+      if (!ok) return no_state(m, p);
+      if (gx > 0) {
+        lo = x, glo = gx;
+        if (side == -1) ghi *= 0.5;
+        side = -1;
+      } else {
+        hi = x, ghi = gx;
+        if (side == 1) glo *= 0.5;
+        side = 1;
+      }
+      if (gx == 0) return made(x, bracket);
+    }
+    return made(0.5 * (lo + hi), bracket);
+  }
+  return fail("FAR stays above " + num(o.level) + " up to a stop at 2 mm");
+}
+
 }  // namespace
 
 StaticPrediction predict(const StaticModel& m, const StaticObservation& o) {
-  auto point = [&](std::size_t i = 0, std::size_t j = 0, std::size_t k = 0) {
-    StaticPoint p;
-    p.x1_mm = o.x1_mm.at(i), p.x2_set_mm = o.x2_set_mm.at(j), p.angle_deg = o.angle_deg.at(k);
-    p.direction = o.direction;
-    return p;
-  };
-  auto no_state = [&](const StaticPoint& p) {
-    const AmplifierState& s = m.state(p);
-    return fail("no state at x1 = " + num(p.x1_mm) + " mm, stop " + num(p.x2_set_mm) + " mm: " + s.why);
-  };
-  auto on = [&](const StaticPoint& p) { return m.state(p).on_stop ? 1L : 0L; };
+  auto point = [&] { return point_of(o); };
+  auto on = [&](const StaticPoint& p) { return on_stop(m, p); };
   if (o.quantity == "F1_N" || o.quantity == "F2_N") {
     const auto F = m.force(o.quantity, point());
-    return F ? made(*F, on(point())) : no_state(point());
+    return F ? made(*F, on(point())) : no_state(m, point());
   }
   if (o.quantity == "FAR") {
     const auto a = far_at(m, point());
-    return a ? made(*a, on(point())) : no_state(point());
+    return a ? made(*a, on(point())) : no_state(m, point());
   }
   if (o.quantity == "hysteresis") {
     const auto w = m.hysteresis(o.of, point());
-    return w ? made(*w, on(point())) : no_state(point());
+    return w ? made(*w, on(point())) : no_state(m, point());
   }
   if (o.quantity == "increment") {
     StaticPoint a = point(), b = point();
     a.angle_deg = o.angle_deg[0], b.angle_deg = o.angle_deg[1];
     const auto Fa = m.force(o.of, a), Fb = m.force(o.of, b);
-    if (!Fa) return no_state(a);
-    if (!Fb) return no_state(b);
+    if (!Fa) return no_state(m, a);
+    if (!Fb) return no_state(m, b);
     return made(*Fb - *Fa, on(a) + 2 * on(b));
   }
-  if (o.quantity == "slope") {
-    // One slope per value of the other variables, over the stations with the CD on its stop; their mean.
-    std::vector<double> slopes;
-    long used = 0;  // the stations on the stop, as a count: which stations enter is the branch
-    const bool along_x1 = o.against == "x1_mm";
-    const std::size_t n_outer = along_x1 ? o.x2_set_mm.size() : o.x1_mm.size();
-    for (std::size_t k = 0; k < o.angle_deg.size(); ++k)
-      for (std::size_t u = 0; u < n_outer; ++u) {
-        std::vector<double> x, y;
-        const std::size_t n_inner = along_x1 ? o.x1_mm.size() : o.x2_set_mm.size();
-        for (std::size_t v = 0; v < n_inner; ++v) {
-          const StaticPoint p = along_x1 ? point(v, u, k) : point(u, v, k);
-          const AmplifierState& s = m.state(p);
-          if (!s.ok) return no_state(p);
-          if (!s.on_stop) continue;
-          ++used;
-          x.push_back(along_x1 ? p.x1_mm : p.x2_set_mm);
-          y.push_back(*m.force(o.of, p));
-        }
-        if (const auto s = slope(x, y)) slopes.push_back(*s);
-      }
-    if (slopes.empty()) return fail("the CD reaches its stop at fewer than two stations of every setting");
-    double mean = 0;
-    for (double s : slopes) mean += s;
-    return made(mean / static_cast<double>(slopes.size()), used);
-  }
-  if (o.quantity == "critical_x2_mm") {
-    // FAR falls as the stop is set further out: the first crossing of the level on a 0.1 mm scan, then the
-    // Illinois variant of regula falsi to 1e-6 mm (FAR is smooth in the setting while the CD is on its stop).
-    StaticPoint p = point();
-    auto g = [&](double x2, bool& ok) {
-      p.x2_set_mm = x2;
-      const auto a = far_at(m, p);
-      ok = a.has_value();
-      return ok ? *a - o.level : 0.0;
-    };
-    bool ok = false;
-    double lo = 0, glo = g(lo, ok);
-    if (!ok) return no_state(p);
-    if (glo < 0) return fail("FAR is below " + num(o.level) + " even with the stop at 0");
-    long bracket = 0;
-    for (double hi = 0.1; hi <= 2.0 + 1e-9; hi += 0.1, ++bracket) {
-      double ghi = g(hi, ok);
-      if (!ok) return no_state(p);
-      if (ghi > 0) {
-        lo = hi, glo = ghi;
-        continue;
-      }
-      int side = 0;
-      for (int it = 0; it < 60 && hi - lo > 1e-6; ++it) {
-        const double x = (lo * ghi - hi * glo) / (ghi - glo), gx = g(x, ok);
-        if (!ok) return no_state(p);
-        if (gx > 0) {
-          lo = x, glo = gx;
-          if (side == -1) ghi *= 0.5;
-          side = -1;
-        } else {
-          hi = x, ghi = gx;
-          if (side == 1) glo *= 0.5;
-          side = 1;
-        }
-        if (gx == 0) return made(x, bracket);
-      }
-      return made(0.5 * (lo + hi), bracket);
-    }
-    return fail("FAR stays above " + num(o.level) + " up to a stop at 2 mm");
-  }
+  if (o.quantity == "slope") return predict_slope(m, o);
+  if (o.quantity == "critical_x2_mm") return predict_critical_x2(m, o);
   return fail("unknown quantity " + o.quantity);
 }
 
