@@ -487,11 +487,13 @@ class Analysis {
     have_fit_ = a_.fitted_compliance_mm3_per_MPa.has_value();
   }
 
+  // The static state with chamber ch at stroke x1, the stop at x2 and the replenishment shaft at angle.
   AmplifierState state(const Chamber& ch, double x1, double x2, double angle) const {
     OperatingPoint op;
     op.x1_mm = x1, op.x2_stop_mm = x2, op.load_N = plan_.map.load_N, op.dV0_mm3 = plan_.map.shaft.volume_mm3(angle);
     return solve_static(driver_, driven_, ch, op);
   }
+  // v where the state is known, else none.
   static double value(const AmplifierState& s, double v) { return s.ok ? v : ReferenceValues::none; }
 
   // The measured points: FAR, F1, F2 against the model's, with the configured and the fitted chamber.

@@ -173,6 +173,7 @@ class Lineariser {
   }
 
  private:
+  // No linearisation, with why (when asked).
   std::optional<Linear> fail(const std::string& why) const {
     if (why_) *why_ = why;
     return std::nullopt;

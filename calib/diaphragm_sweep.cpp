@@ -518,11 +518,13 @@ class PressureRamp {
     for (const auto& p : setup.rigid) res.part_names.push_back(p.name);
     return res;
   }
+  // A load-step attempt's progress report, named what.
   fem::AttemptCallback attempt(const std::string& what) const {
     return [this, what](int step, double t, double dt, const fem::NewtonSummary& s) {
       if (progress_) progress_(what, step, t, dt, s);
     };
   }
+  // The result as it stands: completed or not, the times, the linear solver's counts.
   SweepResult finish() {
     res_.completed = res_.failure.empty();
     res_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
