@@ -32,8 +32,7 @@ struct Args {
 };
 
 int characterise(const Args& args) {
-  std::vector<Override> overrides;
-  for (const auto& s : args.set) overrides.push_back(parse_override(s));
+  const std::vector<Override> overrides = overrides_of(args.set);
   calib::Case c = calib::build_case(args.config, overrides);
   if (args.threads >= 0)
     for (auto& d : c.diaphragms) d.setup.solver.threads = args.threads;
@@ -134,14 +133,8 @@ Command add_characterise_command(CLI::App& app) {
   auto* check = c.sub->add_flag("--check", args->check,
                                 "read, check and mesh the configuration, then stop: no solve, nothing written");
   out->excludes(check);
-  c.sub
-      ->add_option("--set", args->set,
-                   "override a configuration value, KEY=VALUE with a dotted key (rd.wall_thickness=0.7, "
-                   "cd.mesh.size=0.2, material.C10=0.8, characterise.rd.step=0.25); repeatable, checked like the "
-                   "file")
-      ->take_all()
-      ->allow_extra_args(false);
-  c.sub->add_flag("--quiet,-q", args->quiet, "no progress on stderr");
+  add_set_option(c.sub, args->set);
+  add_quiet_flag(c.sub, args->quiet);
   c.sub->add_flag("--verbose,-v", args->verbose, "every load-step attempt on stderr (default: a line per station)");
   c.sub->add_flag("--no-fields", args->no_fields, "skip the VTU field files");
   c.sub->add_option("--units", args->units,

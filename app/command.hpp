@@ -1,11 +1,14 @@
 #pragma once
 // A subcommand of the diaphragm program: registered on the CLI11 app, run when chosen.
+#include "common/config.hpp"
+
 #include <CLI/CLI.hpp>
 
 #include <cmath>
 #include <functional>
 #include <string>
 #include <memory>
+#include <vector>
 
 namespace diaphragm::app {
 
@@ -36,6 +39,26 @@ inline CLI::Validator finite_number() {
         return {};
       },
       "NUMBER");
+}
+
+// The options the commands share, worded and parsed the same everywhere.
+// --set KEY=VALUE, repeatable: a configuration value overridden (common/config.hpp, Override).
+inline CLI::Option* add_set_option(CLI::App* sub, std::vector<std::string>& set) {
+  return sub
+      ->add_option("--set", set,
+                   "override a configuration value, KEY=VALUE with a dotted key (rd.wall_thickness=0.7, "
+                   "cd.mesh.size=0.2, material.C10=0.8); repeatable, checked like the file")
+      ->take_all()
+      ->allow_extra_args(false);
+}
+// The --set arguments as overrides (a malformed one: ConfigError naming it).
+inline std::vector<Override> overrides_of(const std::vector<std::string>& set) {
+  std::vector<Override> out;
+  for (const auto& s : set) out.push_back(parse_override(s));
+  return out;
+}
+inline CLI::Option* add_quiet_flag(CLI::App* sub, bool& quiet) {
+  return sub->add_flag("--quiet,-q", quiet, "no progress on stderr");
 }
 
 // Each subcommand's file defines one of these (verify_command.cpp, ...).

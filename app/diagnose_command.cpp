@@ -213,7 +213,7 @@ Command add_diagnose_command(CLI::App& app) {
                     "NAME=5% or NAME=x3: a nominal parameter's uncertainty (repeatable)");
   c.sub->add_option("--max-effects", a->max_effects, "effects to add at most (default 3)")->check(CLI::Range(0, 6));
   c.sub->add_option("--threads", a->threads, "threads for the simulations (default 2)")->check(CLI::Range(1, 64));
-  c.sub->add_flag("--quiet,-q", a->quiet, "no progress on stderr");
+  add_quiet_flag(c.sub, a->quiet);
   c.run = [a] { return diagnose_command(*a); };
   return c;
 }

@@ -612,7 +612,7 @@ Command add_dynamics_command(CLI::App& app) {
   c.sub->add_option("--rtol", a->rtol, "integrator relative tolerance (default 1e-8)")->check(finite_number());
   c.sub->add_option("--atol", a->atol, "integrator absolute tolerance (default 1e-10)")->check(finite_number());
   c.sub->add_flag("--no-friction", a->no_friction, "switch the static friction terms off");
-  c.sub->add_flag("--quiet,-q", a->quiet, "no progress on stderr");
+  add_quiet_flag(c.sub, a->quiet);
   c.run = [a] { return dynamics_command(*a); };
   return c;
 }

@@ -26,8 +26,7 @@ struct ExportArgs {
 };
 
 int export_inp(const ExportArgs& a) {
-  std::vector<Override> overrides;
-  for (const auto& s : a.set) overrides.push_back(parse_override(s));
+  const std::vector<Override> overrides = overrides_of(a.set);
   calib::Case c = calib::build_case(a.config, overrides);
   if (!a.level.empty()) {
     // The level as a scale on each diaphragm's own level_scale (the grid study's way), then the case again.
@@ -76,8 +75,8 @@ Command add_export_inp_command(CLI::App& app) {
   c.sub->add_option("--level", a->level, "mesh size level by name (default: the configured mesh)");
   c.sub->add_option("--dialect", a->dialect, "calculix (CAX6, CAX8R) or abaqus (CAX6H, CAX8H)")
       ->check(CLI::IsMember({"calculix", "abaqus"}));
-  c.sub->add_option("--set", a->set, "KEY=VALUE override (repeatable)");
-  c.sub->add_flag("--quiet,-q", a->quiet, "no progress on stderr");
+  add_set_option(c.sub, a->set);
+  add_quiet_flag(c.sub, a->quiet);
   c.run = [a] { return export_inp(*a); };
   return c;
 }

@@ -369,8 +369,7 @@ std::string report(const calib::GridStudyPlan& plan, const calib::GridStudyResul
 }
 
 int grid_study(const Args& a) {
-  std::vector<Override> overrides;
-  for (const auto& s : a.set) overrides.push_back(parse_override(s));
+  const std::vector<Override> overrides = overrides_of(a.set);
   const calib::GridStudyPlan plan = calib::load_grid_study(a.config, overrides);
   const auto all = calib::jobs(plan);
   Progress progress(a.quiet);
@@ -463,10 +462,8 @@ Command add_grid_study_command(CLI::App& app) {
   c.sub->add_option("--job", a->job, "run one job (FAMILY_LEVEL, e.g. triangle_3) and write its result only");
   c.sub->add_option("--from-jobs", a->from_jobs, "collect the results of jobs run elsewhere (DIR/ID/ID.json)")
       ->check(CLI::ExistingDirectory);
-  c.sub->add_option("--set", a->set, "override a configuration value, KEY=VALUE; repeatable")
-      ->take_all()
-      ->allow_extra_args(false);
-  c.sub->add_flag("--quiet,-q", a->quiet, "no progress on stderr");
+  add_set_option(c.sub, a->set);
+  add_quiet_flag(c.sub, a->quiet);
   c.run = [a] { return grid_study(*a); };
   return c;
 }

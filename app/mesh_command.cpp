@@ -118,8 +118,7 @@ std::vector<GeometryConfig> read_mesh_config(ConfigTable& root) {
 }
 
 int mesh_command(const MeshArgs& args) {
-  std::vector<Override> overrides;
-  for (const auto& s : args.set) overrides.push_back(parse_override(s));
+  const std::vector<Override> overrides = overrides_of(args.set);
   ConfigTable root = ConfigTable::parse_file(args.config, overrides);
   const std::vector<GeometryConfig> geometries = read_mesh_config(root);
 
@@ -185,10 +184,8 @@ Command add_mesh_command(CLI::App& app) {
   auto* level = c.sub->add_option("--level", args->level, "mesh only this size level (default: the first)");
   auto* all = c.sub->add_flag("--all-levels", args->all_levels, "mesh every size level");
   level->excludes(all);
-  c.sub->add_option("--set", args->set, "override a configuration value, KEY=VALUE (rd.wall_thickness=0.7); repeatable")
-      ->take_all()
-      ->allow_extra_args(false);
-  c.sub->add_flag("--quiet,-q", args->quiet, "no progress on stderr");
+  add_set_option(c.sub, args->set);
+  add_quiet_flag(c.sub, args->quiet);
   c.run = [args] { return mesh_command(*args); };
   return c;
 }
