@@ -191,6 +191,22 @@ class Workflow {
   ModelFit screen(const std::string& id, const ModelFit& ref);
   void finish(ModelFit& m, const FitProblem& p) const;
   Candidate judge(const std::string& id, ModelFit m, const ModelFit& ref) const;
+  // The phases of run(), in order.
+  void prepare_experiments();
+  void find_given_effects();
+  void simulate_as_given();
+  void recalibrate();
+  std::vector<std::string> candidate_pool() const;
+  ModelFit add_effects(const std::vector<std::string>& pool);
+  void find_worst_signal();
+  void decide_verdict();
+  // The parts of add_effects().
+  Candidate try_candidate(const std::string& id, const std::vector<std::string>& model_effects,
+                          const ModelFit& reference);
+  Round try_round(const std::vector<std::string>& pool, const std::vector<std::string>& model_effects,
+                  const ModelFit& reference);
+  const Candidate* pick_winner(Round& round) const;
+  bool within_noise(const ModelFit& m) const;
 
   const Dataset& data_;
   dynamics::ParameterSet given_;
@@ -436,8 +452,8 @@ Candidate Workflow::judge(const std::string& id, ModelFit m, const ModelFit& ref
   return c;
 }
 
-void Workflow::run() {
-  const auto t0 = Clock::now();
+// The experiments prepared for comparison, with their notes; the fitted signals' samples and residuals counted.
+void Workflow::prepare_experiments() {
   out_.dataset = data_.name;
   out_.given = given_;
   out_.notes = data_.notes;
@@ -457,13 +473,19 @@ void Workflow::run() {
                                format("%.2g", 100 * s.sigma_used / s.rms) +
                                " % of its RMS (the model's numerical accuracy)");
       }
+}
+
+// The added effects the given file already holds (some of their parameters are in it).
+void Workflow::find_given_effects() {
   for (const std::string& id : dynamics::added_effect_ids()) {
     const dynamics::Effect* e = dynamics::find_effect(id);
     if (std::any_of(e->parameters.begin(), e->parameters.end(), [&](const std::string& n) { return given_.has(n); }))
       given_effects_.push_back(id);
   }
+}
 
-  // 1. The model as given.
+// 1. The model as given: its gaps and where it disagrees.
+void Workflow::simulate_as_given() {
   say("diagnose: " + std::to_string(out_.experiments.size()) + " experiments, " + std::to_string(out_.samples) +
       " samples; simulating the model as given");
   {
@@ -475,8 +497,10 @@ void Workflow::run() {
   }
   out_.findings_before = localise(out_.experiments, out_.before, out_.model_before);
   say("  gap " + format("%.2f", out_.before.x2) + " % (noise floor " + format("%.2f", out_.before.noise_floor) + " %)");
+}
 
-  // 4. Recalibration of what the data identify.
+// 4. Recalibration of what the data identify: the parameters chosen, fitted, the remaining gaps localised.
+void Workflow::recalibrate() {
   identify(nominal_parameters());
   std::string names;
   for (const auto& f : recal_) names += (names.empty() ? "" : " ") + f.name;
@@ -489,8 +513,10 @@ void Workflow::run() {
   out_.findings_recalibrated = localise(out_.experiments, out_.recalibrated.gap, out_.model_recalibrated);
   say("  recalibrated: gap " + format("%.2f", out_.recalibrated.gap.x2) + " %, " + out_.recalibrated.fit.status + ", " +
       std::to_string(out_.recalibrated.fit.iterations) + " iterations");
+}
 
-  // 3, 5. Candidates, rounds while one wins and misfit is left.
+// The effects to try: those asked for, else every added one the fitted signals can show.
+std::vector<std::string> Workflow::candidate_pool() const {
   // A channel's own sensor effects only for the channels fitted (the common delay: when a displacement is).
   std::set<std::string> fitted;
   for (const auto& x : out_.experiments)
@@ -510,66 +536,100 @@ void Workflow::run() {
       throw InputError("candidates", "'" + id + "' belongs to " + (e->channel.empty() ? "the displacements" : e->channel) +
                                          ", which no experiment fits");
   }
+  return pool;
+}
+
+// One candidate added to the model: screened alone, calibrated in full when that promises enough, judged.
+Candidate Workflow::try_candidate(const std::string& id, const std::vector<std::string>& model_effects,
+                                  const ModelFit& reference) {
+  std::vector<std::string> effects = model_effects;
+  effects.push_back(id);
+  say("  candidate " + label_of(effects) + " ...");
+  const auto tc = Clock::now();
+  ModelFit m = screen(id, reference);
+  // The effect switched off is the reference itself: a fit that ends above it gained nothing.
+  const double improvement = std::max(0.0, reference.chi2 - m.chi2);
+  const double excess = reference.chi2 + reference.prior - static_cast<double>(residuals_);
+  const bool promising = improvement >= std::max(2.0, o_.screen_fraction * excess);
+  if (promising) m = fit_model(effects, &reference);
+  const double seconds = std::chrono::duration<double>(Clock::now() - tc).count();
+  Candidate c = judge(id, std::move(m), reference);
+  c.screen_improvement = improvement;
+  if (!promising) {
+    c.screened_out = true;
+    c.wins = false;
+    c.reason = "not named: alone it lowers the chi-square by only " + format("%.3g", improvement) +
+               " (a full calibration needs at least " + format("%.3g", std::max(2.0, o_.screen_fraction * excess)) +
+               "); " + c.parameters;
+  }
+  say("    gap " + format("%.2f", c.model.gap.x2) + " %, delta BIC " + bic_text(c.delta_bic) + ": " +
+      (c.wins ? "wins" : "no") + " (" + format("%.1f", seconds) + " s, " + std::to_string(c.model.fit.iterations) +
+      " iterations, " + std::to_string(c.model.fit.evaluations) + " evaluations)");
+  return c;
+}
+
+// A round: each effect of the pool the model does not hold yet, tried against the reference; ranked by BIC.
+Round Workflow::try_round(const std::vector<std::string>& pool, const std::vector<std::string>& model_effects,
+                          const ModelFit& reference) {
+  Round round;
+  round.reference = reference.label;
+  for (const auto& id : pool) {
+    if (std::count(model_effects.begin(), model_effects.end(), id)) continue;
+    round.candidates.push_back(try_candidate(id, model_effects, reference));
+  }
+  std::sort(round.candidates.begin(), round.candidates.end(),
+            [](const Candidate& a, const Candidate& b) { return a.model.bic < b.model.bic; });
+  return round;
+}
+
+// The round's best winner (nullptr when none wins), with the other winners it cannot be told from and its
+// look-alikes among the nominal parameters written into the round.
+const Candidate* Workflow::pick_winner(Round& round) const {
+  const Candidate* best = nullptr;
+  for (const auto& c : round.candidates)
+    if (c.wins) {
+      best = &c;
+      break;
+    }
+  if (best) {
+    round.winner = best->id;
+    for (const auto& c : round.candidates)
+      if (c.wins && c.id != best->id && c.model.bic - best->model.bic < o_.bic_margin)
+        round.indistinguishable.push_back(c.id);
+    round.alternatives = best->mimics;
+  }
+  return best;
+}
+
+// True when what the model leaves is within the noise: no gap 10 % above its floor, or an excess below
+// 3 sqrt(2 n).
+bool Workflow::within_noise(const ModelFit& m) const {
+  const double excess = m.chi2 + m.prior - static_cast<double>(residuals_);
+  bool visible = false;
+  for (const auto& [name, ratio] : gap_ratios(m.gap)) visible = visible || ratio > 1.1;
+  return !visible || excess < 3 * std::sqrt(2.0 * static_cast<double>(residuals_));
+}
+
+// 3, 5. Candidates, rounds while one wins and misfit is left; returns the last accepted model.
+ModelFit Workflow::add_effects(const std::vector<std::string>& pool) {
   std::vector<std::string> model_effects = given_effects_;
   ModelFit reference = out_.recalibrated;
   while (static_cast<int>(out_.effects_added.size()) < o_.max_effects) {
-    Round round;
-    round.reference = reference.label;
-    for (const auto& id : pool) {
-      if (std::count(model_effects.begin(), model_effects.end(), id)) continue;
-      std::vector<std::string> effects = model_effects;
-      effects.push_back(id);
-      say("  candidate " + label_of(effects) + " ...");
-      const auto tc = Clock::now();
-      ModelFit m = screen(id, reference);
-      // The effect switched off is the reference itself: a fit that ends above it gained nothing.
-      const double improvement = std::max(0.0, reference.chi2 - m.chi2);
-      const double excess = reference.chi2 + reference.prior - static_cast<double>(residuals_);
-      const bool promising = improvement >= std::max(2.0, o_.screen_fraction * excess);
-      if (promising) m = fit_model(effects, &reference);
-      const double seconds = std::chrono::duration<double>(Clock::now() - tc).count();
-      Candidate c = judge(id, std::move(m), reference);
-      c.screen_improvement = improvement;
-      if (!promising) {
-        c.screened_out = true;
-        c.wins = false;
-        c.reason = "not named: alone it lowers the chi-square by only " + format("%.3g", improvement) +
-                   " (a full calibration needs at least " + format("%.3g", std::max(2.0, o_.screen_fraction * excess)) +
-                   "); " + c.parameters;
-      }
-      say("    gap " + format("%.2f", c.model.gap.x2) + " %, delta BIC " + bic_text(c.delta_bic) + ": " +
-          (c.wins ? "wins" : "no") + " (" + format("%.1f", seconds) + " s, " + std::to_string(c.model.fit.iterations) +
-          " iterations, " + std::to_string(c.model.fit.evaluations) + " evaluations)");
-      round.candidates.push_back(std::move(c));
-    }
-    std::sort(round.candidates.begin(), round.candidates.end(),
-              [](const Candidate& a, const Candidate& b) { return a.model.bic < b.model.bic; });
-    const Candidate* best = nullptr;
-    for (const auto& c : round.candidates)
-      if (c.wins) {
-        best = &c;
-        break;
-      }
-    if (best) {
-      round.winner = best->id;
-      for (const auto& c : round.candidates)
-        if (c.wins && c.id != best->id && c.model.bic - best->model.bic < o_.bic_margin)
-          round.indistinguishable.push_back(c.id);
-      round.alternatives = best->mimics;
-    }
+    Round round = try_round(pool, model_effects, reference);
+    const Candidate* best = pick_winner(round);
     out_.rounds.push_back(round);
     if (!best) break;
     const Candidate& w = out_.rounds.back().candidates[static_cast<std::size_t>(best - round.candidates.data())];
     out_.effects_added.push_back(w.id);
     model_effects.push_back(w.id);
     reference = w.model;
-    // Stop when what is left is within the noise: no gap 10 % above its floor, or an excess below 3 sqrt(2 n).
-    const double excess = reference.chi2 + reference.prior - static_cast<double>(residuals_);
-    bool visible = false;
-    for (const auto& [name, ratio] : gap_ratios(reference.gap)) visible = visible || ratio > 1.1;
-    if (!visible || excess < 3 * std::sqrt(2.0 * static_cast<double>(residuals_))) break;
+    if (within_noise(reference)) break;
   }
-  out_.explained_multiple = o_.explained_multiple;
+  return reference;
+}
+
+// The recalibrated model's worst fitted signal: its gap over its noise floor, averaged over the experiments.
+void Workflow::find_worst_signal() {
   // Against the noise floor, but never one below 0.1 % of the signal: two simulators of one model (another
   // integrator, its tolerances, the sampling) differ by about that, so a smaller gap is no evidence (data
   // without noise have a floor near 0).
@@ -583,6 +643,10 @@ void Workflow::run() {
     const double ratio = gap / std::max(floor, n * kNumericalFloor);
     if (ratio > out_.worst_ratio) out_.worst_ratio = ratio, out_.worst_signal = name;
   }
+}
+
+// The verdict: "named" (effects added), "none" (the recalibrated model within the noise) or "unexplained".
+void Workflow::decide_verdict() {
   if (!out_.effects_added.empty()) {
     out_.verdict = "named";
     out_.missing_effect = out_.effects_added.front();
@@ -592,6 +656,18 @@ void Workflow::run() {
     // No candidate is named, and the recalibrated model is not within the noise: never "explained".
     out_.verdict = out_.missing_effect = "unexplained";
   }
+}
+
+void Workflow::run() {
+  const auto t0 = Clock::now();
+  prepare_experiments();
+  find_given_effects();
+  simulate_as_given();
+  recalibrate();
+  const ModelFit reference = add_effects(candidate_pool());
+  out_.explained_multiple = o_.explained_multiple;
+  find_worst_signal();
+  decide_verdict();
   out_.final_model = reference;
   out_.model_after = reference.fit.at.model;
   out_.updated = dynamics::canonical(reference.fit.params);
