@@ -128,131 +128,192 @@ double v(const ParameterSet& p, const char* name) { return p.get(name); }
 
 std::vector<Effect> sensor_effects();
 
+// The paper's voice-coil motor: resistance, inductance and force constant.
+Effect voice_coil_effect() {
+  return {"voice_coil",
+          "voice-coil motor: U = R I + L dI/dt, FU = Kf I (Eqs. 3-4)",
+          "The coil's resistance and inductance set the current a voltage drives; the force constant turns current "
+          "into force on shaft 1.",
+          true,
+          {"Kf", "R", "L"},
+          [](const ParameterSet& p, ModelBuilder& b) {
+            b.terms.push_back(std::make_unique<CoilResistance>(v(p, "R")));
+            b.terms.push_back(std::make_unique<CoilInductance>(v(p, "L")));
+            b.terms.push_back(std::make_unique<CoilForce>(v(p, "Kf"), kRd));
+          }};
+}
+
+// The moving coil's back-EMF in the voltage loop (added).
+Effect back_emf_effect() {
+  return {
+      "back_emf",
+      "back-EMF of the moving coil: u = Ke x1' in the voltage loop (not in the paper)",
+      "A coil moving in the magnet's field induces a voltage Ke x1' against the drive (Ke in V s/m equals Kf in "
+      "N/A for an ideal motor). The paper's model leaves it out, so its current is U/R whatever the motion. With "
+      "it the current falls as the shaft speeds up: an electrical damping Kf Ke / R that grows with frequency, "
+      "seen first in the current's amplitude and phase and then in the displacement's.",
+      false,
+      {"Ke"},
+      [](const ParameterSet& p, ModelBuilder& b) { b.terms.push_back(std::make_unique<BackEmf>(v(p, "Ke"), kRd)); }};
+}
+
+// The paper's moving masses of the two shafts.
+Effect moving_masses_effect() {
+  return {"moving_masses",
+          "moving masses of the two shafts (Eqs. 1-2)",
+          "Shaft, coil, sensors and load.",
+          true,
+          {"m1", "m2"},
+          [](const ParameterSet& p, ModelBuilder& b) {
+            b.terms.push_back(std::make_unique<ShaftMass>("m1", kRd, v(p, "m1") * kKg));
+            b.terms.push_back(std::make_unique<ShaftMass>("m2", kCd, v(p, "m2") * kKg));
+          }};
+}
+
+// The paper's diaphragm elastic forces.
+Effect diaphragm_springs_effect() {
+  return {"diaphragm_springs",
+          "diaphragm elastic forces F1k = k1 x1, F2k = k2 x2 (Eqs. 7-8)",
+          "The slopes of the FE force-stroke curves.",
+          true,
+          {"k1", "k2"},
+          [](const ParameterSet& p, ModelBuilder& b) {
+            b.terms.push_back(std::make_unique<Spring>("k1", "F1k", kRd, v(p, "k1")));
+            b.terms.push_back(std::make_unique<Spring>("k2", "F2k", kCd, v(p, "k2")));
+          }};
+}
+
+// The paper's viscous friction of the shafts.
+Effect viscous_friction_effect() {
+  return {"viscous_friction",
+          "viscous friction of the shafts Fc = cv x' (Eqs. 9-10)",
+          "Bearing and seal damping.",
+          true,
+          {"cv1", "cv2"},
+          [](const ParameterSet& p, ModelBuilder& b) {
+            b.terms.push_back(std::make_unique<ViscousFriction>("cv1", "Fc1", kRd, v(p, "cv1") * kNsPerM));
+            b.terms.push_back(std::make_unique<ViscousFriction>("cv2", "Fc2", kCd, v(p, "cv2") * kNsPerM));
+          }};
+}
+
+// The paper's smoothed static friction of the shafts.
+Effect static_friction_effect() {
+  return {"static_friction",
+          "smoothed static friction of the shafts (Eq. 11)",
+          "Friction saturating at Ff' once the shaft slides; a stiff viscous law ks below Ff'/ks.",
+          true,
+          {"Ff1", "Ff2", "ks"},
+          [](const ParameterSet& p, ModelBuilder& b) {
+            if (!b.friction) return;
+            const double ks = v(p, "ks") * kNsPerM;
+            b.terms.push_back(std::make_unique<StaticFriction>("Ff1", kRd, v(p, "Ff1"), ks));
+            b.terms.push_back(std::make_unique<StaticFriction>("Ff2", kCd, v(p, "Ff2"), ks));
+          }};
+}
+
+// The paper's incompressible liquid coupling the shafts.
+Effect liquid_effect() {
+  return {"liquid",
+          "incompressible liquid: x1 = kp1 x2, F1V = kp2 F2V (Eqs. 5, 12-15)",
+          "The chamber couples the shafts through the diaphragms' volume and area ratios.",
+          true,
+          {"kp1", "kp2"},
+          [](const ParameterSet& p, ModelBuilder& b) {
+            b.chamber.kp1 = v(p, "kp1");
+            b.chamber.kp2 = v(p, "kp2");
+          }};
+}
+
+// The chamber's compliance: the liquid a spring between the shafts (added).
+Effect fluid_compliance_effect() {
+  return {"fluid_compliance",
+          "liquid compliance: the chamber gives, x1 - kp1 x2 = Cf F2V (not in the paper)",
+          "Trapped air or the liquid's and the sleeve's compressibility let the chamber volume change with pressure, "
+          "so x1 = kp1 x2 no longer holds: the liquid is a spring 1/Cf (N/mm, on the RD travel) between the shafts. "
+          "The RD shaft then has a mode of its own against that spring; below it the output lags and the gain "
+          "drops a little, near it the gain rises. The effect grows with frequency and shows in x1 against x2.",
+          false,
+          {"Cf"},
+          [](const ParameterSet& p, ModelBuilder& b) { b.chamber.compliance = v(p, "Cf"); }};
+}
+
+// The liquid's moving mass, referred to shaft 1 (added).
+Effect fluid_inertia_effect() {
+  return {"fluid_inertia",
+          "the liquid's moving mass mf, referred to shaft 1 (not in the paper)",
+          "The liquid flowing between the small and the large diaphragm has kinetic energy; referred to the RD "
+          "shaft it is a mass mf added to m1. Its signature, a phase lag and gain loss growing with frequency, is "
+          "that of a heavier shaft, and scaling all force parameters (Kf, k, cv, Ff, ks) down together does the same: "
+          "only the weighed masses' and the datasheet's uncertainties tell these apart.",
+          false,
+          {"mf"},
+          [](const ParameterSet& p, ModelBuilder& b) {
+            b.terms.push_back(std::make_unique<ShaftMass>("mf", kRd, v(p, "mf") * kKg));
+          }};
+}
+
+// Extra Coulomb friction on shaft 1 (added).
+Effect coulomb_friction_effect() {
+  return {"coulomb_friction",
+          "extra Coulomb friction Fc on shaft 1 (friction missing or misjudged)",
+          "Friction larger than the identified Ff1' (a tighter seal, a diaphragm rubbing, friction measured without "
+          "diaphragms): shaft 1's friction level Ff1 + Fc instead of Ff1 (Eq. 11, the same smoothing ks). It "
+          "shows at velocity reversals, where the shaft sticks, and matters most at low frequency and small "
+          "amplitude: a flattened displacement near the turning points and a lag that shrinks with frequency.",
+          false,
+          {"Fc"},
+          [](const ParameterSet& p, ModelBuilder& b) {
+            // The same law at a higher level: shaft 1's friction term becomes Ff1 + Fc (a second term of its own
+            // would double the sticking slope and add a kink the rig does not have).
+            for (auto& t : b.terms)
+              if (t->name() == "Ff1")
+                t = std::make_unique<StaticFriction>("Ff1", kRd, v(p, "Ff1") + v(p, "Fc"), v(p, "ks") * kNsPerM);
+          }};
+}
+
+// The chamber's pre-fill offset (added).
+Effect initial_volume_effect() {
+  return {"initial_volume",
+          "chamber pre-fill offset: x1 = kp1 x2 + x0 at zero pressure (not in the paper)",
+          "The replenishment shaft (or a filling error) puts more or less liquid into the chamber than the diaphragms "
+          "hold at their neutral positions: expressed as RD stroke, x0 mm. At rest both diaphragms are then "
+          "preloaded and displaced, so the displacements carry an offset at every frequency while gain and phase "
+          "do not change (the diaphragm laws are linear in the model).",
+          false,
+          {"x0"},
+          [](const ParameterSet& p, ModelBuilder& b) { b.chamber.fill_offset_mm = v(p, "x0"); }};
+}
+
+// The displacement sensors' common delay (added).
+Effect sensor_delay_effect() {
+  return {"sensor_delay",
+          "measurement delay Td of the displacement sensors (not in the paper)",
+          "The displacement channels (x1, x2) lag the true motion by Td: conditioning filters, a slow sampling "
+          "chain or a misaligned time base. The response itself is unchanged; the measured phase lags by 360 f Td "
+          "degrees, a lag growing in proportion to frequency, while the gain and the current are unaffected.",
+          false,
+          {"Td"},
+          [](const ParameterSet& p, ModelBuilder& b) { b.sensors.displacement_delay_s = v(p, "Td"); },
+          true,
+          "",
+          Effect::SensorPart::delay};
+}
+
 const std::vector<Effect>& effects() {
   static const std::vector<Effect> e = [] {
   std::vector<Effect> e = {
-      {"voice_coil",
-       "voice-coil motor: U = R I + L dI/dt, FU = Kf I (Eqs. 3-4)",
-       "The coil's resistance and inductance set the current a voltage drives; the force constant turns current "
-       "into force on shaft 1.",
-       true,
-       {"Kf", "R", "L"},
-       [](const ParameterSet& p, ModelBuilder& b) {
-         b.terms.push_back(std::make_unique<CoilResistance>(v(p, "R")));
-         b.terms.push_back(std::make_unique<CoilInductance>(v(p, "L")));
-         b.terms.push_back(std::make_unique<CoilForce>(v(p, "Kf"), kRd));
-       }},
-      {"back_emf",
-       "back-EMF of the moving coil: u = Ke x1' in the voltage loop (not in the paper)",
-       "A coil moving in the magnet's field induces a voltage Ke x1' against the drive (Ke in V s/m equals Kf in "
-       "N/A for an ideal motor). The paper's model leaves it out, so its current is U/R whatever the motion. With "
-       "it the current falls as the shaft speeds up: an electrical damping Kf Ke / R that grows with frequency, "
-       "seen first in the current's amplitude and phase and then in the displacement's.",
-       false,
-       {"Ke"},
-       [](const ParameterSet& p, ModelBuilder& b) { b.terms.push_back(std::make_unique<BackEmf>(v(p, "Ke"), kRd)); }},
-      {"moving_masses",
-       "moving masses of the two shafts (Eqs. 1-2)",
-       "Shaft, coil, sensors and load.",
-       true,
-       {"m1", "m2"},
-       [](const ParameterSet& p, ModelBuilder& b) {
-         b.terms.push_back(std::make_unique<ShaftMass>("m1", kRd, v(p, "m1") * kKg));
-         b.terms.push_back(std::make_unique<ShaftMass>("m2", kCd, v(p, "m2") * kKg));
-       }},
-      {"diaphragm_springs",
-       "diaphragm elastic forces F1k = k1 x1, F2k = k2 x2 (Eqs. 7-8)",
-       "The slopes of the FE force-stroke curves.",
-       true,
-       {"k1", "k2"},
-       [](const ParameterSet& p, ModelBuilder& b) {
-         b.terms.push_back(std::make_unique<Spring>("k1", "F1k", kRd, v(p, "k1")));
-         b.terms.push_back(std::make_unique<Spring>("k2", "F2k", kCd, v(p, "k2")));
-       }},
-      {"viscous_friction",
-       "viscous friction of the shafts Fc = cv x' (Eqs. 9-10)",
-       "Bearing and seal damping.",
-       true,
-       {"cv1", "cv2"},
-       [](const ParameterSet& p, ModelBuilder& b) {
-         b.terms.push_back(std::make_unique<ViscousFriction>("cv1", "Fc1", kRd, v(p, "cv1") * kNsPerM));
-         b.terms.push_back(std::make_unique<ViscousFriction>("cv2", "Fc2", kCd, v(p, "cv2") * kNsPerM));
-       }},
-      {"static_friction",
-       "smoothed static friction of the shafts (Eq. 11)",
-       "Friction saturating at Ff' once the shaft slides; a stiff viscous law ks below Ff'/ks.",
-       true,
-       {"Ff1", "Ff2", "ks"},
-       [](const ParameterSet& p, ModelBuilder& b) {
-         if (!b.friction) return;
-         const double ks = v(p, "ks") * kNsPerM;
-         b.terms.push_back(std::make_unique<StaticFriction>("Ff1", kRd, v(p, "Ff1"), ks));
-         b.terms.push_back(std::make_unique<StaticFriction>("Ff2", kCd, v(p, "Ff2"), ks));
-       }},
-      {"liquid",
-       "incompressible liquid: x1 = kp1 x2, F1V = kp2 F2V (Eqs. 5, 12-15)",
-       "The chamber couples the shafts through the diaphragms' volume and area ratios.",
-       true,
-       {"kp1", "kp2"},
-       [](const ParameterSet& p, ModelBuilder& b) {
-         b.chamber.kp1 = v(p, "kp1");
-         b.chamber.kp2 = v(p, "kp2");
-       }},
-      {"fluid_compliance",
-       "liquid compliance: the chamber gives, x1 - kp1 x2 = Cf F2V (not in the paper)",
-       "Trapped air or the liquid's and the sleeve's compressibility let the chamber volume change with pressure, "
-       "so x1 = kp1 x2 no longer holds: the liquid is a spring 1/Cf (N/mm, on the RD travel) between the shafts. "
-       "The RD shaft then has a mode of its own against that spring; below it the output lags and the gain "
-       "drops a little, near it the gain rises. The effect grows with frequency and shows in x1 against x2.",
-       false,
-       {"Cf"},
-       [](const ParameterSet& p, ModelBuilder& b) { b.chamber.compliance = v(p, "Cf"); }},
-      {"fluid_inertia",
-       "the liquid's moving mass mf, referred to shaft 1 (not in the paper)",
-       "The liquid flowing between the small and the large diaphragm has kinetic energy; referred to the RD "
-       "shaft it is a mass mf added to m1. Its signature, a phase lag and gain loss growing with frequency, is "
-       "that of a heavier shaft, and scaling all force parameters (Kf, k, cv, Ff, ks) down together does the same: "
-       "only the weighed masses' and the datasheet's uncertainties tell these apart.",
-       false,
-       {"mf"},
-       [](const ParameterSet& p, ModelBuilder& b) {
-         b.terms.push_back(std::make_unique<ShaftMass>("mf", kRd, v(p, "mf") * kKg));
-       }},
-      {"coulomb_friction",
-       "extra Coulomb friction Fc on shaft 1 (friction missing or misjudged)",
-       "Friction larger than the identified Ff1' (a tighter seal, a diaphragm rubbing, friction measured without "
-       "diaphragms): shaft 1's friction level Ff1 + Fc instead of Ff1 (Eq. 11, the same smoothing ks). It "
-       "shows at velocity reversals, where the shaft sticks, and matters most at low frequency and small "
-       "amplitude: a flattened displacement near the turning points and a lag that shrinks with frequency.",
-       false,
-       {"Fc"},
-       [](const ParameterSet& p, ModelBuilder& b) {
-         // The same law at a higher level: shaft 1's friction term becomes Ff1 + Fc (a second term of its own
-         // would double the sticking slope and add a kink the rig does not have).
-         for (auto& t : b.terms)
-           if (t->name() == "Ff1")
-             t = std::make_unique<StaticFriction>("Ff1", kRd, v(p, "Ff1") + v(p, "Fc"), v(p, "ks") * kNsPerM);
-       }},
-      {"initial_volume",
-       "chamber pre-fill offset: x1 = kp1 x2 + x0 at zero pressure (not in the paper)",
-       "The replenishment shaft (or a filling error) puts more or less liquid into the chamber than the diaphragms "
-       "hold at their neutral positions: expressed as RD stroke, x0 mm. At rest both diaphragms are then "
-       "preloaded and displaced, so the displacements carry an offset at every frequency while gain and phase "
-       "do not change (the diaphragm laws are linear in the model).",
-       false,
-       {"x0"},
-       [](const ParameterSet& p, ModelBuilder& b) { b.chamber.fill_offset_mm = v(p, "x0"); }},
-      {"sensor_delay",
-       "measurement delay Td of the displacement sensors (not in the paper)",
-       "The displacement channels (x1, x2) lag the true motion by Td: conditioning filters, a slow sampling "
-       "chain or a misaligned time base. The response itself is unchanged; the measured phase lags by 360 f Td "
-       "degrees, a lag growing in proportion to frequency, while the gain and the current are unaffected.",
-       false,
-       {"Td"},
-       [](const ParameterSet& p, ModelBuilder& b) { b.sensors.displacement_delay_s = v(p, "Td"); },
-       true,
-       "",
-       Effect::SensorPart::delay},
+      voice_coil_effect(),
+      back_emf_effect(),
+      moving_masses_effect(),
+      diaphragm_springs_effect(),
+      viscous_friction_effect(),
+      static_friction_effect(),
+      liquid_effect(),
+      fluid_compliance_effect(),
+      fluid_inertia_effect(),
+      coulomb_friction_effect(),
+      initial_volume_effect(),
+      sensor_delay_effect(),
   };
   for (auto& x : sensor_effects()) e.push_back(std::move(x));
   return e;
