@@ -156,39 +156,36 @@ Experiment read_experiment_csv(const std::string& path) {
   return e;
 }
 
-Dataset read_dataset(const std::string& dir) {
-  Dataset d;
-  d.dir = dir;
-  const fs::path root(dir);
-  if (!fs::is_directory(root)) throw ConfigError(dir + ": not a folder (the dataset folder holds dataset.toml)");
-  const fs::path toml_path = root / "dataset.toml";
-  if (!fs::exists(toml_path)) {
-    // `diaphragm dynamics` output: time_<f>Hz.csv, sine experiments at f.
-    const std::regex pattern("time_([0-9.eE+-]+)Hz\\.csv");
-    std::vector<std::pair<double, fs::path>> files;
-    for (const auto& f : fs::directory_iterator(root)) {
-      std::smatch m;
-      const std::string name = f.path().filename().string();
-      if (std::regex_match(name, m, pattern)) files.emplace_back(std::strtod(m[1].str().c_str(), nullptr), f.path());
-    }
-    if (files.empty())
-      throw ConfigError(toml_path.string() +
-                        ": cannot open (a dataset folder holds dataset.toml, or the "
-                        "time_<f>Hz.csv files of `diaphragm dynamics`)");
-    std::sort(files.begin(), files.end());
-    d.name = root.filename().string();
-    d.notes.push_back("no dataset.toml: read " + std::to_string(files.size()) +
-                      " time_<f>Hz.csv files of `diaphragm dynamics` as sine experiments");
-    for (const auto& [f, path] : files) {
-      Experiment e = read_experiment_csv(path.string());
-      e.id = path.stem().string();
-      e.kind = "dynamic";
-      e.frequency_hz = f;
-      d.experiments.push_back(std::move(e));
-    }
-    return d;
+namespace {
+
+// A folder of `diaphragm dynamics` output (no dataset.toml): its time_<f>Hz.csv files as sine experiments at f.
+void read_dynamics_output(const fs::path& root, const fs::path& toml_path, Dataset& d) {
+  const std::regex pattern("time_([0-9.eE+-]+)Hz\\.csv");
+  std::vector<std::pair<double, fs::path>> files;
+  for (const auto& f : fs::directory_iterator(root)) {
+    std::smatch m;
+    const std::string name = f.path().filename().string();
+    if (std::regex_match(name, m, pattern)) files.emplace_back(std::strtod(m[1].str().c_str(), nullptr), f.path());
   }
-  const std::string src = toml_path.string();
+  if (files.empty())
+    throw ConfigError(toml_path.string() +
+                      ": cannot open (a dataset folder holds dataset.toml, or the "
+                      "time_<f>Hz.csv files of `diaphragm dynamics`)");
+  std::sort(files.begin(), files.end());
+  d.name = root.filename().string();
+  d.notes.push_back("no dataset.toml: read " + std::to_string(files.size()) +
+                    " time_<f>Hz.csv files of `diaphragm dynamics` as sine experiments");
+  for (const auto& [f, path] : files) {
+    Experiment e = read_experiment_csv(path.string());
+    e.id = path.stem().string();
+    e.kind = "dynamic";
+    e.frequency_hz = f;
+    d.experiments.push_back(std::move(e));
+  }
+}
+
+// dataset.toml parsed; a syntax error named by its line.
+toml::table parse_dataset_toml(const std::string& src) {
   toml::table t;
   try {
     t = toml::parse_file(src);
@@ -196,17 +193,52 @@ Dataset read_dataset(const std::string& dir) {
     throw ConfigError(src + ":" + std::to_string(e.source().begin.line) +
                       ": malformed TOML: " + std::string(e.description()));
   }
-  auto where = [&](const toml::node* n) {
-    return n && n->source().begin.line > 0 ? src + ":" + std::to_string(n->source().begin.line) : src;
-  };
+  return t;
+}
+
+// A parsed dataset.toml read into a Dataset: its name, the uncertainties, the other keys as notes, the
+// experiments (their CSV files relative to the dataset's folder).
+class DatasetToml {
+ public:
+  DatasetToml(const fs::path& root, const std::string& src, Dataset& d) : root_(root), src_(src), d_(d) {}
+
+  void read(const toml::table& t) {
+    read_name(t);
+    read_uncertainty(t);
+    keep_other_keys(t);
+    read_experiments(t);
+  }
+
+ private:
+  // "dataset.toml:LINE" of a node, or the file alone when the node has no position.
+  std::string where(const toml::node* n) const {
+    return n && n->source().begin.line > 0 ? src_ + ":" + std::to_string(n->source().begin.line) : src_;
+  }
+  void read_name(const toml::table& t);
+  void read_uncertainty(const toml::table& t);
+  void keep_other_keys(const toml::table& t);
+  void read_experiments(const toml::table& t);
+  void read_experiment(const toml::node& node, const std::string& key, std::set<std::string>& ids);
+
+  const fs::path& root_;
+  const std::string& src_;
+  Dataset& d_;
+};
+
+// The dataset's name: the file's, else the folder's.
+void DatasetToml::read_name(const toml::table& t) {
   if (auto n = t.get("name")) {
     auto s = n->value_exact<std::string>();
     if (!s) throw ConfigError(where(n) + ": key 'name': must be a string");
-    d.name = *s;
+    d_.name = *s;
   } else {
-    d.name = root.filename().string();
-    d.notes.push_back("dataset.toml has no name; using the folder's");
+    d_.name = root_.filename().string();
+    d_.notes.push_back("dataset.toml has no name; using the folder's");
   }
+}
+
+// The [uncertainty] table: NAME = "5%" or "x3", a bare number as a fraction.
+void DatasetToml::read_uncertainty(const toml::table& t) {
   if (const toml::node* n = t.get("uncertainty")) {
     const toml::table* u = n->as_table();
     if (!u) throw ConfigError(where(n) + ": key 'uncertainty': must be a table of NAME = \"5%\" or \"x3\"");
@@ -218,58 +250,86 @@ Dataset read_dataset(const std::string& dir) {
         text = num(*d * 100, 12) + "%";  // a bare number is a fraction
       else
         throw ConfigError(where(&v) + ": key 'uncertainty." + std::string(k.str()) + "': must be \"5%\" or \"x3\"");
-      d.uncertainty.push_back({std::string(k.str()), text, where(&v)});
+      d_.uncertainty.push_back({std::string(k.str()), text, where(&v)});
     }
   }
+}
+
+// Keys the workflow does not read, kept as notes.
+void DatasetToml::keep_other_keys(const toml::table& t) {
   for (auto&& [k, v] : t)
     if (k.str() != "name" && k.str() != "experiment" && k.str() != "uncertainty")
-      d.notes.push_back("dataset.toml: key '" + std::string(k.str()) + "' kept as " + node_text(v));
+      d_.notes.push_back("dataset.toml: key '" + std::string(k.str()) + "' kept as " + node_text(v));
+}
+
+// The [[experiment]] tables, each id once; at least one dynamic experiment.
+void DatasetToml::read_experiments(const toml::table& t) {
   const toml::array* exps = t.get_as<toml::array>("experiment");
   if (!exps || exps->empty())
-    throw ConfigError(src +
+    throw ConfigError(src_ +
                       ": key 'experiment': missing: one [[experiment]] table per experiment (id, kind, "
                       "file, frequency_hz)");
   std::set<std::string> ids;
-  for (std::size_t i = 0; i < exps->size(); ++i) {
-    const toml::table* x = (*exps)[i].as_table();
-    const std::string key = "experiment[" + std::to_string(i + 1) + "]";
-    if (!x) throw ConfigError(where(&(*exps)[i]) + ": key '" + key + "': must be a table");
-    auto text = [&](const char* k, bool required) -> std::string {
-      const toml::node* n = x->get(k);
-      if (!n) {
-        if (required) throw ConfigError(where(x) + ": key '" + key + "." + k + "': missing");
-        return "";
-      }
-      auto s = n->value_exact<std::string>();
-      if (!s) throw ConfigError(where(n) + ": key '" + key + "." + k + "': must be a string");
-      return *s;
-    };
-    Experiment e;
-    const std::string id = text("id", true), kind = text("kind", true), file = text("file", true);
-    if (!ids.insert(id).second) throw ConfigError(where(x->get("id")) + ": key '" + key + ".id': '" + id + "' repeats");
-    if (kind != "dynamic") {
-      d.notes.push_back("experiment " + id + ": kind '" + kind + "' skipped (only dynamic experiments are diagnosed)");
-      continue;
+  for (std::size_t i = 0; i < exps->size(); ++i)
+    read_experiment((*exps)[i], "experiment[" + std::to_string(i + 1) + "]", ids);
+  if (d_.experiments.empty()) throw ConfigError(src_ + ": no dynamic experiment to diagnose");
+}
+
+// One [[experiment]] table (`key` in messages): a dynamic one's CSV file read, another kind skipped with a note.
+void DatasetToml::read_experiment(const toml::node& node, const std::string& key, std::set<std::string>& ids) {
+  const toml::table* x = node.as_table();
+  if (!x) throw ConfigError(where(&node) + ": key '" + key + "': must be a table");
+  auto text = [&](const char* k, bool required) -> std::string {
+    const toml::node* n = x->get(k);
+    if (!n) {
+      if (required) throw ConfigError(where(x) + ": key '" + key + "." + k + "': missing");
+      return "";
     }
-    const fs::path path = root / file;
-    if (!fs::exists(path))
-      throw ConfigError(where(x->get("file")) + ": key '" + key + ".file': '" + file + "' does not exist (" +
-                        path.string() + ")");
-    e = read_experiment_csv(path.string());
-    e.id = id;
-    e.kind = kind;
-    if (const toml::node* n = x->get("frequency_hz")) {
-      auto f = n->value<double>();
-      if (!f || !(*f > 0) || !std::isfinite(*f))
-        throw ConfigError(where(n) + ": key '" + key + ".frequency_hz': must be a number > 0 (Hz)");
-      e.frequency_hz = *f;
-    }
-    for (auto&& [k, v] : *x)
-      if (k.str() != "id" && k.str() != "kind" && k.str() != "file" && k.str() != "frequency_hz")
-        e.extra.emplace_back(std::string(k.str()), node_text(v));
-    d.experiments.push_back(std::move(e));
+    auto s = n->value_exact<std::string>();
+    if (!s) throw ConfigError(where(n) + ": key '" + key + "." + k + "': must be a string");
+    return *s;
+  };
+  Experiment e;
+  const std::string id = text("id", true), kind = text("kind", true), file = text("file", true);
+  if (!ids.insert(id).second) throw ConfigError(where(x->get("id")) + ": key '" + key + ".id': '" + id + "' repeats");
+  if (kind != "dynamic") {
+    d_.notes.push_back("experiment " + id + ": kind '" + kind + "' skipped (only dynamic experiments are diagnosed)");
+    return;
   }
-  if (d.experiments.empty()) throw ConfigError(src + ": no dynamic experiment to diagnose");
+  const fs::path path = root_ / file;
+  if (!fs::exists(path))
+    throw ConfigError(where(x->get("file")) + ": key '" + key + ".file': '" + file + "' does not exist (" +
+                      path.string() + ")");
+  e = read_experiment_csv(path.string());
+  e.id = id;
+  e.kind = kind;
+  if (const toml::node* n = x->get("frequency_hz")) {
+    auto f = n->value<double>();
+    if (!f || !(*f > 0) || !std::isfinite(*f))
+      throw ConfigError(where(n) + ": key '" + key + ".frequency_hz': must be a number > 0 (Hz)");
+    e.frequency_hz = *f;
+  }
+  for (auto&& [k, v] : *x)
+    if (k.str() != "id" && k.str() != "kind" && k.str() != "file" && k.str() != "frequency_hz")
+      e.extra.emplace_back(std::string(k.str()), node_text(v));
+  d_.experiments.push_back(std::move(e));
+}
+
+}  // namespace
+
+Dataset read_dataset(const std::string& dir) {
+  Dataset d;
+  d.dir = dir;
+  const fs::path root(dir);
+  if (!fs::is_directory(root)) throw ConfigError(dir + ": not a folder (the dataset folder holds dataset.toml)");
+  const fs::path toml_path = root / "dataset.toml";
+  if (!fs::exists(toml_path)) {
+    read_dynamics_output(root, toml_path, d);
+    return d;
+  }
+  const std::string src = toml_path.string();
+  const toml::table t = parse_dataset_toml(src);
+  DatasetToml(root, src, d).read(t);
   return d;
 }
 
