@@ -107,10 +107,11 @@ ResidualShape residual_shape(const PreparedExperiment& e, const std::vector<doub
   return s;
 }
 
-std::vector<std::string> localise(const std::vector<PreparedExperiment>& ex, const GapReport& gap,
-                                  const std::vector<std::vector<std::vector<double>>>& model) {
-  std::vector<std::string> out;
-  // Which signals.
+namespace {
+
+// Which signals: per signal, whether it agrees with the model (its gap against its noise floor, a sentence
+// in `out`); returns those that disagree.
+std::vector<std::string> disagreeing_signals(const GapReport& gap, std::vector<std::string>& out) {
   std::vector<std::string> names;
   for (const auto& e : gap.experiments)
     for (const auto& s : e.signals)
@@ -128,92 +129,118 @@ std::vector<std::string> localise(const std::vector<PreparedExperiment>& ex, con
                   " % against a noise floor of " + format("%.2f", fl) + " % (mean over " + std::to_string(k) +
                   " experiments).");
   }
-  if (disagree.empty()) {
-    out.push_back("No signal departs from the model by more than its noise: nothing to localise.");
-    return out;
-  }
-  // Which frequencies (periodic experiments, sorted by frequency).
+  return disagree;
+}
+
+// The periodic experiments' indices, sorted by frequency.
+std::vector<std::size_t> periodic_by_frequency(const std::vector<PreparedExperiment>& ex) {
   std::vector<std::size_t> order;
   for (std::size_t i = 0; i < ex.size(); ++i)
     if (ex[i].periodic) order.push_back(i);
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return ex[a].f < ex[b].f; });
-  for (const auto& n : disagree) {
-    std::vector<double> f, mag, ph;
-    for (std::size_t i : order)
-      if (const SignalGap* s = gap.experiments[i].signal(n)) {
-        f.push_back(ex[i].f);
-        mag.push_back(s->magnitude_error_db);
-        ph.push_back(s->phase_error_deg);
-      }
-    if (f.size() < 2) continue;
-    double mag_max = 0, ph_max = 0;
-    for (std::size_t i = 0; i < f.size(); ++i) mag_max = std::max(mag_max, std::abs(mag[i]));
-    for (std::size_t i = 0; i < f.size(); ++i) ph_max = std::max(ph_max, std::abs(ph[i]));
-    if (mag_max > 0.05)
-      out.push_back("In " + pretty(n) + " the gain error of the fundamental " + trend(f, mag, "dB") + ".");
-    if (ph_max > 0.5) {
-      // A phase error proportional to frequency is a constant time shift: phase = -360 f tau.
-      double sff = 0, sfp = 0, spp = 0;
-      for (std::size_t i = 0; i < f.size(); ++i) sff += f[i] * f[i], sfp += f[i] * ph[i], spp += ph[i] * ph[i];
-      const double k = sfp / sff, r2 = spp > 0 ? (k * k * sff) / spp : 0;
-      if (r2 > 0.95 && f.size() >= 3)
-        // The error is the model's phase minus the measurement's: positive when the measurement lags.
-        out.push_back("In " + pretty(n) + " the phase error is proportional to frequency: the measurement " +
-                      (k > 0 ? "lags" : "leads") + " the model by a constant " +
-                      format("%.3g", std::abs(k) / 360 * 1e3) + " ms (" + format("%.2g", ph.back()) + " deg at " +
-                      num(f.back()) + " Hz).");
-      else
-        out.push_back("In " + pretty(n) + " the phase error of the fundamental " + trend(f, ph, "deg") + ".");
+  return order;
+}
+
+// Which frequencies: how the fundamental's gain and phase errors of signal `n` change with frequency.
+void frequency_findings(const std::vector<PreparedExperiment>& ex, const GapReport& gap,
+                        const std::vector<std::size_t>& order, const std::string& n, std::vector<std::string>& out) {
+  std::vector<double> f, mag, ph;
+  for (std::size_t i : order)
+    if (const SignalGap* s = gap.experiments[i].signal(n)) {
+      f.push_back(ex[i].f);
+      mag.push_back(s->magnitude_error_db);
+      ph.push_back(s->phase_error_deg);
     }
+  if (f.size() < 2) return;
+  double mag_max = 0, ph_max = 0;
+  for (std::size_t i = 0; i < f.size(); ++i) mag_max = std::max(mag_max, std::abs(mag[i]));
+  for (std::size_t i = 0; i < f.size(); ++i) ph_max = std::max(ph_max, std::abs(ph[i]));
+  if (mag_max > 0.05)
+    out.push_back("In " + pretty(n) + " the gain error of the fundamental " + trend(f, mag, "dB") + ".");
+  if (ph_max > 0.5) {
+    // A phase error proportional to frequency is a constant time shift: phase = -360 f tau.
+    double sff = 0, sfp = 0, spp = 0;
+    for (std::size_t i = 0; i < f.size(); ++i) sff += f[i] * f[i], sfp += f[i] * ph[i], spp += ph[i] * ph[i];
+    const double k = sfp / sff, r2 = spp > 0 ? (k * k * sff) / spp : 0;
+    if (r2 > 0.95 && f.size() >= 3)
+      // The error is the model's phase minus the measurement's: positive when the measurement lags.
+      out.push_back("In " + pretty(n) + " the phase error is proportional to frequency: the measurement " +
+                    (k > 0 ? "lags" : "leads") + " the model by a constant " +
+                    format("%.3g", std::abs(k) / 360 * 1e3) + " ms (" + format("%.2g", ph.back()) + " deg at " +
+                    num(f.back()) + " Hz).");
+    else
+      out.push_back("In " + pretty(n) + " the phase error of the fundamental " + trend(f, ph, "deg") + ".");
   }
-  // Which part of the cycle: the displacement's residual and, when it disagrees, the current's.
+}
+
+// Which part of the cycle: the residual of signal `name` split into offset, gain error, lag and the rest,
+// each experiment weighted by its squared gap, and what stands out in words.
+void cycle_findings(const std::vector<PreparedExperiment>& ex, const GapReport& gap,
+                    const std::vector<std::vector<std::vector<double>>>& model, const std::vector<std::size_t>& order,
+                    const std::string& name, std::vector<std::string>& out) {
+  const std::string what = name == "x2_mm" ? "x2" : "the current";
+  const std::string unit = name == "x2_mm" ? "mm" : "A";
+  double off = 0, gain = 0, lag = 0, rest = 0, wsum = 0, rev = 0, mean_off = 0;
+  std::vector<double> lags;
+  for (std::size_t i : order) {
+    const MeasuredSignal* s = ex[i].signal(name);
+    const MeasuredSignal* x2 = ex[i].signal("x2_mm");
+    if (!s || !x2) continue;
+    const std::size_t c = static_cast<std::size_t>(s - ex[i].signals.data());
+    const std::size_t cx = static_cast<std::size_t>(x2 - ex[i].signals.data());
+    const ResidualShape r = residual_shape(ex[i], s->coef, model[i][c], &model[i][cx]);
+    const double w = std::pow(gap.experiments[i].signal(name)->gap, 2);
+    off += w * r.offset, gain += w * r.gain, lag += w * r.lag, rest += w * r.rest;
+    rev += w * r.rest * r.reversal_ratio;
+    mean_off += s->coef[0] - model[i][c][0];
+    wsum += w;
+    lags.push_back(r.lag_s);
+  }
+  if (!(wsum > 0)) return;
+  rev = rest > 0 ? rev / rest : 0;  // the reversal ratio, weighted by each experiment's share of the rest
+  off /= wsum, gain /= wsum, lag /= wsum, rest /= wsum;
+  mean_off /= static_cast<double>(lags.size());
+  auto pc = [](double x) { return format("%.0f", 100 * x) + " %"; };
+  out.push_back("Over the cycle the residual of " + what + " is " + pc(off) + " offset, " + pc(gain) +
+                " gain error, " + pc(lag) + " lag, " + pc(rest) + " other shape.");
+  if (off > 0.5)
+    out.push_back("An offset: the measured " + what + " sits " + format("%.3g", std::abs(mean_off)) + " " + unit +
+                  " " + (mean_off < 0 ? "below" : "above") + " the model on average, at every frequency.");
+  if (lag > 0.5) {
+    double m = 0, sd = 0;
+    for (double l : lags) m += l;
+    m /= static_cast<double>(lags.size());
+    for (double l : lags) sd += (l - m) * (l - m);
+    sd = std::sqrt(sd / static_cast<double>(lags.size()));
+    out.push_back(std::abs(sd) < 0.3 * std::abs(m)
+                      ? "A constant lag: the measured " + what + " follows the model " +
+                            format("%.3g", std::abs(m) * 1e3) + " ms " + (m > 0 ? "late" : "early") +
+                            " at every frequency."
+                      : "A lag of " + what + " that changes with frequency (" + format("%.3g", lags.front() * 1e3) +
+                            " ms at the lowest, " + format("%.3g", lags.back() * 1e3) + " ms at the highest).");
+  }
+  if (gain > 0.5) out.push_back("A gain error: the residual of " + what + " is in phase with the signal itself.");
+  if (rest > 0.3 && rev > 2)
+    out.push_back("Locked to velocity reversals: the rest of the residual of " + what + " is " + format("%.1f", rev) +
+                  " times larger where the shaft turns round (friction, sticking).");
+}
+
+}  // namespace
+
+std::vector<std::string> localise(const std::vector<PreparedExperiment>& ex, const GapReport& gap,
+                                  const std::vector<std::vector<std::vector<double>>>& model) {
+  std::vector<std::string> out;
+  const std::vector<std::string> disagree = disagreeing_signals(gap, out);
+  if (disagree.empty()) {
+    out.push_back("No signal departs from the model by more than its noise: nothing to localise.");
+    return out;
+  }
+  const std::vector<std::size_t> order = periodic_by_frequency(ex);
+  for (const auto& n : disagree) frequency_findings(ex, gap, order, n, out);
+  // The displacement's residual over the cycle and, when it disagrees, the current's.
   for (const std::string name : {"x2_mm", "I_A"}) {
     if (std::find(disagree.begin(), disagree.end(), name) == disagree.end()) continue;
-    const std::string what = name == "x2_mm" ? "x2" : "the current";
-    const std::string unit = name == "x2_mm" ? "mm" : "A";
-    double off = 0, gain = 0, lag = 0, rest = 0, wsum = 0, rev = 0, mean_off = 0;
-    std::vector<double> lags;
-    for (std::size_t i : order) {
-      const MeasuredSignal* s = ex[i].signal(name);
-      const MeasuredSignal* x2 = ex[i].signal("x2_mm");
-      if (!s || !x2) continue;
-      const std::size_t c = static_cast<std::size_t>(s - ex[i].signals.data());
-      const std::size_t cx = static_cast<std::size_t>(x2 - ex[i].signals.data());
-      const ResidualShape r = residual_shape(ex[i], s->coef, model[i][c], &model[i][cx]);
-      const double w = std::pow(gap.experiments[i].signal(name)->gap, 2);
-      off += w * r.offset, gain += w * r.gain, lag += w * r.lag, rest += w * r.rest;
-      rev += w * r.rest * r.reversal_ratio;
-      mean_off += s->coef[0] - model[i][c][0];
-      wsum += w;
-      lags.push_back(r.lag_s);
-    }
-    if (!(wsum > 0)) continue;
-    rev = rest > 0 ? rev / rest : 0;  // the reversal ratio, weighted by each experiment's share of the rest
-    off /= wsum, gain /= wsum, lag /= wsum, rest /= wsum;
-    mean_off /= static_cast<double>(lags.size());
-    auto pc = [](double x) { return format("%.0f", 100 * x) + " %"; };
-    out.push_back("Over the cycle the residual of " + what + " is " + pc(off) + " offset, " + pc(gain) +
-                  " gain error, " + pc(lag) + " lag, " + pc(rest) + " other shape.");
-    if (off > 0.5)
-      out.push_back("An offset: the measured " + what + " sits " + format("%.3g", std::abs(mean_off)) + " " + unit +
-                    " " + (mean_off < 0 ? "below" : "above") + " the model on average, at every frequency.");
-    if (lag > 0.5) {
-      double m = 0, sd = 0;
-      for (double l : lags) m += l;
-      m /= static_cast<double>(lags.size());
-      for (double l : lags) sd += (l - m) * (l - m);
-      sd = std::sqrt(sd / static_cast<double>(lags.size()));
-      out.push_back(std::abs(sd) < 0.3 * std::abs(m)
-                        ? "A constant lag: the measured " + what + " follows the model " +
-                              format("%.3g", std::abs(m) * 1e3) + " ms " + (m > 0 ? "late" : "early") +
-                              " at every frequency."
-                        : "A lag of " + what + " that changes with frequency (" + format("%.3g", lags.front() * 1e3) +
-                              " ms at the lowest, " + format("%.3g", lags.back() * 1e3) + " ms at the highest).");
-    }
-    if (gain > 0.5) out.push_back("A gain error: the residual of " + what + " is in phase with the signal itself.");
-    if (rest > 0.3 && rev > 2)
-      out.push_back("Locked to velocity reversals: the rest of the residual of " + what + " is " + format("%.1f", rev) +
-                    " times larger where the shaft turns round (friction, sticking).");
+    cycle_findings(ex, gap, model, order, name, out);
   }
   return out;
 }
