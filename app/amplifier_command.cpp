@@ -64,76 +64,53 @@ std::vector<calib::ResponseSample> as_written(std::vector<calib::ResponseSample>
   return s;
 }
 
-int amplifier(const Args& args) {
-  const auto t0 = std::chrono::steady_clock::now();
-  std::vector<Override> overrides;
-  for (const auto& s : args.set) overrides.push_back(parse_override(s));
-  ConfigTable root = ConfigTable::parse_file(args.config, overrides);
-  calib::AmplifierPlan plan = calib::read_amplifier_plan(root, args.config);
-  const calib::Case c = calib::read_case(root);
-  if (!c.amplifier)
-    throw ConfigError(args.config + ": the amplifier needs a pair of diaphragms ([rd] and [cd], or [amplifier] "
-                                    "driver and driven)");
-  plan.jobs = args.jobs;
-  OutputFolder out(args.out);
-  Progress progress(args.quiet);
-
-  AmplifierRun run;
-  run.c = &c, run.plan = &plan;
-  run.response_hash = response_hash(c, plan);
-  const std::string rd = c.amplifier->driver, cd = c.amplifier->driven;
+// The responses of the earlier run in --reuse (which must have this run's response hash), its pressure grid and
+// its sweeps' failures; returns its amplifier.json.
+nlohmann::json reuse_responses(const Args& args, AmplifierRun& run, Progress& progress) {
+  const std::string rd = run.c->amplifier->driver, cd = run.c->amplifier->driven;
   nlohmann::json previous;
-  if (!args.reuse.empty()) {
-    const fs::path dir = args.reuse;
-    const fs::path meta = dir / "amplifier.json";
-    std::ifstream in(meta);
-    if (!in) throw InputError("--reuse", "no " + meta.string() + ": give the folder of an earlier amplifier run");
-    try {
-      previous = nlohmann::json::parse(in);
-    } catch (const std::exception& e) {
-      throw InputError("--reuse", meta.string() + ": not readable JSON (" + e.what() + ")");
-    }
-    const std::string h = previous.value("response_hash", "");
-    if (h != run.response_hash)
-      throw InputError("--reuse", args.reuse + " holds the responses of another design or response grid (response hash " +
-                                      h + ", this run's " + run.response_hash + "); run without --reuse");
-    run.driver_samples = read_response_csv((dir / (rd + "_response.csv")).string());
-    run.driven_samples = read_response_csv((dir / (cd + "_response.csv")).string());
-    run.reused_from = args.reuse;
-    const auto& pr = previous["pressures"];
-    run.estimate.grid = pr.value("grid_MPa", std::vector<double>{});
-    run.estimate.p_max_MPa = pr.value("p_max_estimate_MPa", 0.0);
-    run.estimate.how = pr.value("how", std::string());
-    run.sweep_failures = previous.value("sweep_failures", std::vector<std::string>{});
-    progress.say("amplifier: reusing the FE responses of " + args.reuse);
-  } else {
-    progress.say("amplifier: response sweeps of " + rd + " and " + cd + ", " +
-                 std::to_string(resolve_threads(plan.jobs)) + " at once");
-    calib::ResponseData data = calib::run_response_sweeps(c, plan, [&](const std::string& l) { progress.say("  " + l); });
-    run.estimate = data.estimate;
-    run.sweep_failures = data.failures;
-    // As written to the response CSVs (9 digits, far below the FE's accuracy): a run that reuses them then
-    // computes exactly what this one does.
-    run.driver_samples = as_written(calib::response_samples(data.driver));
-    run.driven_samples = as_written(calib::response_samples(data.driven));
-  }
-  for (const auto& f : run.sweep_failures) progress.say("  note: " + f);
-  std::unique_ptr<calib::SampledResponse> driver, driven;
+  const fs::path dir = args.reuse;
+  const fs::path meta = dir / "amplifier.json";
+  std::ifstream in(meta);
+  if (!in) throw InputError("--reuse", "no " + meta.string() + ": give the folder of an earlier amplifier run");
   try {
-    driver = std::make_unique<calib::SampledResponse>(run.driver_samples, plan.extrapolate_mm);
-    driven = std::make_unique<calib::SampledResponse>(run.driven_samples, plan.extrapolate_mm);
-  } catch (const InputError& e) {
-    std::fprintf(stderr, "diaphragm: amplifier: the response sweeps left too little to interpolate (%s); see the "
-                         "sweep failures above\n", e.problem().c_str());
-    return kExitNoResult;
+    previous = nlohmann::json::parse(in);
+  } catch (const std::exception& e) {
+    throw InputError("--reuse", meta.string() + ": not readable JSON (" + e.what() + ")");
   }
-  run.driver_holdout = calib::hold_out_errors(run.driver_samples);
-  run.driven_holdout = calib::hold_out_errors(run.driven_samples);
-  progress.say("amplifier: the map, " + std::to_string(plan.map.x1_mm.size() * plan.map.x2_set_mm.size() *
-                                                       plan.map.angles_deg.size()) + " points");
-  run.analysis = calib::analyse_amplifier(plan, *driver, *driven);
+  const std::string h = previous.value("response_hash", "");
+  if (h != run.response_hash)
+    throw InputError("--reuse", args.reuse + " holds the responses of another design or response grid (response hash " +
+                                    h + ", this run's " + run.response_hash + "); run without --reuse");
+  run.driver_samples = read_response_csv((dir / (rd + "_response.csv")).string());
+  run.driven_samples = read_response_csv((dir / (cd + "_response.csv")).string());
+  run.reused_from = args.reuse;
+  const auto& pr = previous["pressures"];
+  run.estimate.grid = pr.value("grid_MPa", std::vector<double>{});
+  run.estimate.p_max_MPa = pr.value("p_max_estimate_MPa", 0.0);
+  run.estimate.how = pr.value("how", std::string());
+  run.sweep_failures = previous.value("sweep_failures", std::vector<std::string>{});
+  progress.say("amplifier: reusing the FE responses of " + args.reuse);
+  return previous;
+}
 
-  // The FE check: reused with the responses when the earlier run checked the same points.
+// The response sweeps of both diaphragms, run here: the pressure grid, the failures, the samples.
+void sweep_responses(const calib::Case& c, const calib::AmplifierPlan& plan, AmplifierRun& run, Progress& progress) {
+  const std::string rd = c.amplifier->driver, cd = c.amplifier->driven;
+  progress.say("amplifier: response sweeps of " + rd + " and " + cd + ", " +
+               std::to_string(resolve_threads(plan.jobs)) + " at once");
+  calib::ResponseData data = calib::run_response_sweeps(c, plan, [&](const std::string& l) { progress.say("  " + l); });
+  run.estimate = data.estimate;
+  run.sweep_failures = data.failures;
+  // As written to the response CSVs (9 digits, far below the FE's accuracy): a run that reuses them then
+  // computes exactly what this one does.
+  run.driver_samples = as_written(calib::response_samples(data.driver));
+  run.driven_samples = as_written(calib::response_samples(data.driven));
+}
+
+// The earlier run's FE check (`previous`: its amplifier.json, null without --reuse) taken into run.checks when
+// it checked the plan's points; returns whether it did.
+bool reuse_checks(nlohmann::json& previous, const calib::AmplifierPlan& plan, AmplifierRun& run) {
   bool reused_checks = false;
   if (!previous.is_null() && previous.contains("fe_check") && previous["fe_check"].size() == plan.check_points.size()) {
     reused_checks = true;
@@ -156,14 +133,61 @@ int amplifier(const Args& args) {
     }
     if (!reused_checks) run.checks.clear();
   }
-  if (!reused_checks && !args.no_check && !plan.check_points.empty()) {
-    progress.say("amplifier: the coupled FE check at " + std::to_string(plan.check_points.size()) + " points");
-    run.checks.resize(plan.check_points.size());
-    // The points are independent jobs; each runs its two FE solves side by side.
-    parallel_for(plan.check_points.size(), std::max(1, resolve_threads(plan.jobs) / 2), [&](std::size_t i) {
-      run.checks[i] = calib::coupled_fe_check(c, plan, *driver, *driven, plan.check_points[i][0], plan.check_points[i][1]);
-    });
+  return reused_checks;
+}
+
+// The coupled FE check at the plan's points: independent jobs, each running its two FE solves side by side.
+void run_fe_checks(const calib::Case& c, const calib::AmplifierPlan& plan, const calib::SampledResponse& driver,
+                   const calib::SampledResponse& driven, AmplifierRun& run, Progress& progress) {
+  progress.say("amplifier: the coupled FE check at " + std::to_string(plan.check_points.size()) + " points");
+  run.checks.resize(plan.check_points.size());
+  parallel_for(plan.check_points.size(), std::max(1, resolve_threads(plan.jobs) / 2), [&](std::size_t i) {
+    run.checks[i] = calib::coupled_fe_check(c, plan, driver, driven, plan.check_points[i][0], plan.check_points[i][1]);
+  });
+}
+
+int amplifier(const Args& args) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<Override> overrides;
+  for (const auto& s : args.set) overrides.push_back(parse_override(s));
+  ConfigTable root = ConfigTable::parse_file(args.config, overrides);
+  calib::AmplifierPlan plan = calib::read_amplifier_plan(root, args.config);
+  const calib::Case c = calib::read_case(root);
+  if (!c.amplifier)
+    throw ConfigError(args.config + ": the amplifier needs a pair of diaphragms ([rd] and [cd], or [amplifier] "
+                                    "driver and driven)");
+  plan.jobs = args.jobs;
+  OutputFolder out(args.out);
+  Progress progress(args.quiet);
+
+  AmplifierRun run;
+  run.c = &c, run.plan = &plan;
+  run.response_hash = response_hash(c, plan);
+  nlohmann::json previous;
+  if (!args.reuse.empty())
+    previous = reuse_responses(args, run, progress);
+  else
+    sweep_responses(c, plan, run, progress);
+  for (const auto& f : run.sweep_failures) progress.say("  note: " + f);
+  std::unique_ptr<calib::SampledResponse> driver, driven;
+  try {
+    driver = std::make_unique<calib::SampledResponse>(run.driver_samples, plan.extrapolate_mm);
+    driven = std::make_unique<calib::SampledResponse>(run.driven_samples, plan.extrapolate_mm);
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "diaphragm: amplifier: the response sweeps left too little to interpolate (%s); see the "
+                         "sweep failures above\n", e.problem().c_str());
+    return kExitNoResult;
   }
+  run.driver_holdout = calib::hold_out_errors(run.driver_samples);
+  run.driven_holdout = calib::hold_out_errors(run.driven_samples);
+  progress.say("amplifier: the map, " + std::to_string(plan.map.x1_mm.size() * plan.map.x2_set_mm.size() *
+                                                       plan.map.angles_deg.size()) + " points");
+  run.analysis = calib::analyse_amplifier(plan, *driver, *driven);
+
+  // The FE check: reused with the responses when the earlier run checked the same points.
+  const bool reused_checks = reuse_checks(previous, plan, run);
+  if (!reused_checks && !args.no_check && !plan.check_points.empty())
+    run_fe_checks(c, plan, *driver, *driven, run, progress);
   run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   write_amplifier_files(out, run);
   out.commit();
