@@ -321,19 +321,18 @@ std::string report(const calib::CalibrationPlan& plan, const calib::CalibrationR
   return o.str();
 }
 
-int calibrate(const Args& a) {
-  std::vector<Override> overrides;
-  for (const auto& s : a.set) overrides.push_back(parse_override(s));
-  calib::CalibrationPlan plan = calib::load_calibration(a.config, overrides);
-  if (a.jobs > 0) plan.jobs = a.jobs;
-  OutputFolder out(a.out);
-  Progress progress(a.quiet);
+// The run's first line on stderr: what is calibrated against how many targets.
+void say_plan(const calib::CalibrationPlan& plan, const Progress& progress) {
   std::string names;
   for (const auto& p : plan.parameters) names += (names.empty() ? "" : ", ") + p.name;
   progress.say("calibrating " + names + " against " + std::to_string(plan.targets.size()) + " targets (" +
                std::to_string(plan.jobs) + " evaluations at once)");
+}
+
+// The search's progress on stderr: each Ipopt iteration (with the continuous parameters' values), each note.
+calib::CalibrationObserver progress_observer(const calib::CalibrationPlan& plan, const Progress& progress) {
   calib::CalibrationObserver obs;
-  obs.iteration = [&](const calib::IterationRecord& it) {
+  obs.iteration = [&plan, &progress](const calib::IterationRecord& it) {
     std::string line = "iteration " + std::to_string(it.iteration) + ": objective " + format("%.4g", it.objective) +
                        ", constraint violation " + format("%.3g", it.constraint_violation) + ", " +
                        std::to_string(it.evaluations) + " evaluations, " + format("%.1f s", it.seconds);
@@ -342,72 +341,89 @@ int calibrate(const Args& a) {
       if (!p.discrete() && ci < it.theta.size()) line += ", " + p.name + " = " + format("%.6g", it.theta[ci++]);
     progress.say(line);
   };
-  obs.note = [&](const std::string& n) { progress.say("  " + n); };
-  const calib::CalibrationResult r = calib::calibrate(plan, obs);
-  if (!r.ok) {
-    std::fprintf(stderr, "diaphragm: calibration failed: %s\n", r.status.c_str());
-    for (const auto& n : r.notes) std::fprintf(stderr, "diaphragm: %s\n", n.c_str());
-    return 1;
-  }
-  // The calibrated configuration (the --set values and the fitted ones written in), characterised as the user
-  // will characterise it.
+  obs.note = [&progress](const std::string& n) { progress.say("  " + n); };
+  return obs;
+}
+
+// calibrated.toml: the configuration with the --set values and the fitted ones written in; returns its text.
+std::string write_calibrated_config(const OutputFolder& out, const Args& a, const calib::CalibrationPlan& plan,
+                                    const std::vector<Override>& overrides, const calib::CalibrationResult& r) {
   std::vector<Override> all = overrides;
   all.insert(all.end(), r.fitted.begin(), r.fitted.end());
   const std::string text = calib::text_with_values(plan.config_text, a.config, all);
   write_text_atomically(out.path("calibrated.toml"), text);
-  progress.say("characterising the calibrated design");
-  const calib::Case c = calib::build_case_from_text(text, "calibrated.toml");
-  StateCapture capture(false);
+  return text;
+}
+
+// The calibrated design characterised as the user will characterise it, its shapes captured for the plots.
+calib::Result characterise_calibrated(const calib::Case& c, StateCapture& capture) {
   calib::Observer cobs;
   cobs.on_state = [&](const calib::DiaphragmCase& d, const fem::AxisymmetricSolid& solid, const fem::Vector& x,
                       const calib::SweepRow* row) { capture(d, solid, x, row); };
   cobs.on_restart = [&](const calib::DiaphragmCase& d) { capture.forget(d.name()); };
-  const calib::Result cr = calib::characterise(c, cobs);
-  std::string final_failure;
-  // The outcomes as the calibrated design's own characterisation gives them: what the user gets.
-  calib::CalibrationResult rf = r;
-  if (cr.ok()) {
-    OutputFolder sub(out.dir() / "characterisation");
-    for (const auto& d : cr.diaphragms) {
-      write_curve_plots(sub, d);
-      (void)write_shape_plots(sub, d.name, capture.shapes(d.name), d.coefficients.load_case, &d.coefficients);
+  return calib::characterise(c, cobs);
+}
+
+// characterisation/: the calibrated design's curves, shapes and files.
+void write_characterisation(const OutputFolder& out, const calib::Case& c, const calib::Result& cr,
+                            const StateCapture& capture) {
+  OutputFolder sub(out.dir() / "characterisation");
+  for (const auto& d : cr.diaphragms) {
+    write_curve_plots(sub, d);
+    (void)write_shape_plots(sub, d.name, capture.shapes(d.name), d.coefficients.load_case, &d.coefficients);
+  }
+  write_characterisation_files(sub, c, cr);
+  sub.commit();
+}
+
+// The targets and constraints of `rf` (the search's result) as the calibrated design's characterisation `cr`
+// gives them.
+void measure_calibrated(const calib::CalibrationPlan& plan, const calib::Result& cr, calib::CalibrationResult& rf) {
+  std::vector<const calib::DiaphragmResult*> runs;
+  for (const auto& d : cr.diaphragms) runs.push_back(&d);
+  const calib::Measures m = calib::measure(plan, runs);
+  if (m.ok) {
+    rf.all_met = true;
+    for (std::size_t k = 0; k < plan.targets.size(); ++k) {
+      const auto& g = plan.targets[k];
+      auto& t = rf.targets[k];
+      t.achieved = m.targets[k];
+      t.extrapolated = m.extrapolated[k];
+      t.residual = g.weight * (t.achieved - g.value) / g.tolerance;
+      t.met = std::abs(t.achieved - g.value) <= g.tolerance && !t.extrapolated;
+      rf.all_met = rf.all_met && t.met;
     }
-    write_characterisation_files(sub, c, cr);
-    sub.commit();
-    std::vector<const calib::DiaphragmResult*> runs;
-    for (const auto& d : cr.diaphragms) runs.push_back(&d);
-    const calib::Measures m = calib::measure(plan, runs);
-    if (m.ok) {
-      rf.all_met = true;
-      for (std::size_t k = 0; k < plan.targets.size(); ++k) {
-        const auto& g = plan.targets[k];
-        auto& t = rf.targets[k];
-        t.achieved = m.targets[k];
-        t.extrapolated = m.extrapolated[k];
-        t.residual = g.weight * (t.achieved - g.value) / g.tolerance;
-        t.met = std::abs(t.achieved - g.value) <= g.tolerance && !t.extrapolated;
-        rf.all_met = rf.all_met && t.met;
-      }
-      for (std::size_t k = 0; k < plan.constraints.size(); ++k) {
-        auto& c = rf.constraints[k];
-        c.value = m.constraints[k];
-        c.satisfied = plan.constraints[k].kind == calib::Constraint::Kind::stress ? c.value <= 1.0 : c.value >= 0.0;
-        rf.all_met = rf.all_met && c.satisfied;
-      }
-    } else {
-      rf.all_met = false;
-      rf.notes.push_back("the calibrated design's characterisation cannot be measured: " + m.failure);
+    for (std::size_t k = 0; k < plan.constraints.size(); ++k) {
+      auto& c = rf.constraints[k];
+      c.value = m.constraints[k];
+      c.satisfied = plan.constraints[k].kind == calib::Constraint::Kind::stress ? c.value <= 1.0 : c.value >= 0.0;
+      rf.all_met = rf.all_met && c.satisfied;
     }
   } else {
-    // Nothing the search found is confirmed: no target met, no constraint satisfied.
     rf.all_met = false;
-    for (auto& t : rf.targets) t.met = false;
-    for (auto& k : rf.constraints) k.satisfied = false;
-    for (const calib::Failure* f : cr.failures()) {
-      final_failure += (final_failure.empty() ? "" : "; ") + f->message;
-      rf.notes.push_back("the calibrated design's characterisation failed: " + f->message);
-    }
+    rf.notes.push_back("the calibrated design's characterisation cannot be measured: " + m.failure);
   }
+}
+
+// Nothing the search found is confirmed when the calibrated design's characterisation failed: no target of `rf`
+// met, no constraint satisfied; returns the failures in one line.
+std::string confirm_nothing(const calib::Result& cr, calib::CalibrationResult& rf) {
+  std::string final_failure;
+  rf.all_met = false;
+  for (auto& t : rf.targets) t.met = false;
+  for (auto& k : rf.constraints) k.satisfied = false;
+  for (const calib::Failure* f : cr.failures()) {
+    final_failure += (final_failure.empty() ? "" : "; ") + f->message;
+    rf.notes.push_back("the calibrated design's characterisation failed: " + f->message);
+  }
+  return final_failure;
+}
+
+// calibration.json, the history plot, report.md and provenance.json, then the folder committed; returns the
+// report. rf: the outcomes as the calibrated design's characterisation gives them; r: as the search saw them.
+std::string write_calibration_files(OutputFolder& out, const Args& a, const std::vector<Override>& overrides,
+                                    const calib::CalibrationPlan& plan, const calib::CalibrationResult& rf,
+                                    const calib::CalibrationResult& r, const std::string& final_failure) {
   ConfigTable root = ConfigTable::parse_file(a.config, overrides);
   (void)calib::read_calibration(root, a.config, plan.config_text, overrides);
   (void)calib::read_case(root);
@@ -419,6 +435,40 @@ int calibrate(const Args& a) {
   write_text_atomically(out.path("report.md"), rep);
   write_text_atomically(out.path("provenance.json"), prov.to_json().dump(2) + "\n");
   out.commit();
+  return rep;
+}
+
+int calibrate(const Args& a) {
+  std::vector<Override> overrides;
+  for (const auto& s : a.set) overrides.push_back(parse_override(s));
+  calib::CalibrationPlan plan = calib::load_calibration(a.config, overrides);
+  if (a.jobs > 0) plan.jobs = a.jobs;
+  OutputFolder out(a.out);
+  Progress progress(a.quiet);
+  say_plan(plan, progress);
+  const calib::CalibrationResult r = calib::calibrate(plan, progress_observer(plan, progress));
+  if (!r.ok) {
+    std::fprintf(stderr, "diaphragm: calibration failed: %s\n", r.status.c_str());
+    for (const auto& n : r.notes) std::fprintf(stderr, "diaphragm: %s\n", n.c_str());
+    return 1;
+  }
+  // The calibrated configuration (the --set values and the fitted ones written in), characterised as the user
+  // will characterise it.
+  const std::string text = write_calibrated_config(out, a, plan, overrides, r);
+  progress.say("characterising the calibrated design");
+  const calib::Case c = calib::build_case_from_text(text, "calibrated.toml");
+  StateCapture capture(false);
+  const calib::Result cr = characterise_calibrated(c, capture);
+  std::string final_failure;
+  // The outcomes as the calibrated design's own characterisation gives them: what the user gets.
+  calib::CalibrationResult rf = r;
+  if (cr.ok()) {
+    write_characterisation(out, c, cr, capture);
+    measure_calibrated(plan, cr, rf);
+  } else {
+    final_failure = confirm_nothing(cr, rf);
+  }
+  const std::string rep = write_calibration_files(out, a, overrides, plan, rf, r, final_failure);
   std::fputs(rep.c_str(), stdout);
   if (!cr.ok()) {
     for (const calib::Failure* f : cr.failures())
