@@ -254,8 +254,128 @@ Stats stats(std::vector<double> v) {
   return s;
 }
 
-// Each quantity against each parameter (one figure per quantity), a histogram per quantity for sampled
-// designs, a tornado of the one-at-a-time ranges.
+// A quantity's file names: "study_" and the quantity with its dots as underscores.
+std::string picture_stem(const std::string& q) {
+  std::string stem = "study_" + q;
+  std::replace(stem.begin(), stem.end(), '.', '_');
+  return stem;
+}
+
+// STEM.png: quantity q against each of the study's parameters, one panel per parameter.
+void scatter_picture(const Study& s, const std::vector<Row>& rows, const std::string& q, const std::string& stem,
+                     const fs::path& out, std::vector<std::string>& files) {
+  plot::Figure f;
+  f.title = q + " against the study's parameters";
+  f.columns = std::min<int>(2, static_cast<int>(s.plan.parameters.size()));
+  for (std::size_t i = 0; i < s.plan.parameters.size(); ++i) {
+    plot::Panel p;
+    p.x.label = s.plan.parameters[i].key;
+    p.y.label = q;
+    p.legend = plot::LegendPosition::none;
+    plot::Series pts;
+    pts.style = plot::Style::markers;
+    for (const auto& r : rows)
+      if (r.ok && r.values.count(q)) pts.x.push_back(r.job->values[i]), pts.y.push_back(r.values.at(q));
+    p.series.push_back(pts);
+    f.panels.push_back(std::move(p));
+  }
+  plot::write_png(f, out / (stem + ".png"));
+  files.push_back(stem + ".png");
+}
+
+// Quantity q over a full factorial's two parameters: each grid cell with its four corners computed, interpolated
+// bilinearly on 8 x 8 sub-cells (two triangles each, coloured by their corners' mean).
+plot::FieldLayer interpolated_field(const Study& s, const std::vector<Row>& rows, const std::string& q) {
+  const auto& A = s.plan.parameters[0].values;
+  const auto& B = s.plan.parameters[1].values;
+  auto at = [&](std::size_t i, std::size_t j) -> const Row& { return rows[i * B.size() + j]; };
+  auto v = [&](const Row& r) { return r.ok && r.values.count(q) ? r.values.at(q) : NAN; };
+  plot::FieldLayer field;
+  field.label = q;
+  constexpr int kSub = 8;
+  for (std::size_t i = 0; i + 1 < A.size(); ++i)
+    for (std::size_t j = 0; j + 1 < B.size(); ++j) {
+      const double f00 = v(at(i, j)), f10 = v(at(i + 1, j)), f01 = v(at(i, j + 1)), f11 = v(at(i + 1, j + 1));
+      if (!(std::isfinite(f00) && std::isfinite(f10) && std::isfinite(f01) && std::isfinite(f11))) continue;
+      auto val = [&](double u, double w) {
+        return (1 - u) * (1 - w) * f00 + u * (1 - w) * f10 + (1 - u) * w * f01 + u * w * f11;
+      };
+      auto X = [&](double u) { return A[i] + u * (A[i + 1] - A[i]); };
+      auto Y = [&](double w) { return B[j] + w * (B[j + 1] - B[j]); };
+      for (int a = 0; a < kSub; ++a)
+        for (int b = 0; b < kSub; ++b) {
+          const double u0 = double(a) / kSub, u1 = double(a + 1) / kSub, w0 = double(b) / kSub,
+                       w1 = double(b + 1) / kSub;
+          field.triangles.push_back({X(u0), Y(w0), X(u1), Y(w0), X(u1), Y(w1)});
+          field.values.push_back((val(u0, w0) + val(u1, w0) + val(u1, w1)) / 3);
+          field.triangles.push_back({X(u0), Y(w0), X(u1), Y(w1), X(u0), Y(w1)});
+          field.values.push_back((val(u0, w0) + val(u1, w1) + val(u0, w1)) / 3);
+        }
+    }
+  return field;
+}
+
+// STEM_map.png: quantity q as a map over a full factorial's two parameters, the computed designs marked.
+void map_picture(const Study& s, const std::vector<Row>& rows, const std::string& q, const std::string& stem,
+                 const fs::path& out, std::vector<std::string>& files) {
+  const auto& A = s.plan.parameters[0].values;
+  const auto& B = s.plan.parameters[1].values;
+  auto at = [&](std::size_t i, std::size_t j) -> const Row& { return rows[i * B.size() + j]; };
+  const plot::FieldLayer field = interpolated_field(s, rows, q);
+  if (field.triangles.empty()) return;
+  plot::Figure m;
+  m.title = q + " over " + s.plan.parameters[0].key + " and " + s.plan.parameters[1].key;
+  plot::Panel p;
+  p.x.label = s.plan.parameters[0].key;
+  p.y.label = s.plan.parameters[1].key;
+  p.legend = plot::LegendPosition::none;
+  p.field = field;
+  plot::Series pts;
+  pts.style = plot::Style::markers;
+  pts.color = 0;
+  for (std::size_t i = 0; i < A.size(); ++i)
+    for (std::size_t j = 0; j < B.size(); ++j)
+      if (at(i, j).ok) pts.x.push_back(A[i]), pts.y.push_back(B[j]);
+  p.series.push_back(pts);
+  m.panels.push_back(p);
+  m.height_px = 520;
+  plot::write_png(m, out / (stem + "_map.png"));
+  files.push_back(stem + "_map.png");
+}
+
+// STEM_histogram.png: the distribution of quantity q over a sampled design's jobs (none below two values).
+void histogram_picture(const std::vector<Row>& rows, const std::string& q, const std::string& stem,
+                       const fs::path& out, std::vector<std::string>& files) {
+  std::vector<double> v;
+  for (const auto& r : rows)
+    if (r.ok && r.values.count(q)) v.push_back(r.values.at(q));
+  if (v.size() < 2) return;
+  const Stats st = stats(v);
+  const int bins = std::clamp(static_cast<int>(std::sqrt(static_cast<double>(v.size()))), 5, 30);
+  const double w = st.max > st.min ? (st.max - st.min) / bins : 1;
+  std::vector<int> count(static_cast<std::size_t>(bins), 0);
+  for (double x : v) ++count[static_cast<std::size_t>(std::min(bins - 1, static_cast<int>((x - st.min) / w)))];
+  plot::Figure h;
+  h.title = q + ": mean " + num(st.mean, 4) + ", sd " + num(st.sd, 3) + ", 5-95 % [" + num(st.p05, 4) + ", " +
+            num(st.p95, 4) + "]";
+  plot::Panel p;
+  p.x.label = q;
+  p.y.label = "jobs";
+  p.legend = plot::LegendPosition::none;
+  plot::Series bars;
+  for (int b = 0; b < bins; ++b) {
+    const double x0 = st.min + b * w, x1 = x0 + w, c = count[static_cast<std::size_t>(b)];
+    bars.x.insert(bars.x.end(), {x0, x0, x1, x1});
+    bars.y.insert(bars.y.end(), {0, c, c, 0});
+  }
+  p.series.push_back(bars);
+  h.panels.push_back(p);
+  plot::write_png(h, out / (stem + "_histogram.png"));
+  files.push_back(stem + "_histogram.png");
+}
+
+// Each quantity against each parameter (one figure per quantity), a map over a full factorial's two parameters,
+// a histogram per quantity for sampled designs.
 void pictures(const Study& s, const std::vector<Row>& rows, const std::vector<std::string>& columns,
               const fs::path& out, std::vector<std::string>& files) {
   std::vector<std::string> shown;
@@ -263,103 +383,10 @@ void pictures(const Study& s, const std::vector<Row>& rows, const std::vector<st
     if (c.find("stress_pass") == std::string::npos && c.find("usable_lo") == std::string::npos) shown.push_back(c);
   const bool sampled = s.plan.design == "latin_hypercube" || s.plan.design == "monte_carlo";
   for (const auto& q : shown) {
-    plot::Figure f;
-    f.title = q + " against the study's parameters";
-    f.columns = std::min<int>(2, static_cast<int>(s.plan.parameters.size()));
-    for (std::size_t i = 0; i < s.plan.parameters.size(); ++i) {
-      plot::Panel p;
-      p.x.label = s.plan.parameters[i].key;
-      p.y.label = q;
-      p.legend = plot::LegendPosition::none;
-      plot::Series pts;
-      pts.style = plot::Style::markers;
-      for (const auto& r : rows)
-        if (r.ok && r.values.count(q)) pts.x.push_back(r.job->values[i]), pts.y.push_back(r.values.at(q));
-      p.series.push_back(pts);
-      f.panels.push_back(std::move(p));
-    }
-    std::string stem = "study_" + q;
-    std::replace(stem.begin(), stem.end(), '.', '_');
-    plot::write_png(f, out / (stem + ".png"));
-    files.push_back(stem + ".png");
-    if (s.plan.design == "full_factorial" && s.plan.parameters.size() == 2) {
-      // A map over the two parameters: each grid cell with its four corners computed, interpolated
-      // bilinearly on 8 x 8 sub-cells (two triangles each, coloured by their corners' mean).
-      const auto& A = s.plan.parameters[0].values;
-      const auto& B = s.plan.parameters[1].values;
-      auto at = [&](std::size_t i, std::size_t j) -> const Row& { return rows[i * B.size() + j]; };
-      auto v = [&](const Row& r) { return r.ok && r.values.count(q) ? r.values.at(q) : NAN; };
-      plot::FieldLayer field;
-      field.label = q;
-      constexpr int kSub = 8;
-      for (std::size_t i = 0; i + 1 < A.size(); ++i)
-        for (std::size_t j = 0; j + 1 < B.size(); ++j) {
-          const double f00 = v(at(i, j)), f10 = v(at(i + 1, j)), f01 = v(at(i, j + 1)), f11 = v(at(i + 1, j + 1));
-          if (!(std::isfinite(f00) && std::isfinite(f10) && std::isfinite(f01) && std::isfinite(f11))) continue;
-          auto val = [&](double u, double w) {
-            return (1 - u) * (1 - w) * f00 + u * (1 - w) * f10 + (1 - u) * w * f01 + u * w * f11;
-          };
-          auto X = [&](double u) { return A[i] + u * (A[i + 1] - A[i]); };
-          auto Y = [&](double w) { return B[j] + w * (B[j + 1] - B[j]); };
-          for (int a = 0; a < kSub; ++a)
-            for (int b = 0; b < kSub; ++b) {
-              const double u0 = double(a) / kSub, u1 = double(a + 1) / kSub, w0 = double(b) / kSub,
-                           w1 = double(b + 1) / kSub;
-              field.triangles.push_back({X(u0), Y(w0), X(u1), Y(w0), X(u1), Y(w1)});
-              field.values.push_back((val(u0, w0) + val(u1, w0) + val(u1, w1)) / 3);
-              field.triangles.push_back({X(u0), Y(w0), X(u1), Y(w1), X(u0), Y(w1)});
-              field.values.push_back((val(u0, w0) + val(u1, w1) + val(u0, w1)) / 3);
-            }
-        }
-      if (!field.triangles.empty()) {
-        plot::Figure m;
-        m.title = q + " over " + s.plan.parameters[0].key + " and " + s.plan.parameters[1].key;
-        plot::Panel p;
-        p.x.label = s.plan.parameters[0].key;
-        p.y.label = s.plan.parameters[1].key;
-        p.legend = plot::LegendPosition::none;
-        p.field = field;
-        plot::Series pts;
-        pts.style = plot::Style::markers;
-        pts.color = 0;
-        for (std::size_t i = 0; i < A.size(); ++i)
-          for (std::size_t j = 0; j < B.size(); ++j)
-            if (at(i, j).ok) pts.x.push_back(A[i]), pts.y.push_back(B[j]);
-        p.series.push_back(pts);
-        m.panels.push_back(p);
-        m.height_px = 520;
-        plot::write_png(m, out / (stem + "_map.png"));
-        files.push_back(stem + "_map.png");
-      }
-    }
-    if (sampled) {
-      std::vector<double> v;
-      for (const auto& r : rows)
-        if (r.ok && r.values.count(q)) v.push_back(r.values.at(q));
-      if (v.size() < 2) continue;
-      const Stats st = stats(v);
-      const int bins = std::clamp(static_cast<int>(std::sqrt(static_cast<double>(v.size()))), 5, 30);
-      const double w = st.max > st.min ? (st.max - st.min) / bins : 1;
-      std::vector<int> count(static_cast<std::size_t>(bins), 0);
-      for (double x : v) ++count[static_cast<std::size_t>(std::min(bins - 1, static_cast<int>((x - st.min) / w)))];
-      plot::Figure h;
-      h.title = q + ": mean " + num(st.mean, 4) + ", sd " + num(st.sd, 3) + ", 5-95 % [" + num(st.p05, 4) + ", " +
-                num(st.p95, 4) + "]";
-      plot::Panel p;
-      p.x.label = q;
-      p.y.label = "jobs";
-      p.legend = plot::LegendPosition::none;
-      plot::Series bars;
-      for (int b = 0; b < bins; ++b) {
-        const double x0 = st.min + b * w, x1 = x0 + w, c = count[static_cast<std::size_t>(b)];
-        bars.x.insert(bars.x.end(), {x0, x0, x1, x1});
-        bars.y.insert(bars.y.end(), {0, c, c, 0});
-      }
-      p.series.push_back(bars);
-      h.panels.push_back(p);
-      plot::write_png(h, out / (stem + "_histogram.png"));
-      files.push_back(stem + "_histogram.png");
-    }
+    const std::string stem = picture_stem(q);
+    scatter_picture(s, rows, q, stem, out, files);
+    if (s.plan.design == "full_factorial" && s.plan.parameters.size() == 2) map_picture(s, rows, q, stem, out, files);
+    if (sampled) histogram_picture(rows, q, stem, out, files);
   }
 }
 
