@@ -148,8 +148,7 @@ void run_fe_checks(const calib::Case& c, const calib::AmplifierPlan& plan, const
 
 int amplifier(const Args& args) {
   const auto t0 = std::chrono::steady_clock::now();
-  std::vector<Override> overrides;
-  for (const auto& s : args.set) overrides.push_back(parse_override(s));
+  const std::vector<Override> overrides = overrides_of(args.set);
   ConfigTable root = ConfigTable::parse_file(args.config, overrides);
   calib::AmplifierPlan plan = calib::read_amplifier_plan(root, args.config);
   const calib::Case c = calib::read_case(root);
@@ -208,16 +207,14 @@ Command add_amplifier_command(CLI::App& app) {
       ->required()
       ->check(CLI::ExistingFile);
   c.sub->add_option("--out", args->out, "output directory (replaced as a whole when the run succeeds)")->required();
-  c.sub->add_option("--set", args->set, "override a configuration value, KEY=VALUE with a dotted key; repeatable")
-      ->take_all()
-      ->allow_extra_args(false);
+  add_set_option(c.sub, args->set);
   c.sub->add_option("--jobs", args->jobs, "FE sweeps at once (0: one per core)")->check(CLI::Range(0, 256));
   c.sub->add_option("--reuse", args->reuse,
                     "take the FE responses (and the FE check) from an earlier run's folder with the same response "
                     "hash instead of sweeping again")
       ->check(CLI::ExistingDirectory);
   c.sub->add_flag("--no-fe-check", args->no_check, "skip the coupled FE check");
-  c.sub->add_flag("--quiet,-q", args->quiet, "no progress on stderr");
+  add_quiet_flag(c.sub, args->quiet);
   c.run = [args] { return amplifier(*args); };
   return c;
 }

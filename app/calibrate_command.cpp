@@ -40,7 +40,8 @@ nlohmann::ordered_json nan_or(double v) {
 }
 
 // r: the outcomes as the calibrated design's own characterisation gives them (whole stroke, every pressure);
-// search: as the search saw them (its last fresh-mesh evaluation, evaluate_with applied).
+// search: as the search saw them (its last fresh-mesh evaluation, evaluate_with applied). (long: one JSON
+// document written field after field in the order docs/commands/calibrate.md documents.)
 nlohmann::ordered_json calibration_json(const calib::CalibrationPlan& plan, const calib::CalibrationResult& r,
                                         const calib::CalibrationResult& search, const Provenance& prov) {
   nlohmann::ordered_json j;
@@ -194,7 +195,7 @@ void plot_history(const OutputFolder& out, const calib::CalibrationPlan& plan, c
 }
 
 // final_failure: why the calibrated design's own characterisation failed (empty: it ran, and r holds its
-// outcomes); then r repeats the search's.
+// outcomes); then r repeats the search's. (long: one document written top to bottom, in its sections' order.)
 std::string report(const calib::CalibrationPlan& plan, const calib::CalibrationResult& r, const Provenance& prov,
                    const calib::CalibrationResult& search, const std::string& final_failure) {
   std::ostringstream o;
@@ -439,8 +440,7 @@ std::string write_calibration_files(OutputFolder& out, const Args& a, const std:
 }
 
 int calibrate(const Args& a) {
-  std::vector<Override> overrides;
-  for (const auto& s : a.set) overrides.push_back(parse_override(s));
+  const std::vector<Override> overrides = overrides_of(a.set);
   calib::CalibrationPlan plan = calib::load_calibration(a.config, overrides);
   if (a.jobs > 0) plan.jobs = a.jobs;
   OutputFolder out(a.out);
@@ -492,10 +492,8 @@ Command add_calibrate_command(CLI::App& app) {
   c.sub->add_option("--out", a->out, "output directory")->required();
   c.sub->add_option("--jobs", a->jobs, "evaluations of one gradient at once (default: [calibrate] jobs)")
       ->check(CLI::Range(1, 64));
-  c.sub->add_option("--set", a->set, "override a configuration value, KEY=VALUE; repeatable")
-      ->take_all()
-      ->allow_extra_args(false);
-  c.sub->add_flag("--quiet,-q", a->quiet, "no progress on stderr");
+  add_set_option(c.sub, a->set);
+  add_quiet_flag(c.sub, a->quiet);
   c.run = [a] { return calibrate(*a); };
   return c;
 }

@@ -6,6 +6,7 @@
 #include "app/command.hpp"
 #include "app/dynamics_command.hpp"
 #include "app/mesh_command.hpp"
+#include "app/verify_command.hpp"
 #include "calib/amplifier_study.hpp"
 #include "calib/calibration.hpp"
 #include "calib/case_config.hpp"
@@ -90,7 +91,12 @@ std::string read_with_its_readers(const std::string& path, std::vector<KeyCatalo
     (void)calib::read_study(path);
     return "study";
   }
-  if (has("verify")) return "";  // VERIFY_PLACEHOLDER
+  if (has("verify")) {
+    const auto r = recording(3);
+    ConfigTable root = ConfigTable::parse_file(path);
+    read_verify_config(root);
+    return "verify";
+  }
   if (has("input") || has("sweep") || has("integrator") || has("sensitivity") || has("params")) {
     const auto r = recording(1);
     ConfigTable root = ConfigTable::parse_file(path);

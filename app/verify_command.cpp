@@ -33,8 +33,7 @@ struct VerifyPlan {
 
 // The configuration with the --set overrides applied (the defaults without a file).
 ConfigTable read_root(const VerifyArgs& args) {
-  std::vector<Override> overrides;
-  for (const auto& s : args.set) overrides.push_back(parse_override(s));
+  const std::vector<Override> overrides = overrides_of(args.set);
   return args.config.empty() ? ConfigTable::parse_string("", "(defaults)", overrides)
                              : ConfigTable::parse_file(args.config, overrides);
 }
@@ -162,6 +161,13 @@ void write_verify_files(OutputFolder& out, const ConfigTable& root, const fem::S
 
 }  // namespace
 
+void read_verify_config(ConfigTable& root) {
+  (void)materials::read_material(root);
+  (void)fem::read_solver(root);
+  (void)read_verify_plan(root);
+  root.finish();
+}
+
 int verify_command(const VerifyArgs& args) {
   ConfigTable root = read_root(args);
   const materials::RubberSpec rubber = materials::read_material(root);
@@ -190,10 +196,8 @@ Command add_verify_command(CLI::App& app) {
   c.sub->add_option("config", args->config, "TOML file ([material], [solver], [verify]); defaults if omitted")
       ->check(CLI::ExistingFile);
   c.sub->add_option("--out", args->out, "directory for verify.csv, verify.txt and the fields (.vtu)");
-  c.sub->add_option("--set", args->set, "override a configuration value, KEY=VALUE (material.bulk_ratio=100); repeatable")
-      ->take_all()
-      ->allow_extra_args(false);
-  c.sub->add_flag("--quiet,-q", args->quiet, "no progress on stderr");
+  add_set_option(c.sub, args->set);
+  add_quiet_flag(c.sub, args->quiet);
   c.run = [args] { return verify_command(*args); };
   return c;
 }

@@ -71,3 +71,7 @@ set_tests_properties(vtu_opens_in_vtk PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME study_on_slurm
   COMMAND bash ${CMAKE_SOURCE_DIR}/tests/slurm/study_on_slurm.sh $<TARGET_FILE:diaphragm> ${CMAKE_SOURCE_DIR})
 set_tests_properties(study_on_slurm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
+
+# The longest functions: docs/architecture.md lists them as scripts/long-functions.sh finds them, and a
+# function over 100 lines says why in its comment (universal-ctags, from scripts/install-deps.sh).
+add_test(NAME longest_functions_listed COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/long-functions.sh --check)
