@@ -20,8 +20,6 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 namespace diaphragm::app {
 
@@ -49,14 +47,6 @@ std::vector<std::string> files_of(const std::vector<std::string>& paths) {
   }
   std::sort(out.begin(), out.end());
   return out;
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(path + ": cannot be read");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 // The kinds of file the readers take, in the order the reference lists them.
@@ -114,7 +104,7 @@ std::string read_with_its_readers(const std::string& path, std::vector<KeyCatalo
   }
   std::string as = "case";
   if (has("calibrate")) {
-    (void)calib::read_calibration(root, path, slurp(path), {});
+    (void)calib::read_calibration(root, path, root.source_text(), {});
     as += " + calibration";
   }
   if (has("grid_study")) {

@@ -161,19 +161,29 @@ void write_verify_files(OutputFolder& out, const ConfigTable& root, const fem::S
 
 }  // namespace
 
-void read_verify_config(ConfigTable& root) {
-  (void)materials::read_material(root);
-  (void)fem::read_solver(root);
-  (void)read_verify_plan(root);
+namespace {
+// A verification file: its material, solver and [verify] plan, every key checked.
+struct VerifyConfig {
+  materials::RubberSpec rubber;
+  fem::SolverSettings solver;
+  VerifyPlan plan;
+};
+VerifyConfig read_config(ConfigTable& root) {
+  VerifyConfig c{materials::read_material(root), fem::read_solver(root), {}};
+  c.plan = read_verify_plan(root);
   root.finish();
+  return c;
 }
+}  // namespace
+
+void read_verify_config(ConfigTable& root) { (void)read_config(root); }
 
 int verify_command(const VerifyArgs& args) {
   ConfigTable root = read_root(args);
-  const materials::RubberSpec rubber = materials::read_material(root);
-  fem::SolverSettings solver = fem::read_solver(root);
-  const VerifyPlan plan = read_verify_plan(root);
-  root.finish();
+  VerifyConfig config = read_config(root);
+  const materials::RubberSpec& rubber = config.rubber;
+  fem::SolverSettings& solver = config.solver;
+  const VerifyPlan& plan = config.plan;
   std::optional<OutputFolder> out;  // an --out that cannot be written is found before the solves
   if (!args.out.empty()) out.emplace(args.out);
 
