@@ -413,12 +413,11 @@ std::string KeyCatalogue::markdown() const {
 
 void ConfigTable::declare(std::string_view key, const char* type, const std::string& def, const std::string& range,
                           std::string_view doc) const {
-  if (!recording) return;
   recording->add({generic_key(full_key(key)), type, def, range, std::string(doc)});
 }
 
 std::optional<double> ConfigTable::optional_number(std::string_view key, std::string_view doc, Range range) {
-  declare(key, "number", "(none)", range_text(range), doc);
+  if (recording) declare(key, "number", "(none)", range_text(range), doc);
   return read_number(key, range);
 }
 
@@ -433,7 +432,7 @@ std::optional<double> ConfigTable::read_number(std::string_view key, Range range
 }
 
 double ConfigTable::get_number(std::string_view key, double def, std::string_view doc, Range range) {
-  declare(key, "number", num(def, 12), range_text(range), doc);
+  if (recording) declare(key, "number", num(def, 12), range_text(range), doc);
   auto v = read_number(key, range);
   if (v) return *v;
   mark(key, num(def, 12));
@@ -441,7 +440,7 @@ double ConfigTable::get_number(std::string_view key, double def, std::string_vie
 }
 
 double ConfigTable::require_number(std::string_view key, std::string_view doc, Range range) {
-  declare(key, "number", "(required)", range_text(range), doc);
+  if (recording) declare(key, "number", "(required)", range_text(range), doc);
   auto v = read_number(key, range);
   if (!v) fail(key, std::string("missing (") + std::string(doc) + ")");
   return *v;
@@ -449,8 +448,10 @@ double ConfigTable::require_number(std::string_view key, std::string_view doc, R
 
 long ConfigTable::get_int(std::string_view key, long def, std::string_view doc, Range range) {
   // A 32-bit integer's own bounds are no range worth listing.
-  const bool int32 = range.lo <= -2147483648.0 && range.hi >= 2147483647.0;
-  declare(key, "integer", std::to_string(def), int32 ? "" : range_text(range), doc);
+  if (recording) {
+    const bool int32 = range.lo <= -2147483648.0 && range.hi >= 2147483647.0;
+    declare(key, "integer", std::to_string(def), int32 ? "" : range_text(range), doc);
+  }
   const toml::node* n = node(key);
   if (!n) {
     mark(key, std::to_string(def));
@@ -465,7 +466,7 @@ long ConfigTable::get_int(std::string_view key, long def, std::string_view doc, 
 }
 
 bool ConfigTable::get_bool(std::string_view key, bool def, std::string_view doc) {
-  declare(key, "boolean", def ? "true" : "false", "", doc);
+  if (recording) declare(key, "boolean", def ? "true" : "false", "", doc);
   const toml::node* n = node(key);
   if (!n) {
     mark(key, def ? "true" : "false");
@@ -485,7 +486,7 @@ static std::string choice_list(const std::vector<std::string>& c) {
 
 std::string ConfigTable::get_string(std::string_view key, std::string def, std::string_view doc,
                                     const std::vector<std::string>& choices) {
-  declare(key, "string", "\"" + def + "\"", choices_text(choices), doc);
+  if (recording) declare(key, "string", "\"" + def + "\"", choices_text(choices), doc);
   return read_string(key, def, choices);
 }
 
@@ -506,14 +507,14 @@ std::string ConfigTable::read_string(std::string_view key, const std::string& de
 
 std::string ConfigTable::require_string(std::string_view key, std::string_view doc,
                                         const std::vector<std::string>& choices) {
-  declare(key, "string", "(required)", choices_text(choices), doc);
+  if (recording) declare(key, "string", "(required)", choices_text(choices), doc);
   if (!node(key)) fail(key, std::string("missing (") + std::string(doc) + ")");
   return read_string(key, "", choices);
 }
 
 std::vector<double> ConfigTable::get_numbers(std::string_view key, std::vector<double> def, std::string_view doc,
                                              Range range) {
-  declare(key, "numbers", numbers_text(def), range_text(range), doc);
+  if (recording) declare(key, "numbers", numbers_text(def), range_text(range), doc);
   const toml::node* n = node(key);
   std::vector<double> out = def;
   if (n) {
@@ -536,7 +537,7 @@ std::vector<double> ConfigTable::get_numbers(std::string_view key, std::vector<d
 
 std::vector<std::string> ConfigTable::get_strings(std::string_view key, std::vector<std::string> def,
                                                   std::string_view doc) {
-  declare(key, "strings", strings_text(def), "", doc);
+  if (recording) declare(key, "strings", strings_text(def), "", doc);
   const toml::node* n = node(key);
   std::vector<std::string> out = def;
   if (n) {
@@ -557,7 +558,7 @@ std::vector<std::string> ConfigTable::get_strings(std::string_view key, std::vec
 
 std::optional<std::array<double, 2>> ConfigTable::optional_pair(std::string_view key, std::string_view doc,
                                                                 Range range) {
-  declare(key, "pair", "(none)", range_text(range), doc);
+  if (recording) declare(key, "pair", "(none)", range_text(range), doc);
   return read_pair(key, doc, range);
 }
 
@@ -579,7 +580,7 @@ std::optional<std::array<double, 2>> ConfigTable::read_pair(std::string_view key
 }
 
 std::array<double, 2> ConfigTable::require_pair(std::string_view key, std::string_view doc, Range range) {
-  declare(key, "pair", "(required)", range_text(range), doc);
+  if (recording) declare(key, "pair", "(required)", range_text(range), doc);
   auto v = read_pair(key, doc, range);
   if (!v) fail(key, "missing (" + std::string(doc) + ")");
   return *v;

@@ -167,7 +167,8 @@ class ConfigTable {
               std::shared_ptr<const std::vector<Override>> overrides);
   const toml::node* node(std::string_view key) const;
   void mark(std::string_view key, const std::string& value);
-  // Records the key's declaration while a KeyCatalogue::Recording is alive.
+  // Records the key's declaration into the recording catalogue (callers check that one is alive first: the
+  // texts are built only then).
   void declare(std::string_view key, const char* type, const std::string& def, const std::string& range,
                std::string_view doc) const;
   std::optional<double> read_number(std::string_view key, Range range);
