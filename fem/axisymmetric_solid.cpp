@@ -1,12 +1,14 @@
 #include "fem/axisymmetric_solid.hpp"
 
 // Setup of the axisymmetric solid (dofs, quadrature data, sparsity pattern), the assembly loop over
-// elements and the operator interface. The point kernel is in point_kernel.cpp, loads in solid_loads.cpp,
-// contact in solid_contact.cpp, stress recovery in stress_recovery.cpp.
+// elements and the operator interface. The point kernel is in point_kernel.cpp, the loads' place in the
+// assembly in solid_loads.cpp (the loads themselves: loads.hpp), contact in solid_contact.cpp, stress recovery
+// in stress_recovery.cpp.
 #include "fem/axisymmetric_solid.hpp"
 
 #include "common/error.hpp"
 #include "common/parallel_for.hpp"
+#include "fem/loads.hpp"
 #include "fem/quadrature.hpp"
 #include "fem/shape.hpp"
 
@@ -22,9 +24,11 @@ AxisymmetricSolid::AxisymmetricSolid(Model model) : model_(std::move(model)) {
   cell_ = mesh().shape();
   n_el_ = static_cast<int>(mesh().element_count());
   set_threads(0);
-  for (const auto& pl : model_.pressures) pressures_.push_back({pl.tag, pl.pressure, false});
-  if (model_.liquid) pressures_.push_back({model_.liquid->tag, model_.liquid->pressure, true});
   build_dofs();
+  loads_ = model_.loads;
+  if (model_.liquid) loads_.push_back(std::make_shared<LiquidLoad>(model_.liquid->tag, model_.liquid->pressure));
+  if (model_.shaft && model_.shaft->force_control) loads_.push_back(std::make_shared<ShaftForce>(model_.shaft->value));
+  for (const auto& load : loads_) load->check(load_site());
   build_geometry();
   build_contact();
   build_self_contact();
@@ -457,7 +461,7 @@ std::optional<double> AxisymmetricSolid::assemble(const Vector& x, Vector& r_ful
     }
   }
   double ext2 = 0;
-  add_loads(u, {t_, liquid_factor(), shaft_factor()}, r_full, K, dgdt, kd, ext2);
+  add_loads(u, false, r_full, K, dgdt, kd, ext2);
   add_contact(u, r_full, K, dgdt, kd);
   if (self_) add_self_contact(pos, pairs, r_full, K, dgdt, kd);
   // Typical force level: external loads and support reactions.
@@ -508,8 +512,7 @@ bool AxisymmetricSolid::parameter_derivative(const Vector& x, Vector& drdt) cons
   Vector loads = Vector::Zero(static_cast<Eigen::Index>(eq_.size()));
   double ext2 = 0;
   // -f_ext per unit t
-  add_loads(full_state(x), {1.0, liquid_scale_ >= 0 ? 0.0 : 1.0, shaft_scale_ >= 0 ? 0.0 : 1.0}, loads, nullptr,
-            nullptr, nullptr, ext2);
+  add_loads(full_state(x), true, loads, nullptr, nullptr, nullptr, ext2);
   Vector g;
   gather(loads, g);
   drdt = kd + g;

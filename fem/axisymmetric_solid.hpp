@@ -12,6 +12,7 @@
 // a dof is either free (mapped to an equation) or prescribed (value t * value at t = 1). Several dofs may map
 // to one equation (rigid links). u_r = 0 is prescribed on nodes on the axis (R = 0).
 #include "fem/kinematics.hpp"
+#include "fem/load.hpp"
 #include "fem/load_stepping.hpp"
 #include "fem/model.hpp"
 #include "fem/point_kernel.hpp"
@@ -50,10 +51,10 @@ class AxisymmetricSolid final : public ParametrizedOperator {
   const std::vector<bool>* multiplier_equations() const override { return &is_pressure_eq_; }
   void set_parameter(double t) override { t_ = t; }
   bool parameter_derivative(const Vector& x, Vector& drdt) const override;
-  // Total potential energy (solid_energy.cpp), N mm; nothing for loads without a potential or an inverted element.
+  // Total potential energy (solid_energy.cpp), N mm; nothing for a load without a potential or an inverted element.
   std::optional<double> potential_energy(const Vector& x) const override;
   // The energy stored in the rubber (strain energy, with the contact and self-contact penalties' share), N mm:
-  // the potential energy less the loads' potentials. Nothing where potential_energy gives nothing.
+  // the potential energy less the loads' potentials. Nothing for an inverted element.
   std::optional<double> stored_energy(const Vector& x) const;
   bool augment(const Vector& x) override;
   void begin_step(const Vector& x) override;
@@ -186,12 +187,12 @@ class AxisymmetricSolid final : public ParametrizedOperator {
   const int* element_nodes(int e) const {
     return cell_ == mesh::CellShape::quadrilateral ? mesh().quads[e].data() : mesh().triangles[e].data();
   }
-  // Add -factor * f_ext(u) to r_full (and the load stiffness to K / kd); ext2 += |f_ext|^2.
-  struct LoadFactors {
-    double general, liquid, shaft;
-  };
-  void add_loads(const Vector& u, const LoadFactors& f, Vector& r_full, SparseMatrix* K, const Vector* dgdt, Vector* kd,
+  // Every load's share (Model::loads, the liquid's and the shaft actuator's; solid_loads.cpp) at its history's
+  // factor into r_full (and the load stiffness into K / kd); ext2 += |f_ext|^2. per_unit_t: d f_ext / dt instead.
+  void add_loads(const Vector& u, bool per_unit_t, Vector& r_full, SparseMatrix* K, const Vector* dgdt, Vector* kd,
                  double& ext2) const;
+  LoadSite load_site() const;
+  double load_factor(LoadHistory h) const;
   double liquid_factor() const { return liquid_scale_ >= 0 ? liquid_scale_ : t_; }
   double shaft_factor() const { return shaft_scale_ >= 0 ? shaft_scale_ : t_; }
   double factor_of(int dof) const { return is_shaft_dof_[dof] ? shaft_factor() : t_; }
@@ -248,14 +249,8 @@ class AxisymmetricSolid final : public ParametrizedOperator {
   std::shared_ptr<ThreadTeam> team_;  // per element: value index of (i, j) in pattern_, -1 if not free
   double t_ = 0;
   double h_ = 1, mu_ = 1;                // element size and shear modulus for scaling the pressure block
-  // Follower pressures: the model's (scaled by t) and the liquid's on its wetted surface (scaled by the liquid's
-  // own factor, liquid_factor(): held while the shaft strokes).
-  struct FollowerPressure {
-    std::string tag;
-    double pressure;
-    bool liquid;
-  };
-  std::vector<FollowerPressure> pressures_;
+  // The loads: the model's, then the liquid's and the shaft actuator's (built from Model::liquid and Model::shaft).
+  std::vector<std::shared_ptr<const Load>> loads_;
   double liquid_scale_ = -1, shaft_scale_ = -1, prestrain_scale_ = 0;
   std::vector<bool> is_shaft_dof_;
   // Shaft

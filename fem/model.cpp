@@ -40,10 +40,6 @@ void Model::validate() const {
     check_tag(d.tag, "displacement.tag");
     if (d.component != kR && d.component != kZ) throw InputError("displacement.component", "must be r or z");
   }
-  for (const auto& p : pressures) check_tag(p.tag, "pressure.tag");
-  for (const auto& t : tractions) check_tag(t.tag, "traction.tag");
-  for (const auto& f : forces)
-    if (f.node < 0 || f.node >= static_cast<int>(mesh->nodes.size())) throw InputError("force.node", "no such node");
   if (shaft && !shaft->tag.empty()) check_tag(shaft->tag, "shaft.tag");
   for (const auto& c : contacts) {
     check_tag(c.tag, "contact.tag");

@@ -1,6 +1,7 @@
 #pragma once
-// The definition of an axisymmetric solid problem: mesh, material, element and loads. Loads and prescribed
+// The definition of an axisymmetric solid problem: mesh, material, element, supports and loads. Loads and prescribed
 // values are given at load factor t = 1 and scale linearly with t. Units: mm, N, MPa.
+#include "fem/load.hpp"
 #include "fem/prestrain.hpp"
 #include "fem/self_contact.hpp"
 #include "materials/hyperelastic.hpp"
@@ -39,24 +40,6 @@ struct PrescribedDisplacement {
   int component = kZ;
   double value = 0;
 };
-// Follower pressure (MPa) on the edges tagged `tag`, acting on the current surface, positive pushing into
-// the body.
-struct EdgePressure {
-  std::string tag;
-  double pressure = 0;
-};
-// A ring force (N, total around the circumference) on one node.
-struct NodalForce {
-  int node = -1;
-  int component = kZ;
-  double force = 0;
-};
-// A dead traction (MPa per reference area, fixed direction) on the edges tagged `tag`.
-struct EdgeTraction {
-  std::string tag;
-  Eigen::Vector2d traction = Eigen::Vector2d::Zero();
-};
-
 // The rigid shaft bonded to the edges tagged `tag`: their nodes keep u_r = 0 and share one axial
 // displacement, an extra unknown whose conjugate is the axial force on the shaft. Displacement control
 // prescribes that displacement (value in mm at t = 1, the force is the reaction); force control applies an
@@ -103,9 +86,9 @@ struct Model {
   std::shared_ptr<const materials::Hyperelastic> material;
   ElementType element = ElementType::TaylorHoodP2P1;
   std::vector<PrescribedDisplacement> displacements;
-  std::vector<EdgePressure> pressures;
-  std::vector<NodalForce> forces;
-  std::vector<EdgeTraction> tractions;
+  // Loads on the solid (fem/load.hpp; the built-in ones in fem/loads.hpp), each checked when the solid is built.
+  // The liquid's and the shaft's are given below: the solid measures their volume and displacement.
+  std::vector<std::shared_ptr<const Load>> loads;
   std::optional<RigidShaft> shaft;
   std::vector<ContactPair> contacts;
   ContactSettings contact;

@@ -1,12 +1,11 @@
 // The total potential energy of the axisymmetric solid, whose gradient in the free unknowns is the residual
 // (axisymmetric_solid.hpp):
 //   Pi(x) = sum_q w_q [W_iso(F) + p J - G(p)]                (mixed; W(F) for displacement-only elements)
-//         - p_liquid V(u)                                    (the liquid's p dV, wetted_volume.hpp)
 //         + sum_a (w_a / eps) Phi(lambda_a - eps g_a)        (contact, Phi' = the smoothed pressure)
-//         - F x_shaft                                        (a force-controlled shaft)
+//         + the self-contact's penalty energy                (solid_self_contact.cpp)
+//         + sum over loads of their potentials               (Load::potential: -p V for the liquid, -F x_shaft ...)
 // with the multipliers held. Used for exact energy differences (the energy a snap releases); a load without a
-// potential (a follower pressure on an open surface, dead tractions and ring forces, not needed by the
-// diaphragms) gives no energy.
+// potential (a follower pressure on an open surface) leaves the solid without one.
 #include "fem/axisymmetric_solid.hpp"
 #include "fem/contact.hpp"
 
@@ -18,14 +17,17 @@ std::optional<double> AxisymmetricSolid::potential_energy(const Vector& x) const
   const std::optional<double> stored = stored_energy(x);
   if (!stored) return std::nullopt;
   const Vector u = full_state(x);
-  double external = 0;
-  if (wetted_) external += liquid_factor() * model_.liquid->pressure * wetted_->volume(u);
-  if (shaft_dof_ >= 0 && model_.shaft->force_control) external += shaft_factor() * model_.shaft->value * u[shaft_dof_];
+  const LoadSite site = load_site();
+  double external = 0;  // the loads' work: minus their potentials
+  for (const auto& load : loads_) {
+    const std::optional<double> e = load->potential(site, u, load_factor(load->history()));
+    if (!e) return std::nullopt;
+    external -= *e;
+  }
   return *stored - external;
 }
 
 std::optional<double> AxisymmetricSolid::stored_energy(const Vector& x) const {
-  if (!model_.pressures.empty() || !model_.tractions.empty() || !model_.forces.empty()) return std::nullopt;
   const Vector u = full_state(x);
   const ElementLayout layout = element_layout();
   const auto& mat = *model_.material;

@@ -1,9 +1,13 @@
 #include "fem/solve.hpp"
 
+#include <algorithm>
+
 namespace diaphragm::fem {
 
 std::string auto_linear_solver(const Model& model) {
-  if (!model.pressures.empty()) return "umfpack";  // open-surface follower load: unsymmetric
+  // An unsymmetric load stiffness (a follower pressure on an open surface) needs an LU.
+  if (std::any_of(model.loads.begin(), model.loads.end(), [](const auto& l) { return !l->symmetric(); }))
+    return "umfpack";
   return model.element != ElementType::TaylorHoodP2P1 ? "cholmod" : "ldlt";
 }
 

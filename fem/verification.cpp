@@ -1,3 +1,4 @@
+#include "fem/loads.hpp"
 #include "fem/verification.hpp"
 
 #include "mesh/structured.hpp"
@@ -102,7 +103,7 @@ VerificationCase thick_cylinder_case(const materials::RubberSpec& rubber, double
   m.element = s.element;
   m.displacements = {{"bottom", kZ, 0.0}, {"top", kZ, 0.0}};
   const double p = thick_cylinder_pressure(rubber.mu(), A, B, la);
-  m.pressures = {{"left", p}};
+  m.loads.push_back(follower_pressure("left", p));
   auto ptr = std::make_shared<SolvedProblem>(solve(m, s));
   const SolvedProblem& sp = *ptr;
   fill_stats(c, ptr, "thick_cylinder");
@@ -133,7 +134,7 @@ VerificationCase thick_sphere_case(const materials::RubberSpec& rubber, double l
   m.element = s.element;
   m.displacements = {{"start", kZ, 0.0}};  // symmetry plane Z = 0; u_r = 0 on the axis is automatic
   const double p = thick_sphere_pressure(rubber.C10, rubber.C01, A, B, la);
-  m.pressures = {{"inner", p}};
+  m.loads.push_back(follower_pressure("inner", p));
   auto ptr = std::make_shared<SolvedProblem>(solve(m, s));
   const SolvedProblem& sp = *ptr;
   fill_stats(c, ptr, "thick_sphere");

@@ -1,6 +1,7 @@
 // The symmetric indefinite solver (LDL^T with its LU fallback) against UMFPACK on the systems of the
 // verification models, its fallback where LDL^T without pivoting breaks down (K = infinity), and the
 // inertia it reports.
+#include "fem/loads.hpp"
 #include "fem/axisymmetric_solid.hpp"
 #include "fem/verification.hpp"
 #include "mesh/structured.hpp"
@@ -27,7 +28,7 @@ Model sphere_model(const std::string& vol) {
   m.mesh = std::make_shared<mesh::Mesh>(mesh::annular_sector_mesh(5, 10, 0, std::numbers::pi / 2, 4, 6));
   m.material = hnbr(vol).make();
   m.displacements = {{"start", kZ, 0.0}};
-  m.pressures = {{"inner", 1.2}};
+  m.loads.push_back(follower_pressure("inner", 1.2));
   return m;
 }
 

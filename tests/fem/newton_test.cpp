@@ -1,4 +1,5 @@
 // The Newton solver and the load stepper on problems whose behaviour is known, independent of the FE code.
+#include "fem/loads.hpp"
 #include "fem/load_stepping.hpp"
 #include "fem/verification.hpp"
 #include "mesh/structured.hpp"
@@ -171,7 +172,7 @@ TEST(Newton, QuadraticConvergenceOnThickSphere) {
       diaphragm::mesh::annular_sector_mesh(5, 10, 0, std::numbers::pi / 2, 4, 6));
   m.material = rubber.make();
   m.displacements = {{"start", kZ, 0.0}};
-  m.pressures = {{"inner", thick_sphere_pressure(rubber.C10, rubber.C01, 5, 10, 1.5)}};
+  m.loads.push_back(follower_pressure("inner", thick_sphere_pressure(rubber.C10, rubber.C01, 5, 10, 1.5)));
   SolvedProblem sp = solve(m, s);
   ASSERT_FALSE(sp.summary.steps.empty());
   const auto& h = sp.summary.steps.front().newton.history;

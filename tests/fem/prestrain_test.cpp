@@ -1,6 +1,7 @@
 // The natural state (fem/prestrain.hpp): the material sees F_e = F P0^a. Tangent and residual against central
 // differences of the residual and of the energy with a prestrain that varies and rotates from point to point;
 // a ring moulded at one radius and held at another against the closed-form hoop stress.
+#include "fem/loads.hpp"
 #include "fem/axisymmetric_solid.hpp"
 #include "materials/rubber.hpp"
 #include "fd_tangent.hpp"
@@ -49,7 +50,7 @@ Model block(ElementType el) {
   m.material = r.make();
   m.element = el;
   m.displacements = {{"bottom", kZ, 0.0}, {"top", kZ, 0.5}};
-  m.pressures = {{"right", 0.1}};
+  m.loads.push_back(follower_pressure("right", 0.1));
   m.natural_state = varying;
   return m;
 }
@@ -97,7 +98,7 @@ TEST(Prestrain, TangentMatchesFiniteDifferences) {
 // energy see the same natural state. Relative 1e-6 for the same reason as above.
 TEST(Prestrain, ResidualIsTheEnergysGradient) {
   auto m = block(ElementType::DisplacementP2);
-  m.pressures.clear();  // the follower pressure has no potential on an open face
+  m.loads.clear();  // the follower pressure has no potential on an open face
   AxisymmetricSolid solid(m);
   solid.set_prestrain_scale(1.0);
   solid.set_parameter(0.6);
@@ -110,7 +111,7 @@ TEST(Prestrain, ResidualIsTheEnergysGradient) {
 TEST(Prestrain, ANaturalStateOfAnotherVolumeIsConsistent) {
   for (ElementType el : {ElementType::TaylorHoodP2P1, ElementType::DisplacementP2}) {
     auto m = block(el);
-    m.pressures.clear();  // the follower pressure has no potential on an open face
+    m.loads.clear();  // the follower pressure has no potential on an open face
     m.natural_state = varying_volume;
     AxisymmetricSolid solid(m);
     solid.set_prestrain_scale(0.8);
@@ -129,7 +130,7 @@ TEST(Prestrain, ABlockIsStressFreeInANaturalStateOfAnotherVolume) {
   const double lr = 1.1, lz = 0.95;
   for (ElementType el : {ElementType::TaylorHoodP2P1, ElementType::DisplacementP2}) {
     auto m = block(el);
-    m.pressures.clear();
+    m.loads.clear();
     m.natural_state = [&](const Eigen::Vector2d&) {
       Prestrain p;
       p.active = true, p.along = lr, p.normal = lz, p.hoop = lr, p.c = 1, p.s = 0;

@@ -2,6 +2,7 @@
 // central differences), the assembled tangent of the Q2/Q1, Q2 and Q1 elements against central differences of
 // the residual (as tangent_test.cpp does for the triangles), and meshes the solver does not take.
 #include "common/error.hpp"
+#include "fem/loads.hpp"
 #include "fem/axisymmetric_solid.hpp"
 #include "fem/shape.hpp"
 #include "fem/verification.hpp"
@@ -51,7 +52,7 @@ Model sphere_model(ElementType el, const std::string& vol = "quadratic") {
   m.material = r.make();
   m.element = el;
   m.displacements = {{"start", kZ, 0.0}};
-  m.pressures = {{"inner", 1.2}};
+  m.loads.push_back(follower_pressure("inner", 1.2));
   return m;
 }
 
@@ -109,7 +110,7 @@ TEST(QuadTangent, PrescribedDisplacementAndRigidLink) {
   m.mesh = std::make_shared<mesh::Mesh>(mesh::rectangle_mesh(0, 5, 0, 10, 2, 3, kQuad));
   m.material = hnbr().make();
   m.displacements = {{"bottom", kZ, 0.0}, {"top", kZ, 4.0}};
-  m.pressures = {{"right", 0.3}};
+  m.loads.push_back(follower_pressure("right", 0.3));
   AxisymmetricSolid solid(m);
   solid.link_dofs("top", kR);
   EXPECT_LT(tangent_error(solid, perturbed_state(solid, 0.7)), 1e-6);

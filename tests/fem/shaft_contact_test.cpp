@@ -1,5 +1,6 @@
 // Rigid shaft, liquid volume and pressure, frictionless contact on problems with known
 // answers.
+#include "fem/loads.hpp"
 #include "fem/solve.hpp"
 #include "fem/wetted_volume.hpp"
 #include "materials/rubber.hpp"
@@ -181,7 +182,7 @@ TEST(Energy, ItsGradientIsTheResidualWithLiquidShaftAndContact) {
   }
   // A follower pressure on an open surface has no potential.
   Model open = annulus(0.0, 0.0);
-  open.pressures = {{"top", 0.01}};
+  open.loads.push_back(follower_pressure("top", 0.01));
   EXPECT_FALSE(AxisymmetricSolid(open).potential_energy(Vector::Zero(AxisymmetricSolid(open).size())));
 }
 

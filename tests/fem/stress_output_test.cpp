@@ -1,5 +1,6 @@
 // Stress output against exact fields: homogeneous uniaxial tension (every point), and the traction
 // boundary conditions of the thick cylinder (sigma_rr = -p inside, 0 outside).
+#include "fem/loads.hpp"
 #include "fem/solve.hpp"
 #include "fem/verification.hpp"
 #include "mesh/structured.hpp"
@@ -41,7 +42,7 @@ TEST(StressOutput, ThickCylinderSurfaceTractions) {
   m.mesh = std::make_shared<mesh::Mesh>(mesh::rectangle_mesh(5, 10, 0, 1, 16, 1));
   m.material = rubber.make();
   m.displacements = {{"bottom", kZ, 0.0}, {"top", kZ, 0.0}};
-  m.pressures = {{"left", p}};
+  m.loads.push_back(follower_pressure("left", p));
   SolvedProblem sp = solve(m, {});
   ASSERT_TRUE(sp.summary.completed) << sp.summary.failure;
   const auto ns = sp.solid->nodal_stresses(sp.x);

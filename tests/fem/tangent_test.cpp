@@ -1,5 +1,6 @@
 // The assembled tangent (load stiffness of follower pressure included) and the load-parameter derivative
 // against central finite differences of the assembled residual.
+#include "fem/loads.hpp"
 #include "fem/axisymmetric_solid.hpp"
 #include "fem/verification.hpp"
 #include "fd_tangent.hpp"
@@ -45,7 +46,7 @@ Model sphere_model(ElementType el, const std::string& vol = "quadratic") {
   m.material = r.make();
   m.element = el;
   m.displacements = {{"start", kZ, 0.0}};
-  m.pressures = {{"inner", 1.2}};
+  m.loads.push_back(follower_pressure("inner", 1.2));
   return m;
 }
 
@@ -78,7 +79,7 @@ TEST(Tangent, PrescribedDisplacementAndRigidLink) {
   m.mesh = std::make_shared<mesh::Mesh>(mesh::rectangle_mesh(0, 5, 0, 10, 2, 3));
   m.material = r.make();
   m.displacements = {{"bottom", kZ, 0.0}, {"top", kZ, 4.0}};
-  m.pressures = {{"right", 0.3}};
+  m.loads.push_back(follower_pressure("right", 0.3));
   AxisymmetricSolid solid(m);
   solid.link_dofs("top", kR);
   const Vector x = perturbed_state(solid, 0.7);
@@ -92,8 +93,8 @@ TEST(Tangent, LoadParameterDerivative) {
   m.mesh = std::make_shared<mesh::Mesh>(mesh::rectangle_mesh(0, 5, 0, 10, 2, 3));
   m.material = r.make();
   m.displacements = {{"bottom", kZ, 0.0}, {"top", kZ, 3.0}};
-  m.pressures = {{"right", 0.2}};
-  m.tractions = {{"top", Eigen::Vector2d(0.05, 0.1)}};
+  m.loads.push_back(follower_pressure("right", 0.2));
+  m.loads.push_back(dead_traction("top", Eigen::Vector2d(0.05, 0.1)));
   AxisymmetricSolid solid(m);
   const Vector x = perturbed_state(solid, 0.5);
   Vector drdt, rp, rm;

@@ -1,5 +1,6 @@
 // Assembly split over threads gives the same bits as one thread: every entry of r and K sums its element
 // contributions in element order, whoever computes them.
+#include "fem/loads.hpp"
 #include "fem/axisymmetric_solid.hpp"
 #include "fem/solve.hpp"
 #include "materials/rubber.hpp"
@@ -21,7 +22,7 @@ Model sphere_model() {
   m.mesh = std::make_shared<mesh::Mesh>(mesh::annular_sector_mesh(5, 10, 0, std::numbers::pi / 2, 5, 9));
   m.material = materials::rubber_from_shore("HNBR70", 70, 0.25).make();
   m.displacements = {{"start", kZ, 0.0}};
-  m.pressures = {{"inner", 1.2}};
+  m.loads.push_back(follower_pressure("inner", 1.2));
   return m;
 }
 

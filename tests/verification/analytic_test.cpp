@@ -1,5 +1,6 @@
 // Verification cases 1-3, 6 and 7 against closed-form solutions. Tolerances and their reasons are
 // stated beside each check.
+#include "fem/loads.hpp"
 #include "fem/verification.hpp"
 #include "mesh/structured.hpp"
 
@@ -72,7 +73,7 @@ double plate_deflection(ElementType el, double bulk_ratio) {
   m.material = hnbr(bulk_ratio).make();
   m.element = el;
   m.displacements = {{"right", kR, 0.0}, {"right", kZ, 0.0}};
-  m.tractions = {{"top", Eigen::Vector2d(0, -1e-4)}};  // small: deflection ~1% of the thickness
+  m.loads.push_back(dead_traction("top", Eigen::Vector2d(0, -1e-4)));  // small: deflection ~1% of the thickness
   SolverSettings s;
   s.stepping.initial_step = 1.0;
   s.stepping.max_step = 1.0;
@@ -108,7 +109,7 @@ TEST(Verification, ThickCylinderMeshConvergenceRate) {
     m.mesh = std::make_shared<mesh::Mesh>(mesh::rectangle_mesh(A, B, 0, 1, nr, 1));
     m.material = rubber.make();
     m.displacements = {{"bottom", kZ, 0.0}, {"top", kZ, 0.0}};
-    m.pressures = {{"left", p}};
+    m.loads.push_back(follower_pressure("left", p));
     SolverSettings s;
     s.newton.residual_rtol = 1e-12;
     SolvedProblem sp = solve(m, s);

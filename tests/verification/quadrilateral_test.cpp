@@ -2,6 +2,7 @@
 // Q2/Q1 element must pass them with the triangles' tolerances, whose reasons are restated beside each check.
 #include "tests/support/program.hpp"
 #include "calib/case_config.hpp"
+#include "fem/loads.hpp"
 #include "fem/verification.hpp"
 #include "mesh/structured.hpp"
 #include "tests/verification/thick_cylinder_error.hpp"
@@ -75,7 +76,7 @@ double plate_deflection(ElementType el, double bulk_ratio) {
   m.material = hnbr(bulk_ratio).make();
   m.element = el;
   m.displacements = {{"right", kR, 0.0}, {"right", kZ, 0.0}};
-  m.tractions = {{"top", Eigen::Vector2d(0, -1e-4)}};
+  m.loads.push_back(dead_traction("top", Eigen::Vector2d(0, -1e-4)));
   SolverSettings s;
   s.stepping.initial_step = 1.0;
   s.stepping.max_step = 1.0;

@@ -4,6 +4,7 @@
 // against the closed form u_r = sqrt(R^2 + (1.5^2 - 1) A^2) - R: 3-point Gauss per cell on the quadratic
 // interpolant of the row's nodes (structured.hpp numbers them 0 .. 2 nr along z = 0). For the rate of
 // quadrilateral_test.cpp and the GCI of grid_convergence_test.cpp. NaN when the solve fails.
+#include "fem/loads.hpp"
 #include "fem/solve.hpp"
 #include "fem/verification.hpp"
 #include "materials/rubber.hpp"
@@ -23,7 +24,7 @@ inline double thick_cylinder_ur_l2_error(int nr, mesh::CellShape shape) {
   m.mesh = std::make_shared<mesh::Mesh>(mesh::rectangle_mesh(A, B, 0, 1, nr, 1, shape));
   m.material = rubber.make();
   m.displacements = {{"bottom", fem::kZ, 0.0}, {"top", fem::kZ, 0.0}};
-  m.pressures = {{"left", fem::thick_cylinder_pressure(rubber.mu(), A, B, 1.5)}};
+  m.loads.push_back(fem::follower_pressure("left", fem::thick_cylinder_pressure(rubber.mu(), A, B, 1.5)));
   fem::SolverSettings s;
   s.newton.residual_rtol = 1e-12;
   const fem::SolvedProblem sp = fem::solve(m, s);
