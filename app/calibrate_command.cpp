@@ -33,7 +33,6 @@ struct Args {
   bool quiet = false;
 };
 
-std::string fmt_value(double v) { return format("%.6g", v); }
 
 nlohmann::ordered_json nan_or(double v) {
   return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json();
@@ -212,8 +211,8 @@ std::string report(const calib::CalibrationPlan& plan, const calib::CalibrationR
       for (const auto& v : p.values) vals += (vals.empty() ? "" : ", ") + v;
       o << "| " << p.name << " | | {" << vals << "} | " << q.choice << " | | |\n";
     } else {
-      o << "| " << p.name << " | " << fmt_value(p.start) << " | [" << fmt_value(p.lo) << ", " << fmt_value(p.hi)
-        << "] | " << fmt_value(q.value) << " | " << (std::isfinite(q.sigma) ? fmt_value(q.sigma) : "-") << " | "
+      o << "| " << p.name << " | " << num(p.start) << " | [" << num(p.lo) << ", " << num(p.hi)
+        << "] | " << num(q.value) << " | " << (std::isfinite(q.sigma) ? num(q.sigma) : "-") << " | "
         << (q.active_bound.empty() ? "-" : q.active_bound) << " |\n";
     }
   }
@@ -231,10 +230,10 @@ std::string report(const calib::CalibrationPlan& plan, const calib::CalibrationR
     const auto& g = plan.targets[k];
     const auto& t = r.targets[k];
     const double a = t.achieved;
-    o << "| " << g.label << " (" << g.unit() << ") | " << fmt_value(g.value) << " | " << fmt_value(g.tolerance) << " | "
-      << fmt_value(a) << (t.extrapolated ? " (beyond the sweep: extrapolated with the fitted k)" : "") << " | "
+    o << "| " << g.label << " (" << g.unit() << ") | " << num(g.value) << " | " << num(g.tolerance) << " | "
+      << num(a) << (t.extrapolated ? " (beyond the sweep: extrapolated with the fitted k)" : "") << " | "
       << (g.value != 0 ? format("%+.2f%%", 100 * (a - g.value) / g.value) : "-") << " | " << (t.met ? "yes" : "**no**")
-      << " | " << fmt_value(search.targets[k].achieved) << " |\n";
+      << " | " << num(search.targets[k].achieved) << " |\n";
   }
   if (!plan.constraints.empty()) {
     o << "\n## Constraints\n\n| constraint | calibrated design | satisfied | search |\n|---|---|---|---|\n";
@@ -255,8 +254,8 @@ std::string report(const calib::CalibrationPlan& plan, const calib::CalibrationR
                   " bound";
     for (std::size_t k = 0; k < plan.targets.size(); ++k)
       if (!r.targets[k].met)
-        o << "- " << plan.targets[k].label << ": " << fmt_value(r.targets[k].achieved) << " against "
-          << fmt_value(plan.targets[k].value) << " +- " << fmt_value(plan.targets[k].tolerance)
+        o << "- " << plan.targets[k].label << ": " << num(r.targets[k].achieved) << " against "
+          << num(plan.targets[k].value) << " +- " << num(plan.targets[k].tolerance)
           << (r.targets[k].extrapolated ? " (the force is never reached within the sweep)" : "") << ".\n";
     for (std::size_t k = 0; k < plan.constraints.size(); ++k)
       if (!r.constraints[k].satisfied) o << "- constraint " << plan.constraints[k].label() << " violated.\n";

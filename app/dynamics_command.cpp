@@ -63,7 +63,6 @@ struct Settings {
   std::vector<double> ks_values;  // N s/m; sensitivity sweeps
 };
 
-std::string num(double x, const char* f = "%.6g") { return format(f, x); }
 
 std::string list(const std::vector<double>& v) {
   std::string s = "[";
@@ -82,7 +81,7 @@ void check_flag(const char* flag, double v, Range r, const char* unit) {
   if (std::isnan(v)) return;
   if (!r.contains(v))
     throw ConfigError(std::string("command line: option '") + flag + "': must be " + r.describe() + " " + unit +
-                      ", got " + num(v, "%.12g"));
+                      ", got " + format("%.12g", v));
 }
 
 void read_model(ConfigTable& m, Settings& s) {
@@ -265,13 +264,13 @@ std::string describe_settings(const Settings& s) {
   return d;
 }
 
-std::string freq_name(double f) { return num(f, "%g"); }
+std::string freq_name(double f) { return format("%g", f); }
 
 void require_steady(const dynamics::SinePoint& p, const dynamics::SteadyStateOptions& st) {
   if (!p.steady)
     throw std::runtime_error(freq_name(p.frequency_hz) + " Hz: no periodic steady state after " +
-                             std::to_string(p.periods) + " periods (last change " + num(p.steady_change, "%.2e") +
-                             ", tolerance " + num(st.tolerance, "%.1e") +
+                             std::to_string(p.periods) + " periods (last change " + format("%.2e", p.steady_change) +
+                             ", tolerance " + format("%.1e", st.tolerance) +
                              "); raise sweep.max_periods or sweep.steady_tolerance");
 }
 
@@ -297,7 +296,7 @@ void check_within_validity(const dynamics::LinearAnalysis& lin, const Settings& 
       throw ConfigError((args.config.empty() ? "command line: --" + key + ": "
                                              : args.config + ": key 'input." + key + "': ") +
                         num(f) + " Hz is beyond the lumped model's validity: its fastest pole is at " +
-                        num(fastest, "%.4g") + " Hz (ten times that at most: " + num(f_max, "%.4g") + " Hz)");
+                        format("%.4g", fastest) + " Hz (ten times that at most: " + format("%.4g", f_max) + " Hz)");
 }
 
 // The report's head: the settings, the parameters, the model, the linearised model (friction off) and the
@@ -434,7 +433,7 @@ int frequency_sweep(Run& run) {
         return [&records, k](double t, double U, const double* y) { records[k].record(t, U, y); };
       });
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  run.progress.say("sweep: " + std::to_string(bode.points.size()) + " frequencies in " + num(wall, "%.3f") + " s (" +
+  run.progress.say("sweep: " + std::to_string(bode.points.size()) + " frequencies in " + format("%.3f", wall) + " s (" +
                    bode.stats.brief() + ")");
   for (const auto& p : bode.points) require_steady(p, s.sweep.steady);
   require_steady(bode.reference, s.sweep.steady);
@@ -456,7 +455,7 @@ void sine_to_steady_state(Run& run, const dynamics::SineInput& sine, dynamics::T
   const dynamics::SinePoint p = dynamics::sine_steady_state(
       run.model, sine, s.integrator, s.sweep.steady, [&rec](double t, double U, const double* y) { rec.record(t, U, y); });
   run.progress.say(freq_name(p.frequency_hz) + " Hz: " + std::to_string(p.periods) + " periods, steady-state change " +
-                   num(p.steady_change, "%.1e") + ", " + p.stats.brief());
+                   format("%.1e", p.steady_change) + ", " + p.stats.brief());
   require_steady(p, s.sweep.steady);
   char b[400];
   std::snprintf(b, sizeof b,

@@ -13,14 +13,13 @@ namespace diaphragm::app {
 
 namespace {
 namespace fs = std::filesystem;
-std::string num(double x, const char* f = "%.6g") { return format(f, x); }
 }  // namespace
 
 std::string params_text(const dynamics::ParameterSet& p) {
   std::string s = "parameters (Table 6 units):";
   for (const auto& [name, value] : p.entries()) {
     const std::string& unit = dynamics::find_parameter(name)->unit;
-    s += " " + name + "=" + num(value, "%g") + (unit == "-" ? "" : " " + unit);
+    s += " " + name + "=" + format("%g", value) + (unit == "-" ? "" : " " + unit);
   }
   return s + "\n";
 }
@@ -30,7 +29,7 @@ std::string model_text(const dynamics::DynamicModel& m) {
   for (const auto& t : m.terms()) s += "  " + t->describe() + "\n";
   s += "  transmission: " + m.transmission().describe() + "\n";
   if (m.sensor_delay() > 0)
-    s += "  sensor_delay: the displacement sensors lag by Td = " + num(m.sensor_delay(), "%.6g") +
+    s += "  sensor_delay: the displacement sensors lag by Td = " + format("%.6g", m.sensor_delay()) +
          " s (a property of the measurement: the results here are the true motion)\n";
   s += "  states:";
   for (int i = 0; i < m.dynamic_size(); ++i) s += " " + m.state_names()[i];
@@ -50,10 +49,10 @@ std::string pole_text(std::complex<double> p) {
 std::string linear_text(const dynamics::LinearAnalysis& a, const dynamics::LinearAnalysis* check) {
   std::string s = a.description + "\n";
   if (!a.numerator.empty()) {
-    s += "  G(s) = " + num(a.numerator[0], "%.6g") + " / (";
+    s += "  G(s) = " + format("%.6g", a.numerator[0]) + " / (";
     const std::size_t n = a.denominator.size();
     for (std::size_t i = 0; i < n; ++i) {
-      s += (i ? " + " : "") + num(a.denominator[i], "%.6g");
+      s += (i ? " + " : "") + format("%.6g", a.denominator[i]);
       if (n - 1 - i > 1) s += " s^" + std::to_string(n - 1 - i);
       if (n - 1 - i == 1) s += " s";
     }
@@ -61,12 +60,12 @@ std::string linear_text(const dynamics::LinearAnalysis& a, const dynamics::Linea
   }
   s += "  poles:";
   for (std::size_t i = 0; i < a.poles.size(); ++i) s += (i ? ", " : " ") + pole_text(a.poles[i]);
-  s += "\n  DC gain " + num(a.dc_gain_mm_per_v) + " mm/V, bandwidth (-3 dB) " + num(a.bandwidth_hz, "%.4g") + " Hz\n";
+  s += "\n  DC gain " + num(a.dc_gain_mm_per_v) + " mm/V, bandwidth (-3 dB) " + format("%.4g", a.bandwidth_hz) + " Hz\n";
   if (check) {
     double worst = 0;
     for (std::size_t i = 0; i < a.poles.size() && i < check->poles.size(); ++i)
       worst = std::max(worst, std::abs(a.poles[i] - check->poles[i]) / std::abs(a.poles[i]));
-    s += "  check: the term-based model linearised numerically has the same poles within " + num(worst, "%.1e") +
+    s += "  check: the term-based model linearised numerically has the same poles within " + format("%.1e", worst) +
          " (relative)\n";
   }
   return s;

@@ -35,7 +35,6 @@ std::string upper(std::string s) {
   return s;
 }
 
-std::string g(double v) { return format("%.15g", v); }
 
 // The rubber: nodes, elements, and each element face by its corner pair (either order).
 struct RubberMesh {
@@ -46,7 +45,7 @@ struct RubberMesh {
 RubberMesh write_rubber(std::ostringstream& o, const mesh::Mesh& m, bool abaqus) {
   RubberMesh r;
   o << "*NODE, NSET=NRUBBER\n";
-  for (std::size_t i = 0; i < m.nodes.size(); ++i) o << i + 1 << ", " << g(m.nodes[i].x()) << ", " << g(m.nodes[i].y()) << "\n";
+  for (std::size_t i = 0; i < m.nodes.size(); ++i) o << i + 1 << ", " << num(m.nodes[i].x(), 15) << ", " << num(m.nodes[i].y(), 15) << "\n";
   auto element = [&](const auto& nodes, int count, int corners) {
     ++r.elements;
     o << r.elements;
@@ -138,9 +137,9 @@ RigidOut write_rigid_strips(std::ostringstream& o, const std::vector<mesh::Rigid
       const mesh::Vec2 t = (pts[std::min(i + 1, pts.size() - 1)] - pts[i == 0 ? 0 : i - 1]).normalized();
       const mesh::Vec2 b = pts[i] - depth * mesh::Vec2(-t.y(), t.x());
       a_ids.push_back(++node);
-      o << node << ", " << g(pts[i].x()) << ", " << g(pts[i].y()) << "\n";
+      o << node << ", " << num(pts[i].x(), 15) << ", " << num(pts[i].y(), 15) << "\n";
       b_ids.push_back(++node);
-      o << node << ", " << g(b.x()) << ", " << g(b.y()) << "\n";
+      o << node << ", " << num(b.x(), 15) << ", " << num(b.y(), 15) << "\n";
     }
     o << "*ELEMENT, TYPE=CAX4, ELSET=ERIGID\n";
     std::vector<Face> faces;
@@ -171,21 +170,21 @@ RigidOut write_analytical_surfaces(std::ostringstream& o, const std::vector<mesh
   for (const auto& part : parts) {
     const std::string name = upper(part.name);
     const mesh::Vec2 s = part.surface.front().start;
-    o << "*SURFACE, TYPE=SEGMENTS, NAME=R_" << name << "\nSTART, " << g(s.x()) << ", " << g(s.y()) << "\n";
+    o << "*SURFACE, TYPE=SEGMENTS, NAME=R_" << name << "\nSTART, " << num(s.x(), 15) << ", " << num(s.y(), 15) << "\n";
     for (const auto& e : part.surface) {
       if (!e.is_arc()) {
-        o << "LINE, " << g(e.end.x()) << ", " << g(e.end.y()) << "\n";
+        o << "LINE, " << num(e.end.x(), 15) << ", " << num(e.end.y(), 15) << "\n";
         continue;
       }
       const auto a = mesh::arc_geometry(e);
       const int n = std::abs(a.sweep) > 170 * std::numbers::pi / 180 ? 2 : 1;
       for (int k = 1; k <= n; ++k) {
         const mesh::Vec2 p = mesh::point_at(e, static_cast<double>(k) / n);
-        o << "CIRCL, " << g(p.x()) << ", " << g(p.y()) << ", " << g(a.centre.x()) << ", " << g(a.centre.y()) << "\n";
+        o << "CIRCL, " << num(p.x(), 15) << ", " << num(p.y(), 15) << ", " << num(a.centre.x(), 15) << ", " << num(a.centre.y(), 15) << "\n";
       }
     }
     out.masters.push_back("R_" + name);
-    o << "*NODE, NSET=NREF_" << name << "\n" << ++node << ", " << g(s.x()) << ", " << g(s.y()) << "\n";
+    o << "*NODE, NSET=NREF_" << name << "\n" << ++node << ", " << num(s.x(), 15) << ", " << num(s.y(), 15) << "\n";
     o << "*RIGID BODY, ANALYTICAL SURFACE=R_" << name << ", REF NODE=" << node << "\n";
     if (part.moves_with_shaft) {
       out.moving_nodes.insert(node);
@@ -293,7 +292,7 @@ std::string write_shaft_and_supports(std::ostringstream& o, const mesh::Mesh& m,
                                      bool abaqus) {
   const long ref = r.last_node + 1;
   const mesh::Vec2 ref_at = m.nodes[static_cast<std::size_t>(*sets["shaft"].begin() - 1)];
-  o << "*NODE, NSET=NSHAFT_REF\n" << ref << ", " << g(ref_at.x()) << ", " << g(ref_at.y()) << "\n";
+  o << "*NODE, NSET=NSHAFT_REF\n" << ref << ", " << num(ref_at.x(), 15) << ", " << num(ref_at.y(), 15) << "\n";
   std::set<long> tied = r.moving_nodes;
   if (abaqus)
     o << "*RIGID BODY, REF NODE=" << ref << ", TIE NSET=NSHAFT\n";

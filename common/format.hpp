@@ -22,6 +22,8 @@ std::string format(const char* spec, Args... args) {
 
 // A number with `digits` significant digits in the shortest form (printf %.<digits>g): num(0.1) = "0.1".
 inline std::string num(double x, int digits = 6) { return format("%.*g", digits, x); }
+// A number in scientific notation with `digits` decimals (printf %.<digits>e): sci(0.00123) = "1.23e-03".
+inline std::string sci(double x, int digits = 2) { return format("%.*e", digits, x); }
 // x rounded to `digits` significant digits, as num() prints it (JSON values that mean what they say).
 inline double round_to(double x, int digits) { return std::stod(num(x, digits)); }
 

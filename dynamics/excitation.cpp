@@ -18,7 +18,6 @@ constexpr double kMaxVoltage = 1000;  // V
 }  // namespace
 
 namespace {
-std::string num(double x) { return diaphragm::num(x, 12); }
 
 std::string trim(const std::string& s) {
   const auto a = s.find_first_not_of(" \t\r");
@@ -40,22 +39,22 @@ std::vector<std::string> split(const std::string& line) {
 SineInput::SineInput(double offset_v, double amplitude_v, double frequency_hz)
     : offset_(offset_v), amplitude_(amplitude_v), f_(frequency_hz), omega_(2 * std::numbers::pi * frequency_hz) {
   if (!(frequency_hz > 0) || !std::isfinite(frequency_hz))
-    throw InputError("frequency", "must be > 0 Hz, got " + num(frequency_hz));
+    throw InputError("frequency", "must be > 0 Hz, got " + num(frequency_hz, 12));
   if (!(amplitude_v >= 0) || !std::isfinite(amplitude_v))
-    throw InputError("amplitude", "must be >= 0 V, got " + num(amplitude_v));
+    throw InputError("amplitude", "must be >= 0 V, got " + num(amplitude_v, 12));
   if (!std::isfinite(offset_v)) throw InputError("offset", "must be finite");
 }
 
 double SineInput::voltage(double t) const { return offset_ + amplitude_ * std::sin(omega_ * t); }
 
 std::string SineInput::describe() const {
-  return "sine U = " + num(offset_) + " + " + num(amplitude_) + " sin(2 pi " + num(f_) + " Hz t) V";
+  return "sine U = " + num(offset_, 12) + " + " + num(amplitude_, 12) + " sin(2 pi " + num(f_, 12) + " Hz t) V";
 }
 
 FourierInput::FourierInput(double frequency_hz, double c0, std::vector<double> a, std::vector<double> b)
     : f_(frequency_hz), omega_(2 * std::numbers::pi * frequency_hz), c0_(c0), a_(std::move(a)), b_(std::move(b)) {
   if (!(frequency_hz > 0) || !std::isfinite(frequency_hz))
-    throw InputError("frequency", "must be > 0 Hz, got " + num(frequency_hz));
+    throw InputError("frequency", "must be > 0 Hz, got " + num(frequency_hz, 12));
   if (a_.size() != b_.size()) throw InputError("harmonics", "needs as many sine as cosine terms");
   bool finite = std::isfinite(c0);
   for (std::size_t k = 0; k < a_.size(); ++k) finite = finite && std::isfinite(a_[k]) && std::isfinite(b_[k]);
@@ -72,11 +71,11 @@ double FourierInput::voltage(double t) const {
 }
 
 std::string FourierInput::describe() const {
-  std::string s = "periodic U = " + num(c0_);
+  std::string s = "periodic U = " + num(c0_, 12);
   for (std::size_t k = 0; k < a_.size(); ++k)
-    s += " + " + num(a_[k]) + " cos(" + std::to_string(k + 1) + " w t) + " + num(b_[k]) + " sin(" +
+    s += " + " + num(a_[k], 12) + " cos(" + std::to_string(k + 1) + " w t) + " + num(b_[k], 12) + " sin(" +
          std::to_string(k + 1) + " w t)";
-  return s + " V, w = 2 pi " + num(f_) + " Hz";
+  return s + " V, w = 2 pi " + num(f_, 12) + " Hz";
 }
 
 StepInput::StepInput(double before_v, double after_v, double t_step_s)
@@ -91,7 +90,7 @@ std::vector<double> StepInput::breakpoints() const {
 }
 
 std::string StepInput::describe() const {
-  return "step U = " + num(before_) + " V before t = " + num(t_step_) + " s, " + num(after_) + " V after";
+  return "step U = " + num(before_, 12) + " V before t = " + num(t_step_, 12) + " s, " + num(after_, 12) + " V after";
 }
 
 SeriesInput::SeriesInput(std::vector<double> t_s, std::vector<double> U_v, std::string source)
@@ -115,8 +114,8 @@ double SeriesInput::voltage(double t) const {
 }
 
 std::string SeriesInput::describe() const {
-  return "series from " + source_ + ": " + std::to_string(t_.size()) + " points, t = " + num(t_.front()) + " .. " +
-         num(t_.back()) + " s, linear between points";
+  return "series from " + source_ + ": " + std::to_string(t_.size()) + " points, t = " + num(t_.front(), 12) + " .. " +
+         num(t_.back(), 12) + " s, linear between points";
 }
 
 SeriesInput read_voltage_csv(const std::string& path) {
@@ -161,10 +160,10 @@ SeriesInput parse_voltage_csv(std::istream& in, const std::string& path) {
     // A coil driver's voltage: a kilovolt is far beyond any voice-coil amplifier, and what lies beyond makes
     // the integrator fail at t = 0 or return displacements of metres (a file in millivolts or wrongly scaled).
     if (std::abs(vals[1]) > kMaxVoltage)
-      fail("column U_V: " + num(vals[1]) + " V is beyond the +-" + num(kMaxVoltage) +
+      fail("column U_V: " + num(vals[1], 12) + " V is beyond the +-" + num(kMaxVoltage, 12) +
            " V a voice-coil driver gives (a file in other units?)");
     if (!t.empty() && !(vals[0] > t.back()))
-      fail("t_s must increase strictly, got " + num(vals[0]) + " after " + num(t.back()));
+      fail("t_s must increase strictly, got " + num(vals[0], 12) + " after " + num(t.back(), 12));
     t.push_back(vals[0]);
     U.push_back(vals[1]);
   }

@@ -1,3 +1,4 @@
+#include "common/format.hpp"
 #include "fem/load_stepping.hpp"
 
 #include <algorithm>
@@ -13,12 +14,6 @@ namespace {
 // its station lands on it (k step / span and sums of steps round a hair below their value).
 constexpr double kSameT = 1e-12;
 }  // namespace
-
-static std::string fmt_g(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.6g", v);
-  return b;
-}
 
 void LoadSteppingOptions::validate() const {
   auto bad = [](const char* key, const char* what) { throw std::invalid_argument(std::string(key) + ": " + what); };
@@ -58,7 +53,7 @@ class Stepper {
   LoadSteppingSummary run() {
     while (t_ < 1.0) {
       if (static_cast<int>(sum_.steps.size()) >= o_.max_steps) {
-        sum_.failure = "step limit (" + std::to_string(o_.max_steps) + ") reached at t = " + fmt_g(t_);
+        sum_.failure = "step limit (" + std::to_string(o_.max_steps) + ") reached at t = " + num(t_);
         break;
       }
       const double t_new = next_t(), h = t_new - t_;
@@ -170,8 +165,8 @@ class Stepper {
       const double floor = 1e3 * newton_.increment_rtol * std::max(op_.increment_norm(x_), newton_.increment_floor);
       if (corr > o_.jump_factor * pred && corr > floor) {
         ns.converged = false;
-        ns.reason = "jumped off the path (Newton correction " + fmt_g(corr) + " against a predicted increment " +
-                    fmt_g(pred) + ")";
+        ns.reason = "jumped off the path (Newton correction " + num(corr) + " against a predicted increment " +
+                    num(pred) + ")";
         ++sum_.jumps_rejected;
       }
     }
@@ -334,7 +329,7 @@ class Stepper {
                    (o_.stable_path ? std::string("; on the stable path, more relaxation pseudo-steps (relaxation.max_steps, now ") +
                                          std::to_string(o_.relaxation.max_steps) + ")"
                                    : std::string()) +
-                   "; the converged steps up to t = " + fmt_g(t_) + " are kept";
+                   "; the converged steps up to t = " + num(t_) + " are kept";
     op_.set_parameter(t_);
   }
 

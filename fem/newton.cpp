@@ -1,3 +1,4 @@
+#include "common/format.hpp"
 #include "fem/newton.hpp"
 
 #include <algorithm>
@@ -17,12 +18,6 @@ void NewtonOptions::validate() const {
   if (!(line_search_min_step > 0 && line_search_min_step <= 1)) bad("line_search_min_step", "must be in (0, 1]");
   if (contraction_window < 0) bad("contraction_window", "must be >= 0");
   if (!(contraction_factor > 0 && contraction_factor < 1)) bad("contraction_factor", "must be in (0, 1)");
-}
-
-static std::string sci(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.2e", x);
-  return b;
 }
 
 std::string NewtonSummary::brief() const {

@@ -1,3 +1,4 @@
+#include "common/format.hpp"
 #include "fem/relaxation.hpp"
 
 #include <Eigen/SparseCholesky>
@@ -10,14 +11,6 @@
 #include <stdexcept>
 
 namespace diaphragm::fem {
-
-namespace {
-std::string fmt(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.2e", v);
-  return b;
-}
-}  // namespace
 
 void RelaxationOptions::validate() const {
   auto bad = [](const char* key, const char* what) { throw std::invalid_argument(std::string(key) + ": " + what); };
@@ -317,8 +310,8 @@ class Descent {
     sum_.assembly_seconds += plain.assembly_seconds;
     if (!plain.converged) {
       sum_.reason = "the closing Newton solve did not converge (" + plain.reason + ", |r| " +
-                    (plain.history.empty() ? std::string("?") : fmt(plain.history.front().residual)) + " -> " +
-                    (plain.history.empty() ? std::string("?") : fmt(plain.history.back().residual)) + ")";
+                    (plain.history.empty() ? std::string("?") : sci(plain.history.front().residual)) + " -> " +
+                    (plain.history.empty() ? std::string("?") : sci(plain.history.back().residual)) + ")";
       return sum_;
     }
     sum_.unstable_modes = plain.unstable_modes;

@@ -26,7 +26,6 @@ static void fill_stats(VerificationCase& c, std::shared_ptr<SolvedProblem> p, st
   if (!sp.summary.completed) c.failure = sp.summary.failure;
 }
 
-static std::string fmt(const char* f, double v) { return format(f, v); }
 
 VerificationCase uniaxial_tension_case(const materials::RubberSpec& rubber, const std::vector<double>& stretches,
                                        int nr, int nz, const SolverSettings& s, mesh::CellShape shape) {
@@ -43,7 +42,7 @@ VerificationCase uniaxial_tension_case(const materials::RubberSpec& rubber, cons
     m.displacements = {{"bottom", kZ, 0.0}, {"top", kZ, (lambda - 1) * H}};
     auto ptr = std::make_shared<SolvedProblem>(solve(m, s));
     const SolvedProblem& sp = *ptr;
-    fill_stats(c, ptr, "uniaxial_" + fmt("%.2f", lambda));
+    fill_stats(c, ptr, "uniaxial_" + format("%.2f", lambda));
     if (!sp.summary.completed) return c;
     const double force = sp.solid->reaction(sp.x, "top", kZ);
     // Exact homogeneous solution of the same energy: F = diag(lr, lambda, lr) with P_rR(lr) = 0 (traction-free
@@ -68,7 +67,7 @@ VerificationCase uniaxial_tension_case(const materials::RubberSpec& rubber, cons
     const double exact = std::numbers::pi * R0 * R0 * resp.P(1, 1);
     const double inc = std::numbers::pi * R0 * R0 * 2 * (lambda - 1 / (lambda * lambda)) *
                        (rubber.C10 + rubber.C01 / lambda);
-    const std::string q = "axial force at stretch " + fmt("%.2f", lambda);
+    const std::string q = "axial force at stretch " + format("%.2f", lambda);
     // 1e-6: the discrete solution of a homogeneous deformation is exact up to the Newton tolerance (1e-9).
     c.rows.push_back({q, "N", force, exact, 1e-6, "exact, same compressible energy"});
     // 1e-3: the compressibility error at K/mu = 1000 is about 5e-4.
@@ -111,7 +110,7 @@ VerificationCase thick_cylinder_case(const materials::RubberSpec& rubber, double
   // Inner radius at the node (A, 0).
   const double la_fe = (A + sp.solid->displacement(sp.x, 0).x()) / A;
   // 3e-3: the required bound; K/mu = 1000 contributes ~5e-4, the discretisation far less.
-  c.rows.push_back({"inner stretch at p = " + fmt("%.5f", p) + " MPa", "-", la_fe, la, 3e-3, "incompressible closed form"});
+  c.rows.push_back({"inner stretch at p = " + format("%.5f", p) + " MPa", "-", la_fe, la, 3e-3, "incompressible closed form"});
   c.rows.push_back({"pressure at the computed inner stretch", "MPa", p, thick_cylinder_pressure(rubber.mu(), A, B, la_fe),
                     3e-3, "incompressible closed form"});
   return c;
@@ -144,7 +143,7 @@ VerificationCase thick_sphere_case(const materials::RubberSpec& rubber, double l
   const auto nodes = sp.solid->tag_nodes("inner");
   for (int a : nodes) sum += (sp.solid->mesh().nodes[a] + sp.solid->displacement(sp.x, a)).norm();
   const double la_fe = sum / nodes.size() / A;
-  c.rows.push_back({"inner stretch at p = " + fmt("%.5f", p) + " MPa", "-", la_fe, la, 3e-3, "incompressible closed form"});
+  c.rows.push_back({"inner stretch at p = " + format("%.5f", p) + " MPa", "-", la_fe, la, 3e-3, "incompressible closed form"});
   c.rows.push_back({"pressure at the computed inner stretch", "MPa", p,
                     thick_sphere_pressure(rubber.C10, rubber.C01, A, B, la_fe), 3e-3, "incompressible closed form"});
   return c;

@@ -24,8 +24,6 @@ constexpr double kTwoPi = 2.0 * std::numbers::pi;
 double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
 Vec2 left_normal(const Vec2& d) { return Vec2(-d.y(), d.x()); }
 
-std::string fmt(double x) { return num(x); }
-std::string fmt(const Vec2& p) { return point(p.x(), p.y()); }
 std::string seg_key(std::size_t i, std::string_view field) {
   std::string k = "segments[" + std::to_string(i) + "]";
   if (!field.empty()) k += "." + std::string(field);
@@ -296,7 +294,7 @@ Edge offset(const Edge& e, double d) {
   // The left normal of a counter-clockwise arc points to its centre.
   const double R = g.radius - (e.radius > 0 ? d : -d);
   if (!(R > 0))
-    throw std::invalid_argument("offset: arc of radius " + fmt(g.radius) + " mm collapses at offset " + fmt(d));
+    throw std::invalid_argument("offset: arc of radius " + num(g.radius) + " mm collapses at offset " + num(d));
   o.centre = g.centre;
   o.start = g.centre + (R / g.radius) * (e.start - g.centre);
   o.end = g.centre + (R / g.radius) * (e.end - g.centre);
@@ -332,7 +330,7 @@ double Profile::tolerance() const {
 void validate_edge_shape(const Edge& e, std::size_t i, double tol) {
   const double chord = (e.end - e.start).norm();
   if (chord <= tol)
-    throw InputError(seg_key(i, "end"), "edge has zero length (end equals start " + fmt(e.start) + ")");
+    throw InputError(seg_key(i, "end"), "edge has zero length (end equals start " + point(e.start) + ")");
   if (!std::isfinite(e.radius)) throw InputError(seg_key(i, "radius"), "radius must be a finite number");
   if (!e.is_arc()) {
     if (e.centre)
@@ -345,12 +343,12 @@ void validate_edge_shape(const Edge& e, std::size_t i, double tol) {
     const double ra = (e.start - *e.centre).norm(), rb = (e.end - *e.centre).norm();
     const double rtol = 1e-6 * R + tol;
     if (std::abs(ra - R) > rtol || std::abs(rb - R) > rtol)
-      throw InputError(seg_key(i, "radius"), "inconsistent arc: start is " + fmt(ra) + " mm and end " + fmt(rb) +
-                                                 " mm from the centre " + fmt(*e.centre) + ", but |radius| = " + fmt(R) +
+      throw InputError(seg_key(i, "radius"), "inconsistent arc: start is " + num(ra) + " mm and end " + num(rb) +
+                                                 " mm from the centre " + point(*e.centre) + ", but |radius| = " + num(R) +
                                                  " mm");
   } else if (R < 0.5 * chord * (1 - 1e-9)) {
-    throw InputError(seg_key(i, "radius"), "|radius| = " + fmt(R) + " mm is less than half the chord (" +
-                                               fmt(0.5 * chord) + " mm) from start to end");
+    throw InputError(seg_key(i, "radius"), "|radius| = " + num(R) + " mm is less than half the chord (" +
+                                               num(0.5 * chord) + " mm) from start to end");
   }
 }
 
@@ -364,7 +362,7 @@ void Profile::validate() const {
     for (const auto& [p, field] : {std::pair{e.start, "start"}, std::pair{e.end, "end"}}) {
       if (!p.allFinite()) throw InputError(seg_key(i, field), "coordinates must be finite numbers");
       if (p.x() < -tol)
-        throw InputError(seg_key(i, field), "point " + fmt(p) + " has r < 0; the section must lie in r >= 0");
+        throw InputError(seg_key(i, field), "point " + point(p) + " has r < 0; the section must lie in r >= 0");
     }
     if (e.tags == 0)
       throw InputError(seg_key(i, "tags"),
@@ -375,19 +373,19 @@ void Profile::validate() const {
     const ArcGeometry g = resolve_arc(e);
     if (angle_param(g, kPi, 0.0) && g.centre.x() - g.radius < -tol)
       throw InputError(seg_key(i, "radius"),
-                       "the arc bulges to r = " + fmt(g.centre.x() - g.radius) + " mm; the section must lie in r >= 0");
+                       "the arc bulges to r = " + num(g.centre.x() - g.radius) + " mm; the section must lie in r >= 0");
   }
 
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t j = (i + 1) % n;
     const double gap = (edges[i].end - edges[j].start).norm();
     if (gap > tol)
-      throw InputError(seg_key(i, "end"), "open profile: end " + fmt(edges[i].end) + " does not meet the start " +
-                                              fmt(edges[j].start) + " of segments[" + std::to_string(j) + "] (gap " +
-                                              fmt(gap) + " mm)");
+      throw InputError(seg_key(i, "end"), "open profile: end " + point(edges[i].end) + " does not meet the start " +
+                                              point(edges[j].start) + " of segments[" + std::to_string(j) + "] (gap " +
+                                              num(gap) + " mm)");
     // A cusp (the chain turning back on itself) encloses no area at the vertex and cannot be meshed.
     if (tangent_at(edges[i], 1.0).dot(tangent_at(edges[j], 0.0)) < -1 + 1e-12)
-      throw InputError(seg_key(j, "start"), "cusp: the profile turns back on itself at " + fmt(edges[j].start));
+      throw InputError(seg_key(j, "start"), "cusp: the profile turns back on itself at " + point(edges[j].start));
   }
 
   // Crossing or touching edges. Points within `near` of a vertex two edges share are their joint, not a crossing.
@@ -415,7 +413,7 @@ void Profile::validate() const {
                                                      [&](const Vec2& v) { return (h.point - v).norm() <= near; });
         if (joint) continue;
         const std::string where =
-            " segments[" + std::to_string(i) + "] at " + fmt(h.point) + "; the profile must not intersect itself";
+            " segments[" + std::to_string(i) + "] at " + point(h.point) + "; the profile must not intersect itself";
         if (h.overlap) throw InputError(seg_key(j, ""), "overlaps" + where);
         if (!crossing) crossing.emplace(seg_key(j, ""), "crosses or touches" + where);
       }

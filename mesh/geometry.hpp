@@ -2,6 +2,8 @@
 // Cross-sections of axisymmetric parts in the (r, z) half-plane: a closed chain of straight segments and
 // circular arcs, each edge tagged with its boundary role(s). Units: mm. No CGAL, no input format here: the
 // application builds a Profile from TOML, the diaphragm builders from their parameter structs.
+#include "common/format.hpp"
+
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
@@ -13,6 +15,10 @@
 namespace diaphragm::mesh {
 
 using Vec2 = Eigen::Vector2d;  // (r, z), mm
+
+// A point as "(r, z)" in messages (common/format.hpp).
+using diaphragm::point;
+inline std::string point(const Vec2& p) { return diaphragm::point(p.x(), p.y()); }
 
 // Boundary roles. The numeric value is the bit index in a RoleSet and also the tag index the mesher gives the
 // role in Mesh::tag_names (all six are always present, in this order, so indices are stable across meshes).

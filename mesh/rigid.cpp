@@ -17,7 +17,6 @@ Vec2 left_normal(const Vec2& d) { return Vec2(-d.y(), d.x()); }
 // Outward normal (left of travel) of edge e at parameter s.
 Vec2 normal_at(const Edge& e, double s) { return left_normal(tangent_at(e, s)); }
 
-std::string fmt(const Vec2& p) { return point(p.x(), p.y()); }
 std::string seg_key(std::size_t i, std::string_view field) {
   return "segments[" + std::to_string(i) + "]." + std::string(field);
 }
@@ -40,8 +39,8 @@ void RigidPart::validate() const {
     if (!e.start.allFinite()) throw InputError(seg_key(i, "start"), "coordinates must be finite numbers");
     if (!e.end.allFinite()) throw InputError(seg_key(i, "end"), "coordinates must be finite numbers");
     if ((e.end - e.start).norm() > tol && i > 0 && (e.start - surface[i - 1].end).norm() > tol)
-      throw InputError(seg_key(i, "start"), "gap: start " + fmt(e.start) + " does not meet the end " +
-                                                fmt(surface[i - 1].end) + " of segments[" + std::to_string(i - 1) +
+      throw InputError(seg_key(i, "start"), "gap: start " + point(e.start) + " does not meet the end " +
+                                                point(surface[i - 1].end) + " of segments[" + std::to_string(i - 1) +
                                                 "]");
     validate_edge_shape(e, i, tol);
   }
