@@ -40,7 +40,7 @@ std::string response_hash(const calib::Case& c, const calib::AmplifierPlan& p) {
   std::string t;
   for (const std::string& n : {c.amplifier->driver, c.amplifier->driven}) {
     const calib::DiaphragmCase* d = c.find(n);
-    t += n + " " + d->design_hash + " " + d->mesh_description + " " + std::to_string(d->setup.mesh->element_count()) +
+    t += n + " " + d->design_hash + " " + d->meshing.description + " " + std::to_string(d->setup.mesh->element_count()) +
          " " + fem::describe(d->setup.solver) + "\n";
   }
   for (double v : p.pressures) t += num(v, 17) + ",";
@@ -151,7 +151,8 @@ int amplifier(const Args& args) {
   const std::vector<Override> overrides = overrides_of(args.set);
   ConfigTable root = ConfigTable::parse_file(args.config, overrides);
   calib::AmplifierPlan plan = calib::read_amplifier_plan(root, args.config);
-  const calib::Case c = calib::read_case(root);
+  calib::Case c = calib::read_case(root);
+  calib::mesh_case(c);
   if (!c.amplifier)
     throw ConfigError(args.config + ": the amplifier needs a pair of diaphragms ([rd] and [cd], or [amplifier] "
                                     "driver and driven)");

@@ -455,7 +455,8 @@ int calibrate(const Args& a) {
   // will characterise it.
   const std::string text = write_calibrated_config(out, a, plan, overrides, r);
   progress.say("characterising the calibrated design");
-  const calib::Case c = calib::build_case_from_text(text, "calibrated.toml");
+  calib::Case c = calib::build_case_from_text(text, "calibrated.toml");
+  calib::mesh_case(c);
   StateCapture capture(false);
   const calib::Result cr = characterise_calibrated(c, capture);
   std::string final_failure;

@@ -34,6 +34,7 @@ struct Args {
 int characterise(const Args& args) {
   const std::vector<Override> overrides = overrides_of(args.set);
   calib::Case c = calib::build_case(args.config, overrides);
+  calib::mesh_case(c);
   if (args.threads >= 0)
     for (auto& d : c.diaphragms) d.setup.solver.threads = args.threads;
   if (args.check) {

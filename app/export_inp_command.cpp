@@ -29,20 +29,23 @@ int export_inp(const ExportArgs& a) {
   const std::vector<Override> overrides = overrides_of(a.set);
   calib::Case c = calib::build_case(a.config, overrides);
   if (!a.level.empty()) {
+    calib::mesh_case(c);  // the file's own meshes are checked first, as without --level
     // The level as a scale on each diaphragm's own level_scale (the grid study's way), then the case again.
     std::vector<Override> with = overrides;
     for (const auto& d : c.diaphragms) {
-      const auto it = std::find_if(d.levels.begin(), d.levels.end(), [&](const auto& l) { return l.name == a.level; });
-      if (it == d.levels.end()) {
+      const mesh::GeometryConfig& g = d.meshing.geometry;
+      const auto it = std::find_if(g.levels.begin(), g.levels.end(), [&](const auto& l) { return l.name == a.level; });
+      if (it == g.levels.end()) {
         std::string names;
-        for (const auto& l : d.levels) names += (names.empty() ? "" : ", ") + l.name;
+        for (const auto& l : g.levels) names += (names.empty() ? "" : ", ") + l.name;
         throw ConfigError("command line: option '--level': '" + d.name() + "' has no level " + a.level + " (its levels: " +
                           names + ")");
       }
-      with.push_back(numeric_override(d.mesh_key + ".level_scale", d.level_scale * it->scale));
+      with.push_back(numeric_override(d.meshing.key + ".level_scale", g.mesh.level_scale * it->scale));
     }
     c = calib::build_case(a.config, with);
   }
+  calib::mesh_case(c);
   const calib::InpDialect dialect = a.dialect == "abaqus" ? calib::InpDialect::abaqus : calib::InpDialect::calculix;
   OutputFolder out(a.out);
   Progress progress(a.quiet);

@@ -400,7 +400,8 @@ void resolve(CalibrationPlan& p, const Case& c, ConfigTable& root) {
 CalibrationPlan load(std::string text, const std::string& source, const std::vector<Override>& overrides) {
   ConfigTable root = ConfigTable::parse_string(text, source, overrides);
   CalibrationPlan plan = read_calibration(root, source, text, overrides);
-  const Case c = read_case(root);
+  Case c = read_case(root);
+  mesh_case(c);  // a mesh the file does not allow is named as `characterise` names it
   resolve(plan, c, root);
   // The start (and each discrete value) must build: a key the case does not accept is named here.
   std::vector<double> theta;
@@ -465,6 +466,7 @@ Case case_at(const CalibrationPlan& plan, const std::vector<Override>& point, co
   std::vector<Override> all = point;
   all.insert(all.end(), plan.evaluation_overrides.begin(), plan.evaluation_overrides.end());
   Case c = build_case_from_text(plan.config_text, plan.config_path, all);
+  mesh_case(c);
   std::vector<DiaphragmCase> kept;
   for (auto& d : c.diaphragms)
     if (std::find(keep.begin(), keep.end(), d.name()) != keep.end()) kept.push_back(std::move(d));
@@ -479,12 +481,12 @@ Case case_at(const CalibrationPlan& plan, const std::vector<Override>& point, co
     if (!a) continue;
     mesh::MeshResult base;
     base.mesh = *a->setup.mesh;
-    base.profile = a->profile;
-    base.edge_source = a->edge_source;
-    const mesh::MorphResult m = mesh::morph_mesh(base, d.profile);
+    base.profile = a->meshing.profile;
+    base.edge_source = a->meshing.edge_source;
+    const mesh::MorphResult m = mesh::morph_mesh(base, d.meshing.profile);
     if (m.mesh) {
       d.setup.mesh = std::make_shared<mesh::Mesh>(*m.mesh);
-      d.edge_source = a->edge_source;
+      d.meshing.edge_source = a->meshing.edge_source;
     } else if (note) {
       *note += (note->empty() ? "" : "; ") + d.name() + ": fresh mesh (" + m.why + ")";
     }

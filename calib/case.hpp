@@ -1,12 +1,13 @@
 #pragma once
-// A characterisation case: everything `characterise` needs, as values. The diaphragms (meshed), their
-// material, solver, contact and load options, optionally the amplifier pair they form, and the published
-// values to compare with. Built from a configuration by case_config.hpp, or by hand (tests, studies).
-// Units: mm, N, MPa.
+// A characterisation case: everything `characterise` needs, as values. The diaphragms, their material,
+// solver, contact and load options, optionally the amplifier pair they form, and the published values to
+// compare with. Built from a configuration by case_config.hpp (read_case describes it, mesh_case meshes its
+// diaphragms), or by hand (tests, studies). Units: mm, N, MPa.
 #include "calib/characterisation.hpp"
 #include "dynamics/parameters.hpp"
 #include "common/provenance.hpp"
 #include "materials/rubber.hpp"
+#include "mesh/geometry_config.hpp"
 #include "mesh/mesher.hpp"
 
 #include <cmath>
@@ -26,26 +27,29 @@ struct StrokeLimit {
   bool contains(double x) const { return x >= lo && x <= hi; }
 };
 
+// How a diaphragm is meshed, kept apart from its physics: the geometry as configured (section, mesh options,
+// levels, and the tables that set them, so that a mesh error names its key) and the configuration key of its
+// mesh table, which studies that vary the mesh override ("rd.mesh", "profile[0].mesh"). Once meshed, the
+// meshed profile and, per boundary edge of the mesh, the profile edge it lies on: what a mesh morph
+// (mesh/morph.hpp) needs to move this mesh onto a changed geometry with its topology kept (calibration).
+struct DiaphragmMeshing {
+  mesh::GeometryConfig geometry;
+  std::string key;
+  std::string description;  // mesh options and levels, for provenance
+  mesh::Profile profile;
+  std::vector<int> edge_source;
+};
+
 struct DiaphragmCase {
-  DiaphragmSetup setup;  // name, mesh, rigid parts, material, solver, contact, exclusion radius
+  DiaphragmSetup setup;  // name, mesh (once meshed: mesh_diaphragm), rigid parts, material, solver, contact, ...
   CharacterisationOptions options;
   std::string kind = "custom";           // "rolling", "corrugated" or "custom"
   double nominal_diameter_mm = 0;        // RD bore / CD clamp diameter, for the nominal kp2; 0 = unknown
   double nominal_effective_area_mm2 = 0; // the builder's formula or the profile's effective_area; 0 = unknown
   StrokeLimit limit;
-  std::string mesh_description;          // mesh options and levels, for provenance
-  // For studies that vary the mesh: the configuration key of this diaphragm's mesh table ("rd.mesh",
-  // "profile[0].mesh"), its level_scale and named size levels as configured, and the section's area (mm^2).
-  std::string mesh_key;
   std::string design_hash;  // of its geometry and material (calib::design_hash): what a reference binds to
   std::vector<mesh::FieldInfo> geometry;  // every dimension as the builder describes it (reports)
-  double level_scale = 1;
-  std::vector<mesh::SizeLevel> levels;
-  double section_area_mm2 = 0;
-  // The meshed profile and, per boundary edge of the mesh, the profile edge it lies on: what a mesh morph
-  // (mesh/morph.hpp) needs to move this mesh onto a changed geometry with its topology kept (calibration).
-  mesh::Profile profile;
-  std::vector<int> edge_source;
+  DiaphragmMeshing meshing;
   const std::string& name() const { return setup.name; }
 };
 
@@ -105,6 +109,9 @@ struct Case {
     for (const auto& d : diaphragms)
       if (d.name() == name) return &d;
     return nullptr;
+  }
+  DiaphragmCase* find(std::string_view name) {
+    return const_cast<DiaphragmCase*>(static_cast<const Case*>(this)->find(name));
   }
 };
 

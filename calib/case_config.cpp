@@ -285,13 +285,41 @@ void check_case_tables(const ConfigTable& root) {
       root.fail(k, "unknown table or key; a characterisation file holds " + join(known));
 }
 
+namespace {
+
+// A geometry's diaphragm as described, not meshed: its setup (material, solver, contact and exclusion radius
+// from `common`), nominal values, design hash and how it is meshed. The options are the caller's to set.
+DiaphragmCase describe_diaphragm(const mesh::GeometryConfig& g, const DiaphragmSetup& common,
+                                 const materials::RubberSpec& spec, const std::string& mesh_key) {
+  DiaphragmCase d;
+  d.kind = g.kind;
+  d.setup = common;
+  d.setup.name = g.name;
+  d.setup.rigid = g.rigid;
+  d.setup.wall_thickness_mm = g.rolling      ? g.rolling->wall_thickness
+                              : g.corrugated ? g.corrugated->thickness
+                                             : mesh::estimate_thickness(g.profile);
+  if (g.rolling && g.rolling->moulded) d.setup.natural_state = moulded_state(*g.rolling);
+  d.nominal_diameter_mm = g.rolling ? g.rolling->bore_diameter : g.corrugated ? g.corrugated->clamp_diameter : 0.0;
+  d.nominal_effective_area_mm2 = g.nominal_effective_area_mm2;
+  d.design_hash = design_hash(g, spec);
+  d.geometry = g.described;
+  d.meshing.geometry = g;
+  d.meshing.key = mesh_key;
+  d.meshing.description = mesh::describe_mesh(g.mesh, g.levels);
+  return d;
+}
+
+}  // namespace
+
 Case read_case(ConfigTable& root) {
   check_case_tables(root);
   Case c;
   c.material = materials::read_material(root);
-  const auto material = c.material.make();
-  const fem::SolverSettings solver = fem::read_solver(root);
-  const fem::ContactSettings contact = fem::read_contact(root);
+  DiaphragmSetup common;  // what every diaphragm's setup shares
+  common.material = c.material.make();
+  common.solver = fem::read_solver(root);
+  common.contact = fem::read_contact(root);
   const std::vector<mesh::GeometryConfig> geos = mesh::read_geometries(root);
   std::vector<std::string> names;
   for (const auto& g : geos) names.push_back(g.name);
@@ -303,16 +331,15 @@ Case read_case(ConfigTable& root) {
         ch->fail(k, "no diaphragm named '" + k + "'; the file has " + join(names));
   int profile_index = 0;
   for (const mesh::GeometryConfig& g : geos) {
-    DiaphragmCase d;
-    d.kind = g.kind;
-    d.limit = stroke_limit(g);
-    double exclusion_radius = 0.3;
+    const StrokeLimit limit = stroke_limit(g);
     std::optional<ConfigTable> table;
     if (ch) table = ch->subtable(g.name);
+    CharacterisationOptions options;
+    common.exclusion_radius = 0.3;
     try {
-      d.options = read_options(table, g, exclusion_radius, d.limit);
-      const auto& ps = d.options.pressures;
-      if (d.options.load_case == LoadCase::stroke && ps.size() > 1 &&
+      options = read_options(table, g, common.exclusion_radius, limit);
+      const auto& ps = options.pressures;
+      if (options.load_case == LoadCase::stroke && ps.size() > 1 &&
           std::abs(ps.front()) > std::abs(*std::min_element(ps.begin(), ps.end(), [](double a, double b) {
             return std::abs(a) < std::abs(b);
           })))
@@ -322,40 +349,11 @@ Case read_case(ConfigTable& root) {
       if (!table) root.fail("characterise", e.what());
       throw;
     }
-    mesh::MeshResult mr;
-    try {
-      mr = mesh::mesh_geometry(g, g.mesh);
-    } catch (const InputError& e) {
-      g.rethrow(e);
-    }
-    d.setup.name = g.name;
-    d.profile = mr.profile;
-    d.edge_source = mr.edge_source;
-    d.setup.mesh = std::make_shared<mesh::Mesh>(std::move(mr.mesh));
-    d.setup.rigid = g.rigid;
-    d.setup.material = material;
-    d.setup.solver = solver;
-    d.setup.contact = contact;
-    d.setup.exclusion_radius = exclusion_radius;
-    d.setup.wall_thickness_mm = g.rolling      ? g.rolling->wall_thickness
-                                : g.corrugated ? g.corrugated->thickness
-                                               : mesh::estimate_thickness(g.profile);
-    if (g.rolling && g.rolling->moulded) d.setup.natural_state = moulded_state(*g.rolling);
-    // A section that cannot be clamped or driven is bad input, found before any solve.
-    try {
-      (void)diaphragm_model(d.setup, 1.0, 0.0);
-    } catch (const InputError& e) {
-      g.rethrow(InputError("segments", e.problem()));
-    }
-    d.nominal_diameter_mm = g.rolling ? g.rolling->bore_diameter : g.corrugated ? g.corrugated->clamp_diameter : 0.0;
-    d.nominal_effective_area_mm2 = g.nominal_effective_area_mm2;
-    d.mesh_description = mesh::describe_mesh(g.mesh, g.levels);
-    d.mesh_key = g.kind == "custom" ? "profile[" + std::to_string(profile_index++) + "].mesh" : g.name + ".mesh";
-    d.level_scale = g.mesh.level_scale;
-    d.levels = g.levels;
-    d.section_area_mm2 = mesh::area(g.profile);
-    d.design_hash = design_hash(g, c.material);
-    d.geometry = g.described;
+    const std::string mesh_key =
+        g.kind == "custom" ? "profile[" + std::to_string(profile_index++) + "].mesh" : g.name + ".mesh";
+    DiaphragmCase d = describe_diaphragm(g, common, c.material, mesh_key);
+    d.options = std::move(options);
+    d.limit = limit;
     c.diaphragms.push_back(std::move(d));
   }
   if (ch) ch->finish();
@@ -371,15 +369,39 @@ Case read_case(ConfigTable& root) {
   root.finish();
 
   c.provenance = make_provenance(root);
-  c.provenance.note("solver", fem::describe(solver));
+  c.provenance.note("solver", fem::describe(common.solver));
   c.provenance.note("material", c.material.name + " C10=" + num(c.material.C10) + " C01=" + num(c.material.C01) +
                                     " MPa K/mu=" + num(c.material.bulk_ratio) + " " + c.material.volumetric);
-  for (const auto& d : c.diaphragms)
+  return c;
+}
+
+void mesh_diaphragm(DiaphragmCase& d) {
+  const mesh::GeometryConfig& g = d.meshing.geometry;
+  mesh::MeshResult mr;
+  try {
+    mr = mesh::mesh_geometry(g, g.mesh);
+  } catch (const InputError& e) {
+    g.rethrow(e);
+  }
+  d.meshing.profile = std::move(mr.profile);
+  d.meshing.edge_source = std::move(mr.edge_source);
+  d.setup.mesh = std::make_shared<mesh::Mesh>(std::move(mr.mesh));
+  // A section that cannot be clamped or driven is bad input, found before any solve.
+  try {
+    (void)diaphragm_model(d.setup, 1.0, 0.0);
+  } catch (const InputError& e) {
+    g.rethrow(InputError("segments", e.problem()));
+  }
+}
+
+void mesh_case(Case& c) {
+  for (DiaphragmCase& d : c.diaphragms)
+    if (!d.setup.mesh) mesh_diaphragm(d);
+  for (const DiaphragmCase& d : c.diaphragms)
     c.provenance.note("mesh " + d.name(), std::to_string(d.setup.mesh->element_count()) + " domain elements, " +
                                               std::to_string(d.setup.mesh->edges.size()) + " boundary elements, " +
                                               std::to_string(d.setup.mesh->nodes.size()) + " nodes; " +
-                                              d.mesh_description);
-  return c;
+                                              d.meshing.description);
 }
 
 Case build_case(const std::string& config_path, const std::vector<Override>& overrides) {

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <mutex>
 #include <optional>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -250,7 +251,10 @@ std::string timing_note(const DiaphragmCase& d, const SweepResult& s) {
 // assembly, whose factorisation is serial.
 Result characterise(const Case& c, const Observer& obs) {
   if (c.amplifier) check_pair(c);
-  for (const DiaphragmCase& d : c.diaphragms) d.options.validate();
+  for (const DiaphragmCase& d : c.diaphragms) {
+    if (!d.setup.mesh) throw std::logic_error(d.name() + ": not meshed (calib::mesh_case)");
+    d.options.validate();
+  }
   const std::vector<Job> plan = plan_jobs(c);
   const int threads = resolved_threads(c);
   const int workers = std::max(1, std::min(threads, static_cast<int>(plan.size())));

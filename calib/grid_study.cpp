@@ -139,7 +139,8 @@ GridStudyPlan read_grid_study(ConfigTable& root, const std::string& config_path,
 GridStudyPlan load_grid_study(const std::string& config_path, const std::vector<Override>& overrides) {
   ConfigTable root = ConfigTable::parse_file(config_path, overrides);
   GridStudyPlan plan = read_grid_study(root, config_path, overrides);
-  const Case base = read_case(root);
+  Case base = read_case(root);
+  mesh_case(base);  // the file's meshes are checked as `characterise` checks them, before any job
   const DiaphragmCase* d = base.find(plan.diaphragm);
   if (!d) {
     std::string names;
@@ -148,21 +149,23 @@ GridStudyPlan load_grid_study(const std::string& config_path, const std::vector<
     again.require_subtable("grid_study").fail("diaphragm", "no diaphragm named '" + plan.diaphragm + "'; the file has " + names);
   }
   if (plan.levels.empty()) {
-    if (d->levels.size() < 3) {
+    const std::vector<mesh::SizeLevel>& levels = d->meshing.geometry.levels;
+    if (levels.size() < 3) {
       ConfigTable again = ConfigTable::parse_file(config_path, overrides);
       again.require_subtable("grid_study")
-          .fail("scales", "the diaphragm has " + std::to_string(d->levels.size()) +
+          .fail("scales", "the diaphragm has " + std::to_string(levels.size()) +
                               " mesh level(s); give at least three (scales or sizes, or [mesh] levels)");
     }
-    for (const auto& l : d->levels) plan.levels.push_back({l.name, l.scale, 0});
+    for (const auto& l : levels) plan.levels.push_back({l.name, l.scale, 0});
   }
   // A quadrilateral study needs a section the mapped mesher can do: say so here, naming the study's key,
   // rather than in every job.
   if (std::count(plan.families.begin(), plan.families.end(), "quadrilateral") > 0) {
     std::vector<Override> o = overrides;
-    o.push_back({d->mesh_key + ".family", "quadrilateral"});
+    o.push_back({d->meshing.key + ".family", "quadrilateral"});
     try {
-      build_case(config_path, o);
+      Case quadrilateral = build_case(config_path, o);
+      mesh_case(quadrilateral);
     } catch (const ConfigError& e) {
       std::string problem = e.what();
       const auto at = problem.find("': ", problem.find("key '"));  // keep the problem after "key '...': "
@@ -186,16 +189,16 @@ std::vector<GridJob> jobs(const GridStudyPlan& plan) {
 }
 
 std::vector<Override> job_overrides(const GridStudyPlan& plan, const GridJob& job) {
-  // The base case says which mesh table and level_scale the diaphragm has.
+  // The base case (described, not meshed) says which mesh table and level_scale the diaphragm has.
   const Case base = build_case(plan.config_path, plan.overrides);
-  const DiaphragmCase& d = *base.find(plan.diaphragm);
+  const DiaphragmMeshing& m = base.find(plan.diaphragm)->meshing;
   std::vector<Override> o = plan.overrides;
   const GridLevel& l = plan.levels.at(job.level);
   if (l.size > 0)
-    o.push_back(numeric_override(d.mesh_key + ".size", l.size));
+    o.push_back(numeric_override(m.key + ".size", l.size));
   else
-    o.push_back(numeric_override(d.mesh_key + ".level_scale", d.level_scale * l.scale));
-  o.push_back({d.mesh_key + ".family", job.family});  // the mesh (and so the element) of the job's family
+    o.push_back(numeric_override(m.key + ".level_scale", m.geometry.mesh.level_scale * l.scale));
+  o.push_back({m.key + ".family", job.family});  // the mesh (and so the element) of the job's family
   if (plan.threads_per_job > 0) o.push_back({"solver.threads", std::to_string(plan.threads_per_job)});
   return o;
 }
@@ -204,13 +207,14 @@ JobResult run_job(const GridStudyPlan& plan, const GridJob& job) {
   JobResult r;
   r.job = job;
   // The job's case: the base file with the study's overrides and the level's mesh size.
-  const Case c = build_case(plan.config_path, job_overrides(plan, job));
-  const DiaphragmCase* found = c.find(plan.diaphragm);
+  Case c = build_case(plan.config_path, job_overrides(plan, job));
+  mesh_case(c);
+  DiaphragmCase* found = c.find(plan.diaphragm);
   if (!found) throw ConfigError(plan.config_path + ": no diaphragm named '" + plan.diaphragm + "'");
   const DiaphragmCase& d = *found;
   r.domain_elements = static_cast<long>(d.setup.mesh->element_count());
   r.boundary_elements = static_cast<long>(d.setup.mesh->edges.size());
-  r.h_mm = representative_size(d.section_area_mm2, r.domain_elements);
+  r.h_mm = representative_size(mesh::area(d.meshing.geometry.profile), r.domain_elements);
   // The load case: one station at the load (force, stroke, pressure), or the diaphragm's own sweep.
   DiaphragmCoefficients co;
   if (plan.load == GridLoad::pressure) {

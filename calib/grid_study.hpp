@@ -57,8 +57,8 @@ struct GridStudyPlan {
 // The levels default to the diaphragm's configured size levels.
 GridStudyPlan read_grid_study(ConfigTable& root, const std::string& config_path,
                               const std::vector<Override>& overrides);
-// Parse, apply the overrides, read the plan and build the base case once (so every input error is found
-// before a job runs). Throws ConfigError.
+// Parse, apply the overrides, read the plan and build and mesh the base case once (so every input error is
+// found before a job runs). Throws ConfigError.
 GridStudyPlan load_grid_study(const std::string& config_path, const std::vector<Override>& overrides = {});
 
 struct GridJob {

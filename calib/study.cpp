@@ -240,6 +240,7 @@ StudyResult run_study_job(const StudyPlan& plan, const StudyJob& job) {
   auto first_line = [](const std::string& s) { return s.substr(0, s.find('\n')); };
   try {
     Case c = build_case(plan.base_file, job.overrides);
+    mesh_case(c);
     c.stop_on_failure = true;
     r.case_hash = c.provenance.case_hash;
     const Result res = characterise(c);

@@ -37,6 +37,7 @@ const Fixture& fixture() {
     ConfigTable root = ConfigTable::parse_string(example(), std::string(DIAPHRAGM_SOURCE_DIR) + "/examples/hfam.toml", o);
     x.plan = read_amplifier_plan(root, std::string(DIAPHRAGM_SOURCE_DIR) + "/examples/hfam.toml");
     x.c = std::make_unique<Case>(read_case(root));
+    mesh_case(*x.c);
     x.plan.jobs = 2;
     x.data = run_response_sweeps(*x.c, x.plan);
     x.rd = std::make_unique<SampledResponse>(response_samples(x.data.driver));

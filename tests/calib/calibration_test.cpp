@@ -53,7 +53,8 @@ std::string with(std::string s, const std::string& what, const std::string& by) 
 
 // The force at 0.2 mm stroke of the annulus as built (thickness 1 mm): the target the calibration must reproduce.
 double truth_force() {
-  const calib::Case c = calib::build_case_from_text(kAnnulus, "ring.toml");
+  calib::Case c = calib::build_case_from_text(kAnnulus, "ring.toml");
+  calib::mesh_case(c);
   const calib::Result r = calib::characterise(c);
   EXPECT_TRUE(r.ok());
   return r.diaphragms.at(0).coefficients.sweeps.at(0).rows.back().F_N;
@@ -166,7 +167,7 @@ TEST(Calibration, CalibratedTextKeepsCommentsAndParsesToTheFittedValues) {
   // Indexed keys: re-serialised, values replaced.
   const std::string o2 = calib::text_with_values(kAnnulus, "ring.toml", {{"profile[0].segments[1].end[1]", "1.25"}});
   const calib::Case c = calib::build_case_from_text(o2, "ring2.toml");
-  EXPECT_NEAR(c.diaphragms.at(0).profile.edges.at(1).end.y(), 1.25, 1e-12);
+  EXPECT_NEAR(c.diaphragms.at(0).meshing.geometry.profile.edges.at(1).end.y(), 1.25, 1e-12);
 }
 
 TEST(Calibration, DiscreteValuesAreEnumeratedAndTheBestKept) {

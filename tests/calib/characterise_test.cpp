@@ -34,7 +34,9 @@ size = 0.5
 )";
 
 calib::Case annulus(const std::string& characterise, const std::vector<Override>& o = {}) {
-  return calib::build_case_from_text(kAnnulus + characterise, "annulus.toml", o);
+  calib::Case c = calib::build_case_from_text(kAnnulus + characterise, "annulus.toml", o);
+  calib::mesh_case(c);
+  return c;
 }
 
 // A completed synthetic sweep of the annulus, one row per integer stroke x0..x1 (F = 2x, V = 100x), each
@@ -154,9 +156,11 @@ calib::Case two_annuli(const std::string& pressures, int threads, const std::str
   second.replace(second.find("name = \"annulus\""), 16, "name = \"outer\"");
   second.replace(second.find("size = 0.5"), 10, "size = 0.4");
   const std::string sweep = "x_min = -0.2\nx_max = 0.2\nstep = 0.1\npressures = " + pressures + "\n";
-  return calib::build_case_from_text(kAnnulus + second + "[characterise.annulus]\n" + sweep +
-                                         "[characterise.outer]\n" + sweep + more,
-                                     "two.toml", {{"solver.threads", std::to_string(threads)}});
+  calib::Case c = calib::build_case_from_text(kAnnulus + second + "[characterise.annulus]\n" + sweep +
+                                                  "[characterise.outer]\n" + sweep + more,
+                                              "two.toml", {{"solver.threads", std::to_string(threads)}});
+  calib::mesh_case(c);
+  return c;
 }
 
 // 3 MPa inflates the annulus without bound: no equilibrium to reach, on any path. Cuts stop at 1/20 of the

@@ -25,11 +25,12 @@ using namespace diaphragm;
 
 TEST(MouldedInversion, ThePrestrainAgainstTheMouldedHatOnPistonAndBore) {
   const std::string text = diaphragm::testing::slurp(std::string(DIAPHRAGM_SOURCE_DIR) + "/examples/hfam.toml");
-  const calib::Case c = calib::build_case_from_text(
+  calib::Case c = calib::build_case_from_text(
       text, "hfam.toml",
       {{"rd.natural_state", "moulded"}, {"rd.wall_thickness", "0.4"}, {"rd.flange_thickness", "0.4"},
        {"characterise.rd.x_max", "0.5"},
        {"characterise.rd.x_min", "0"}, {"characterise.rd.fit", "[0, 0.5]"}});
+  calib::mesh_case(c);
   const calib::DiaphragmCase* d = c.find("rd");
   ASSERT_NE(d, nullptr);
   mesh::RollingDiaphragm rd;  // hfam.toml's RD

@@ -88,10 +88,11 @@ TEST(MouldedState, MouldedOnThePistonLeavesThePistonWallAsIs) {
 // (1 - t / 2 rho = 0.70 on the concave face) creases it during the installation: the sweep fails saying so.
 TEST(MouldedState, TheInstallationSolveRecordsTheInstalledStateOrTheCreaseThatStopsIt) {
   auto sweep = [](const std::string& wall) {
-    const calib::Case c = calib::build_case_from_text(
+    calib::Case c = calib::build_case_from_text(
         example(), "hfam.toml",
         {{"rd.natural_state", "moulded"}, {"rd.wall_thickness", wall}, {"characterise.rd.x_max", "0.5"},
          {"characterise.rd.x_min", "0"}, {"characterise.rd.fit", "[0, 0.5]"}});
+    calib::mesh_case(c);
     const calib::DiaphragmCase* d = c.find("rd");
     EXPECT_NE(d, nullptr);
     calib::StrokeSweepOptions o = d->options.sweep;

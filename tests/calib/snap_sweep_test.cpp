@@ -17,7 +17,9 @@ calib::Case cap(const std::vector<Override>& o = {}) {
   std::ifstream in(std::string(DIAPHRAGM_SOURCE_DIR) + "/tests/data/snapping_cap.toml");
   std::stringstream s;
   s << in.rdbuf();
-  return calib::build_case_from_text(s.str(), "snapping_cap.toml", o);
+  calib::Case c = calib::build_case_from_text(s.str(), "snapping_cap.toml", o);
+  calib::mesh_case(c);
+  return c;
 }
 
 calib::SweepResult sweep(const calib::Case& c, const calib::SweepRestart& on_restart = {}, int* stations = nullptr) {

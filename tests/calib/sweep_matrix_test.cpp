@@ -31,7 +31,8 @@ calib::SweepResult expect_whole_stroke(const std::vector<Override>& overrides, c
                                        double step = 0) {
   std::vector<Override> on_stable_path = overrides;  // stable-path following is opt-in
   on_stable_path.push_back({"solver.stepping.stable_path", "true"});
-  const calib::Case c = calib::build_case_from_text(example(), "hfam.toml", on_stable_path);
+  calib::Case c = calib::build_case_from_text(example(), "hfam.toml", on_stable_path);
+  calib::mesh_case(c);
   const calib::DiaphragmCase* d = c.find(name);
   EXPECT_NE(d, nullptr);
   if (!d) return {};
@@ -117,8 +118,9 @@ TEST(SweepMatrix, RollingDiaphragmThinWallCreasesAtZeroPressureNotUnderPressure)
 namespace {
 // The example's RD swept at p = 0 on the stable path, with one more override.
 calib::SweepResult example_rd_on_stable_path(const Override& extra) {
-  const calib::Case c =
+  calib::Case c =
       calib::build_case_from_text(example(), "hfam.toml", {{"solver.stepping.stable_path", "true"}, extra});
+  calib::mesh_case(c);
   const calib::DiaphragmCase* d = c.find("rd");
   calib::StrokeSweepOptions o = d->options.sweep;
   o.pressure = 0;

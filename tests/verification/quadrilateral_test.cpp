@@ -137,10 +137,11 @@ TEST(QuadVerification, TheExampleRollingDiaphragmRollsOnQuadrilateralsAsOnTriang
   const std::string text = diaphragm::testing::slurp(std::string(DIAPHRAGM_SOURCE_DIR) + "/examples/hfam.toml");
   std::vector<calib::DiaphragmCoefficients> fits;
   for (const char* family : {"triangle", "quadrilateral"}) {
-    const calib::Case c = calib::build_case_from_text(
+    calib::Case c = calib::build_case_from_text(
         text, "hfam.toml",
         {{"mesh.family", family}, {"characterise.rd.fit", "[-1, 2]"}, {"characterise.rd.x_max", "3.5"},
          {"characterise.rd.pressures", "[0]"}});
+    calib::mesh_case(c);
     const calib::DiaphragmCase& d = *c.find("rd");
     fits.push_back(calib::characterise_diaphragm(d.setup, d.options, c.material.strength));
     const auto& s = fits.back().sweeps.front();
