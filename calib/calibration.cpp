@@ -466,7 +466,6 @@ Case case_at(const CalibrationPlan& plan, const std::vector<Override>& point, co
   std::vector<Override> all = point;
   all.insert(all.end(), plan.evaluation_overrides.begin(), plan.evaluation_overrides.end());
   Case c = build_case_from_text(plan.config_text, plan.config_path, all);
-  mesh_case(c);
   std::vector<DiaphragmCase> kept;
   for (auto& d : c.diaphragms)
     if (std::find(keep.begin(), keep.end(), d.name()) != keep.end()) kept.push_back(std::move(d));
@@ -483,14 +482,18 @@ Case case_at(const CalibrationPlan& plan, const std::vector<Override>& point, co
     base.mesh = *a->setup.mesh;
     base.profile = a->meshing.profile;
     base.edge_source = a->meshing.edge_source;
-    const mesh::MorphResult m = mesh::morph_mesh(base, d.meshing.profile);
+    // The profile a fresh mesh would be made on, without making it (the mesher normalizes its input).
+    const mesh::Profile target = mesh::normalized(d.meshing.geometry.profile);
+    const mesh::MorphResult m = mesh::morph_mesh(base, target);
     if (m.mesh) {
       d.setup.mesh = std::make_shared<mesh::Mesh>(*m.mesh);
+      d.meshing.profile = target;
       d.meshing.edge_source = a->meshing.edge_source;
     } else if (note) {
       *note += (note->empty() ? "" : "; ") + d.name() + ": fresh mesh (" + m.why + ")";
     }
   }
+  mesh_case(c);  // the diaphragms not morphed
   return c;
 }
 

@@ -120,9 +120,9 @@ struct Measures {
 // The results of one characterisation per diaphragm, and the measures from them.
 Measures measure(const CalibrationPlan& plan, const std::vector<const DiaphragmResult*>& runs);
 
-// The case of a point: the base text with the overrides; with an anchor (a case of the same plan), every
-// diaphragm's mesh is the anchor's moved onto the new geometry (falls back to the fresh mesh, saying why in
-// `note`, when the morph cannot be done). Only the named diaphragms are kept; the amplifier pair only when
+// The case of a point, meshed: the base text with the overrides; with an anchor (a case of the same plan),
+// every diaphragm's mesh is the anchor's moved onto the new geometry (a fresh mesh only when the morph cannot
+// be done, saying why in `note`). Only the named diaphragms are kept; the amplifier pair only when
 // both of its diaphragms are.
 Case case_at(const CalibrationPlan& plan, const std::vector<Override>& point, const Case* anchor,
              const std::vector<std::string>& keep, std::string* note = nullptr);
