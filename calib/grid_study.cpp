@@ -165,7 +165,7 @@ GridStudyPlan load_grid_study(const std::string& config_path, const std::vector<
     o.push_back({d->meshing.key + ".family", "quadrilateral"});
     try {
       Case quadrilateral = build_case(config_path, o);
-      mesh_case(quadrilateral);
+      mesh_diaphragm(*quadrilateral.find(plan.diaphragm));  // the others' meshes are the base's
     } catch (const ConfigError& e) {
       std::string problem = e.what();
       const auto at = problem.find("': ", problem.find("key '"));  // keep the problem after "key '...': "
@@ -208,9 +208,9 @@ JobResult run_job(const GridStudyPlan& plan, const GridJob& job) {
   r.job = job;
   // The job's case: the base file with the study's overrides and the level's mesh size.
   Case c = build_case(plan.config_path, job_overrides(plan, job));
-  mesh_case(c);
   DiaphragmCase* found = c.find(plan.diaphragm);
   if (!found) throw ConfigError(plan.config_path + ": no diaphragm named '" + plan.diaphragm + "'");
+  mesh_diaphragm(*found);  // only the studied one: the others are not solved
   const DiaphragmCase& d = *found;
   r.domain_elements = static_cast<long>(d.setup.mesh->element_count());
   r.boundary_elements = static_cast<long>(d.setup.mesh->edges.size());

@@ -85,7 +85,7 @@ struct JobResult {
   std::string path_note;
 };
 
-// One job, start to end: build the case, mesh, solve, measure. Deterministic; never throws for a solver
+// One job, start to end: build the case, mesh the studied diaphragm (only it), solve, measure. Deterministic; never throws for a solver
 // failure (ok = false, failure says where); throws ConfigError for input the job cannot build.
 JobResult run_job(const GridStudyPlan& plan, const GridJob& job);
 
