@@ -2,9 +2,10 @@
 // A characterisation case from a configuration: the geometries ([rd], [cd], [[profile]], meshed by
 // mesh_case with [mesh] and their own mesh tables), [material], [solver], [contact], one
 // [characterise.<name>] table per diaphragm, the amplifier pair ([amplifier], [coefficients],
-// [dynamic_model]) and the published values to compare with ([reference]). Every key is declared where it is read, with default, range and description;
-// an unknown key or table is an error naming it. Errors are ConfigError "FILE:LINE: key 'a.b': problem", or
-// "--set a.b=v: key 'a.b': problem" for a value an override set.
+// [dynamic_model]) and the published values to compare with ([reference]). Every key is declared where it
+// is read, with default, range and description; an unknown key or table is an error naming it. Errors are
+// ConfigError "FILE:LINE: key 'a.b': problem", or "--set a.b=v: key 'a.b': problem" for a value an override
+// set.
 //
 // This is the named-parameter mechanism: a study or an optimiser varies a dotted key by handing
 // build_case the base file and a list of overrides, exactly as `--set` does on the command line.
