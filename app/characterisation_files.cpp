@@ -81,7 +81,7 @@ std::string curve_csv(const calib::SweepResult& s, bool with_p, bool header = tr
     if (with_p) o << "p_MPa,";
     o << "x_mm,F_N,V_mm3,max_von_mises_MPa,max_principal_MPa,max_von_mises_excl_MPa,max_r_mm,max_z_mm,"
          "max_at_singular_corner";
-    for (const auto& n : s.part_names) o << ",contact_length_" << n << "_mm";
+    for (const auto& n : s.contact.part_names) o << ",contact_length_" << n << "_mm";
     o << ",max_penetration_mm,min_J,min_J_excl,newton_iterations,snaps_passed,surface_crossings,"
          "self_contact_length_mm,self_penetration_mm,self_penetration_per_wall,crease_ratio,crease_lambda_t,"
          "crease_lambda_theta,crease_r_mm,crease_z_mm,min_hoop_stretch,unstable_modes,beyond_crease_onset\n";
@@ -233,33 +233,33 @@ nlohmann::ordered_json coefficients_json(const calib::DiaphragmCase& d, const ca
                        {"pseudo_steps", sn.pseudo_steps},
                        {"relaxation_method", sn.relaxation_method}});
   j["snaps"] = snaps;
-  j["mesh"] = {{"elements", s.elements},
+  j["mesh"] = {{"elements", s.stats.elements},
                {"boundary_elements", static_cast<int>(d.setup.mesh->edges.size())},
-               {"nodes", s.nodes},
-               {"equations", s.equations}};
+               {"nodes", s.stats.nodes},
+               {"equations", s.stats.equations}};
   if (c.load_case == LoadCase::stroke)
     j["sweep"] = {{"x_range_mm", {s.rows.empty() ? 0.0 : s.rows.front().x_mm, s.rows.empty() ? 0.0 : s.rows.back().x_mm}},
                   {"stations", s.rows.size()},
-                  {"completed", s.completed}};
+                  {"completed", s.completed()}};
   else
     j["ramp"] = {{"p_range_MPa", {s.rows.empty() ? 0.0 : s.rows.front().p_MPa, s.rows.empty() ? 0.0 : s.rows.back().p_MPa}},
                  {"stations", s.rows.size()},
-                 {"completed", s.completed}};
+                 {"completed", s.completed()}};
   nlohmann::ordered_json pr = nlohmann::ordered_json::array();
   for (const auto& sw : c.sweeps) pr.push_back(sw.pressure);
   j[c.load_case == LoadCase::stroke ? "pressures_MPa" : "p_max_MPa"] = c.load_case == LoadCase::stroke ? pr : pr[0];
   nlohmann::ordered_json run;
   int steps = 0, its = 0;
-  for (const auto& sw : c.sweeps) steps += sw.load_steps, its += sw.newton_iterations;
+  for (const auto& sw : c.sweeps) steps += sw.stats.load_steps, its += sw.stats.newton_iterations;
   run["load_steps"] = steps;
   run["newton_iterations"] = its;
   // How each sweep was stepped: plain, or on the stable path (from the start, or after plain stepping stalled).
   nlohmann::ordered_json stepping = nlohmann::ordered_json::array();
   for (const auto& sw : c.sweeps) {
     nlohmann::ordered_json e = {{c.load_case == LoadCase::stroke ? "p_MPa" : "p_max_MPa", sw.pressure},
-                                {"stepping", sw.stepping},
-                                {"after_plain_stepping_stalled", sw.stable_path_after_stall}};
-    if (sw.stable_path_after_stall) e["plain_stall"] = sw.plain_stall;
+                                {"stepping", sw.stepping.path},
+                                {"after_plain_stepping_stalled", sw.stepping.after_stall}};
+    if (sw.stepping.after_stall) e["plain_stall"] = sw.stepping.plain_stall;
     stepping.push_back(e);
   }
   run["sweeps"] = stepping;
@@ -408,7 +408,7 @@ std::string report(const calib::Case& c, const calib::Result& r, const std::map<
     rep << "\n\n";
     write_crease_section(rep, d.name, co, 0.25 * dc.setup.wall_thickness_mm);
     int steps = 0, its = 0;
-    for (const auto& sw : co.sweeps) steps += sw.load_steps, its += sw.newton_iterations;
+    for (const auto& sw : co.sweeps) steps += sw.stats.load_steps, its += sw.stats.newton_iterations;
     int n_snaps = 0;
     for (const auto& sw : co.sweeps) n_snaps += static_cast<int>(sw.snaps.size());
     if (n_snaps > 0) {
@@ -425,15 +425,15 @@ std::string report(const calib::Case& c, const calib::Result& r, const std::map<
               << sn.relaxation_method << " |\n";
       rep << "\nStations past a snap lie on the post-snap branch (`snaps_passed` in the curve CSV).\n\n";
     }
-    rep << "Run: " << co.sweeps.front().equations << " equations, " << steps << " load steps, " << its
+    rep << "Run: " << co.sweeps.front().stats.equations << " equations, " << steps << " load steps, " << its
         << " Newton iterations";
     bool stable = false;
-    for (const auto& sw : co.sweeps) stable = stable || sw.stepping != "plain";
+    for (const auto& sw : co.sweeps) stable = stable || sw.stepping.path != "plain";
     if (stable) {
       rep << "; stepping:";
       for (const auto& sw : co.sweeps)
-        rep << (&sw == &co.sweeps.front() ? " " : "; ") << sw.stepping << " at " << num(sw.pressure) << " MPa"
-            << (sw.stable_path_after_stall ? " (plain stepping stalled: " + sw.plain_stall + ")" : "");
+        rep << (&sw == &co.sweeps.front() ? " " : "; ") << sw.stepping.path << " at " << num(sw.pressure) << " MPa"
+            << (sw.stepping.after_stall ? " (plain stepping stalled: " + sw.stepping.plain_stall + ")" : "");
     }
     rep << ".\n\n";
     rep << "![" << d.name << " curves](" << d.name << "_curves.png)\n\n![" << d.name << " shapes](" << d.name

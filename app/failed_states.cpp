@@ -28,11 +28,11 @@ void FailedStates::add(const calib::DiaphragmCase& d, int sweep, const fem::Axis
   s.file = d.name() + (ramp ? std::string("_ramp") : "_p" + num(s.pressure) + "MPa") + "_last_converged.vtu";
   s.x_mm = solid.shaft_displacement(x);
   // The state's load: the failed phase at the load factor it reached ("stroke +" towards 6 mm at t = 0.73).
-  const bool pressure_phase = so_far.failed_phase == "pressurise" || so_far.failed_phase == "pressure ramp";
+  const calib::Failure& f = *so_far.failure;
+  const bool pressure_phase = f.phase == "pressurise" || f.phase == "pressure ramp";
   const std::string unit = pressure_phase ? " MPa" : d.options.sweep.force_control ? " N" : " mm";
-  s.where = "in the " + so_far.failed_phase + " phase (towards " + num(so_far.failed_target) + unit +
-            ") at load factor " + format("%.6g", so_far.failed_t_reached) + ", shaft at x = " + format("%.6g", s.x_mm) +
-            " mm";
+  s.where = "in the " + f.phase + " phase (towards " + num(f.target) + unit + ") at load factor " +
+            format("%.6g", f.t_reached) + ", shaft at x = " + format("%.6g", s.x_mm) + " mm";
   s.vtu = fem::solution_vtu(solid, x);  // outside the lock: other sweeps may fail meanwhile
   std::lock_guard<std::mutex> lock(m_);
   states_.push_back(std::move(s));

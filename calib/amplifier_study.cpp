@@ -220,7 +220,7 @@ void run_jobs(const Case& c, const AmplifierPlan& plan, const std::vector<Respon
     ++done;
     if (progress)
       progress("response sweep " + std::to_string(done) + " of " + std::to_string(total) + ": " + jobs[i].id() +
-               (out[i].completed ? "" : " (did not complete)") + ", " + num(out[i].seconds, 3) + " s");
+               (out[i].completed() ? "" : " (did not complete)") + ", " + num(out[i].stats.seconds, 3) + " s");
   });
 }
 
@@ -293,8 +293,9 @@ ResponseData run_response_sweeps(const Case& c, const AmplifierPlan& plan,
     return jobs[a].pressure_MPa < jobs[b].pressure_MPa;
   });
   for (std::size_t i : order) {
-    if (!results[i].completed)
-      data.failures.push_back(jobs[i].id() + ": " + results[i].failure.substr(0, results[i].failure.find('\n')));
+    if (!results[i].completed())
+      data.failures.push_back(jobs[i].id() + ": " +
+                              results[i].failure->message.substr(0, results[i].failure->message.find('\n')));
     (jobs[i].driver ? data.driver : data.driven).push_back(std::move(results[i]));
   }
   data.jobs_run = static_cast<int>(jobs.size());
@@ -313,7 +314,7 @@ std::optional<std::pair<double, double>> fe_point(const DiaphragmSetup& base, do
     PressureRampOptions o;
     o.hold_x_mm = 0, o.p_max = p, o.p_step = std::abs(p);
     const SweepResult s = ramp_pressure(setup, o);
-    if (!s.completed || s.rows.empty()) return std::nullopt;
+    if (!s.completed() || s.rows.empty()) return std::nullopt;
     return std::make_pair(s.rows.back().F_N, s.rows.back().V_mm3);
   }
   StrokeSweepOptions o;
@@ -321,7 +322,7 @@ std::optional<std::pair<double, double>> fe_point(const DiaphragmSetup& base, do
   // longer steps can land on another branch).
   o.x_min = std::min(0.0, x), o.x_max = std::max(0.0, x), o.step = std::min(std::abs(x), step), o.pressure = p;
   const SweepResult s = sweep_stroke(setup, o);
-  if (!s.completed) return std::nullopt;
+  if (!s.completed()) return std::nullopt;
   const SweepRow* r = row_at(s, x);
   if (!r) return std::nullopt;
   return std::make_pair(r->F_N, r->V_mm3);

@@ -210,26 +210,25 @@ int sweep_count(const CharacterisationOptions& o) {
 }
 
 SweepResult run_sweep(const DiaphragmSetup& setup, const CharacterisationOptions& o, int k,
-                      const StationCallback& on_station, const SweepProgress& progress, const SweepRestart& on_restart,
-                      const FailedStateCallback& on_failed) {
+                      const SweepObserver& observer) {
   o.validate();
   if (k < 0 || k >= sweep_count(o)) throw std::out_of_range("run_sweep: no sweep " + std::to_string(k));
-  if (o.load_case == LoadCase::pressure)
-    return ramp_pressure(setup, o.ramp, on_station, progress, on_restart, on_failed);
+  if (o.load_case == LoadCase::pressure) return ramp_pressure(setup, o.ramp, observer);
   StrokeSweepOptions so = o.sweep;
   so.pressure = o.pressures[static_cast<std::size_t>(k)];
-  return sweep_stroke(setup, so, on_station, progress, on_restart, on_failed);
+  return sweep_stroke(setup, so, observer);
 }
 
 DiaphragmCoefficients characterise_diaphragm(const DiaphragmSetup& setup, const CharacterisationOptions& o,
-                                             const materials::Strength& strength, const StationCallback& on_station,
-                                             const SweepProgress& progress, const SweepRestart& on_restart) {
+                                             const materials::Strength& strength, const SweepObserver& observer) {
   o.validate();
+  SweepObserver others = observer;  // the sweeps after the reference: their progress and failure only
+  others.on_station = {};
+  others.on_restart = {};
   std::vector<SweepResult> sweeps;
   for (int k = 0; k < sweep_count(o); ++k) {
-    sweeps.push_back(run_sweep(setup, o, k, k == 0 ? on_station : StationCallback{}, progress,
-                               k == 0 ? on_restart : SweepRestart{}));
-    if (!sweeps.back().completed) break;
+    sweeps.push_back(run_sweep(setup, o, k, k == 0 ? observer : others));
+    if (!sweeps.back().completed()) break;
   }
   return fit_sweeps(setup, o, strength, std::move(sweeps));
 }
@@ -240,7 +239,7 @@ DiaphragmCoefficients fit_sweeps(const DiaphragmSetup& setup, const Characterisa
   c.name = setup.name;
   c.load_case = o.load_case;
   for (auto& s : sweeps) {
-    const bool completed = s.completed;
+    const bool completed = s.completed();
     c.sweeps.push_back(std::move(s));
     if (!completed) return c;
   }

@@ -141,13 +141,11 @@ class FitError : public std::runtime_error {
 
 // The sweeps (or the ramp), then the fits and checks. Throws InputError for invalid options. A sweep that
 // fails leaves its result incomplete (SweepResult::failure says where) and the coefficients are not computed:
-// check every sweep's `completed` before using them. Throws FitError as above. The sweeps run one after
+// check every sweep's completed() before using them. Throws FitError as above. The sweeps run one after
 // another, stopping at the first that fails; calib::characterise runs them concurrently through the two
-// parts below.
+// parts below. The observer's on_station and on_restart hear from the first sweep (the reference) only.
 DiaphragmCoefficients characterise_diaphragm(const DiaphragmSetup& setup, const CharacterisationOptions& options,
-                                             const materials::Strength& strength,
-                                             const StationCallback& on_station = {}, const SweepProgress& progress = {},
-                                             const SweepRestart& on_restart = {});
+                                             const materials::Strength& strength, const SweepObserver& observer = {});
 
 // The same in two parts, for running the sweeps concurrently. The sweeps are independent (each starts from
 // the mounted state with its own solid and solver), so each gives the same result whatever ran beside it.
@@ -155,8 +153,7 @@ DiaphragmCoefficients characterise_diaphragm(const DiaphragmSetup& setup, const 
 int sweep_count(const CharacterisationOptions& options);
 // Sweep k of sweep_count(options). Throws InputError for invalid options.
 SweepResult run_sweep(const DiaphragmSetup& setup, const CharacterisationOptions& options, int k,
-                      const StationCallback& on_station = {}, const SweepProgress& progress = {},
-                      const SweepRestart& on_restart = {}, const FailedStateCallback& on_failed = {});
+                      const SweepObserver& observer = {});
 // The fits and checks over the sweeps in order k = 0, 1, ...; when one is incomplete, the sweeps after it are
 // dropped and nothing is fitted (as characterise_diaphragm would have stopped there). Throws FitError.
 DiaphragmCoefficients fit_sweeps(const DiaphragmSetup& setup, const CharacterisationOptions& options,

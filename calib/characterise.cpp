@@ -15,15 +15,10 @@ namespace diaphragm::calib {
 
 namespace {
 
-Failure sweep_failure(const std::string& name, const SweepResult& s) {
-  Failure f;
-  f.diaphragm = name;
-  f.phase = s.failed_phase;
-  f.pressure_MPa = s.pressure;
-  f.target = s.failed_target;
-  f.t_reached = s.failed_t_reached;
-  f.steps = s.failed_steps;
-  f.message = name + " sweep at p = " + num(s.pressure) + " MPa did not complete:\n" + s.failure;
+// The sweep's failure, its message saying which sweep.
+Failure sweep_failure(const SweepResult& s) {
+  Failure f = *s.failure;
+  f.message = s.name + " sweep at p = " + num(s.pressure) + " MPa did not complete:\n" + f.message;
   return f;
 }
 
@@ -95,14 +90,14 @@ int resolved_threads(const Case& c) {
 DiaphragmResult diaphragm_result(const Case& c, const DiaphragmCase& d, std::vector<SweepResult> kept) {
   DiaphragmResult r;
   r.name = d.name();
-  for (const auto& s : kept) r.seconds += s.seconds;
+  for (const auto& s : kept) r.seconds += s.stats.seconds;
   try {
     r.coefficients = fit_sweeps(d.setup, d.options, c.material.strength, std::move(kept));
   } catch (const FitError& e) {
     r.failure = Failure{d.name(), "fit", 0, 0, 1, 0, d.name() + ": " + e.what()};
   }
   for (const auto& s : r.coefficients.sweeps)
-    if (!r.failure && !s.completed) r.failure = sweep_failure(d.name(), s);
+    if (!r.failure && !s.completed()) r.failure = sweep_failure(s);
   if (!r.failure) r.failure = beyond_limit(d, r.coefficients);
   return r;
 }
@@ -159,12 +154,12 @@ class Jobs {
     bool whole = false;  // this was the diaphragm's last sweep to end, and every one completed
     {
       std::lock_guard<std::mutex> lock(m_);
-      if (!s.completed) failed_.push_back({job.diaphragm, job.sweep});
+      if (!s.completed()) failed_.push_back({job.diaphragm, job.sweep});
       sweeps_[job.diaphragm][static_cast<std::size_t>(job.sweep)] = std::move(s);
       ran_[job.diaphragm][static_cast<std::size_t>(job.sweep)] = 1;
       whole = true;
       for (std::size_t k = 0; k < sweeps_[job.diaphragm].size(); ++k)
-        whole = whole && ran_[job.diaphragm][k] && sweeps_[job.diaphragm][k].completed;
+        whole = whole && ran_[job.diaphragm][k] && sweeps_[job.diaphragm][k].completed();
     }
     // Its slots are final now (no other job writes them): fit it while other sweeps run, once, and report it.
     if (whole) {
@@ -181,7 +176,7 @@ class Jobs {
     if (fitted_[i]) return std::move(*fitted_[i]);
     std::vector<SweepResult> kept;
     for (std::size_t k = 0; k < sweeps_[i].size() && ran_[i][k]; ++k) {
-      const bool completed = sweeps_[i][k].completed;
+      const bool completed = sweeps_[i][k].completed();
       kept.push_back(std::move(sweeps_[i][k]));
       if (!completed) break;
     }
@@ -199,25 +194,24 @@ class Jobs {
   SweepResult sweep(const DiaphragmCase& d, int k) const {
     DiaphragmSetup setup = d.setup;
     setup.solver.threads = assembly_threads_;
-    StationCallback on_state;
-    SweepRestart on_restart;
+    SweepObserver so;
     if (obs_.on_state && k == 0) {
-      on_state = [&](const fem::AxisymmetricSolid& solid, const fem::Vector& x, const SweepRow* row) {
+      so.on_station = [&](const fem::AxisymmetricSolid& solid, const fem::Vector& x, const SweepRow* row) {
         obs_.on_state(d, solid, x, row);
       };
-      if (obs_.on_restart) on_restart = [&] { obs_.on_restart(d); };
+      if (obs_.on_restart) so.on_restart = [&] { obs_.on_restart(d); };
     } else if (obs_.on_station && k > 0) {
-      on_state = [&, k](const fem::AxisymmetricSolid& solid, const fem::Vector& x, const SweepRow* row) {
+      so.on_station = [&, k](const fem::AxisymmetricSolid& solid, const fem::Vector& x, const SweepRow* row) {
         if (row) obs_.on_station(d, k, solid, x, *row);
       };
-      if (obs_.on_sweep_restart) on_restart = [&, k] { obs_.on_sweep_restart(d, k); };
+      if (obs_.on_sweep_restart) so.on_restart = [&, k] { obs_.on_sweep_restart(d, k); };
     }
-    FailedStateCallback on_failed;
+    so.on_progress = obs_.progress;
     if (obs_.on_failed_state)
-      on_failed = [&, k](const fem::AxisymmetricSolid& solid, const fem::Vector& x, const SweepResult& so_far) {
+      so.on_failed = [&, k](const fem::AxisymmetricSolid& solid, const fem::Vector& x, const SweepResult& so_far) {
         obs_.on_failed_state(d, k, solid, x, so_far);
       };
-    return run_sweep(setup, d.options, k, on_state, obs_.progress, on_restart, on_failed);
+    return run_sweep(setup, d.options, k, so);
   }
 
   const Case& c_;
@@ -231,17 +225,13 @@ class Jobs {
 };
 
 std::string timing_note(const DiaphragmCase& d, const SweepResult& s) {
-  return format(
-      "timing %s %s=%g MPa: %.2f s wall, %.2f s CPU; assembly %.2f s, factorisation %.2f s (%d, "
-      "%d LU fallbacks), solves %.2f s, rest %.2f s; %d equations, %d load steps (%d failed "
-      "attempts), %d Newton iterations (%d attempted); unstable modes %d; snaps %d (%d relaxations, %d "
-      "unstable and %d off-path attempts rejected); %s%s%s",
-      d.name().c_str(), d.options.load_case == LoadCase::pressure ? "p_max" : "p", s.pressure, s.seconds,
-      s.cpu_seconds, s.assembly_seconds, s.factorization_seconds, s.factorizations, s.lu_fallbacks, s.solve_seconds,
-      s.seconds - s.assembly_seconds - s.factorization_seconds - s.solve_seconds, s.equations, s.load_steps,
-      s.failed_attempts, s.newton_iterations, s.attempted_iterations, s.max_unstable_modes,
-      static_cast<int>(s.snaps.size()), s.relaxations, s.unstable_rejected, s.jumps_rejected, s.stepping.c_str(),
-      s.stable_path_after_stall ? " after plain stepping stalled" : "", s.completed ? "" : "; DID NOT COMPLETE");
+  return format("timing %s %s=%g MPa: %s; snaps %d (%d relaxations, %d unstable and %d off-path attempts "
+                "rejected); %s%s%s",
+                d.name().c_str(), d.options.load_case == LoadCase::pressure ? "p_max" : "p", s.pressure,
+                s.stats.brief().c_str(), static_cast<int>(s.snaps.size()), s.stats.relaxations,
+                s.stats.unstable_rejected, s.stats.jumps_rejected, s.stepping.path.c_str(),
+                s.stepping.after_stall ? " after plain stepping stalled" : "",
+                s.completed() ? "" : "; DID NOT COMPLETE");
 }
 
 }  // namespace

@@ -12,21 +12,12 @@
 
 namespace diaphragm::calib {
 
-struct Failure {
-  std::string diaphragm;
-  std::string phase;        // "pressurise", "stroke +", "stroke -", "move to hold", "pressure ramp",
-                            // "stroke limit" (a force drove the shaft beyond the geometry), "fit"
-  double pressure_MPa = 0;  // the liquid pressure of the failing sweep
-  double target = 0;        // that branch's end: mm (displacement), N (force control) or MPa (ramp)
-  double t_reached = 0;     // load factor reached on the branch, in [0, 1)
-  int steps = 0;            // load steps converged on the branch
-  std::string message;      // the whole story: where, the last attempt's residual history, what to try
-};
-
 struct DiaphragmResult {
   std::string name;
   DiaphragmCoefficients coefficients;  // curves, scans, fits, areas, compliance, stress check, run statistics
-  std::optional<Failure> failure;      // when set, the coefficients are incomplete: do not use them
+  // When set, the coefficients are incomplete: do not use them. The first failed sweep's failure (its message
+  // led by which sweep), the fit's, or a force that drove the stroke beyond the geometry.
+  std::optional<Failure> failure;
   double seconds = 0;
 };
 
@@ -71,7 +62,7 @@ struct Observer {
   std::function<void(const DiaphragmCase&, const fem::AxisymmetricSolid&, const fem::Vector&, const SweepRow*)>
       on_state;
   // The reference sweep starts again from the mounted state (its plain stepping stalled and it is re-run on
-  // the stable path, SweepResult::stable_path_after_stall): the states on_state had from it are void.
+  // the stable path, SweepStepping::after_stall): the states on_state had from it are void.
   std::function<void(const DiaphragmCase&)> on_restart;
   // A sweep failed (any sweep, k = 0, 1, ...): its last converged state and the result so far (failure,
   // phase, load factor reached), once, from the thread that ran it, before the sweep's solid is gone: for a

@@ -14,6 +14,7 @@
 #include <map>
 #include <optional>
 #include <set>
+#include <utility>
 
 namespace diaphragm::calib {
 
@@ -165,20 +166,35 @@ SweepRow measure(fem::AxisymmetricSolid& solid, const fem::Vector& x, const std:
 namespace {
 // Counts and times of a load-stepping run and of the linear solver it used, added to the sweep's.
 void account(SweepResult& res, const fem::LoadSteppingSummary& sum) {
-  res.unstable_rejected += sum.unstable_rejected;
-  res.jumps_rejected += sum.jumps_rejected;
-  res.relaxations += sum.relaxations;
-  res.load_steps += static_cast<int>(sum.steps.size());
-  res.newton_iterations += sum.total_iterations();
-  res.attempted_iterations += sum.attempted_iterations;
-  res.failed_attempts += sum.failed_attempts;
-  res.assembly_seconds += sum.assembly_seconds;
+  SweepStats& st = res.stats;
+  st.unstable_rejected += sum.unstable_rejected;
+  st.jumps_rejected += sum.jumps_rejected;
+  st.relaxations += sum.relaxations;
+  st.load_steps += static_cast<int>(sum.steps.size());
+  st.newton_iterations += sum.total_iterations();
+  st.attempted_iterations += sum.attempted_iterations;
+  st.failed_attempts += sum.failed_attempts;
+  st.assembly_seconds += sum.assembly_seconds;
 }
 void account(SweepResult& res, const fem::LinearSolver& ls) {
-  res.factorization_seconds += ls.stats().factorize_seconds + ls.stats().analyze_seconds;
-  res.solve_seconds += ls.stats().solve_seconds;
-  res.factorizations += ls.stats().factorizations;
-  res.lu_fallbacks += ls.stats().fallbacks;
+  SweepStats& st = res.stats;
+  st.factorization_seconds += ls.stats().factorize_seconds + ls.stats().analyze_seconds;
+  st.solve_seconds += ls.stats().solve_seconds;
+  st.factorizations += ls.stats().factorizations;
+  st.lu_fallbacks += ls.stats().fallbacks;
+}
+// The model's size and its contact tolerance into the result.
+void note_model(SweepResult& res, const DiaphragmSetup& setup, const fem::AxisymmetricSolid& solid) {
+  res.stats.equations = static_cast<int>(solid.size());
+  res.stats.elements = static_cast<int>(setup.mesh->element_count());
+  res.stats.nodes = static_cast<int>(setup.mesh->nodes.size());
+  res.contact.gap_tolerance_mm = solid.gap_tolerance();
+}
+// The sweep's failure on branch `phase` towards `target`, as far as the stepping got (sum).
+void fail(SweepResult& res, const std::string& phase, double target, const fem::LoadSteppingSummary& sum,
+          std::string message) {
+  res.failure = Failure{res.name, phase, res.pressure, target, sum.t_reached, static_cast<int>(sum.steps.size()),
+                        std::move(message)};
 }
 // The tangent's negative eigenvalues beyond the pressure block's (linear_solver.hpp, Inertia).
 // Returns them (-1: unknown).
@@ -187,7 +203,7 @@ int note_stability(SweepResult& res, const fem::AxisymmetricSolid& solid, const 
   if (!in.known()) return -1;
   int n_pressure = 0;
   for (bool p : solid.pressure_equations()) n_pressure += p;
-  res.max_unstable_modes = std::max(res.max_unstable_modes, in.negative - n_pressure);
+  res.stats.max_unstable_modes = std::max(res.stats.max_unstable_modes, in.negative - n_pressure);
   return in.negative - n_pressure;
 }
 // Past the onset of creasing a failed step ends the branch (BranchStop): asked with the last converged state.
@@ -198,9 +214,9 @@ bool past_crease_onset(const fem::AxisymmetricSolid& solid, const fem::Vector& x
 }
 // The solid's self-contact settings into the result.
 void note_self_contact(SweepResult& res, const fem::AxisymmetricSolid& solid) {
-  res.self_contact = solid.has_self_contact();
-  res.self_gap_tolerance_mm = solid.self_gap_tolerance();
-  res.penetration_tolerance_mm = solid.self_penetration_tolerance();
+  res.contact.self_contact = solid.has_self_contact();
+  res.contact.self_gap_tolerance_mm = solid.self_gap_tolerance();
+  res.contact.penetration_tolerance_mm = solid.self_penetration_tolerance();
 }
 // The snap that led to step `r` (solid at the step's load, x after the snap); p_at(t): the liquid pressure
 // at load parameter t of this run.
@@ -229,11 +245,10 @@ SweepSnap record_snap(fem::AxisymmetricSolid& solid, const fem::StepRecord& r, c
 }
 // The installation (a natural state other than the mesh's): the prestrain stepped on with the shaft held at
 // x = 0 and no liquid pressure; then left on for what follows. The installed state goes into res.installed.
-// Returns the failure (empty on success). No predictor: dR/dt of a prestrain is not assembled.
-std::string install(fem::AxisymmetricSolid& solid, fem::LinearSolver& ls, fem::Vector& x, const DiaphragmSetup& setup,
-                    const std::vector<Eigen::Vector2d>& corners, SweepResult& res,
-                    const fem::AttemptCallback& on_attempt) {
-  if (!solid.has_natural_state()) return {};
+// False on a failure (res.failure says it). No predictor: dR/dt of a prestrain is not assembled.
+bool install(fem::AxisymmetricSolid& solid, fem::LinearSolver& ls, fem::Vector& x, const DiaphragmSetup& setup,
+             const std::vector<Eigen::Vector2d>& corners, SweepResult& res, const fem::AttemptCallback& on_attempt) {
+  if (!solid.has_natural_state()) return true;
   solid.set_shaft_scale(0.0);
   solid.set_liquid_scale(0.0);
   solid.set_prestrain_scale(-1);
@@ -247,25 +262,25 @@ std::string install(fem::AxisymmetricSolid& solid, fem::LinearSolver& ls, fem::V
   if (sum.stopped) {
     // Creased before it was on: a finding about the design, but nothing to stroke from.
     const fem::SurfaceCompression c = fem::surface_compression(solid, x, corners, setup.exclusion_radius);
-    res.failed_phase = "install", res.failed_target = 1, res.failed_t_reached = sum.t_reached;
-    res.failed_steps = static_cast<int>(sum.steps.size());
-    return setup.name + ": the moulded part creases on installation: at " + num(100 * sum.t_reached, 3) +
-           " % of its natural state stepped on, lambda_n / lambda_t = " + num(c.ratio, 3) + " >= " +
-           num(fem::kCreaseStretchRatio, 3) + " at (r, z) = (" + num(c.X.x(), 3) + ", " + num(c.X.y(), 3) +
-           ") mm (meridional stretch " + num(c.lambda_t, 3) + ", hoop " + num(c.lambda_theta, 3) +
-           " from the moulded shape); try a thinner wall, a wider gap, a moulded diameter nearer the walls, or "
-           "natural_state = \"mounted\"";
+    fail(res, "install", 1, sum,
+         setup.name + ": the moulded part creases on installation: at " + num(100 * sum.t_reached, 3) +
+             " % of its natural state stepped on, lambda_n / lambda_t = " + num(c.ratio, 3) + " >= " +
+             num(fem::kCreaseStretchRatio, 3) + " at (r, z) = (" + num(c.X.x(), 3) + ", " + num(c.X.y(), 3) +
+             ") mm (meridional stretch " + num(c.lambda_t, 3) + ", hoop " + num(c.lambda_theta, 3) +
+             " from the moulded shape); try a thinner wall, a wider gap, a moulded diameter nearer the walls, or "
+             "natural_state = \"mounted\"");
+    return false;
   }
   solid.set_prestrain_scale(1.0);
   if (!sum.completed) {
-    res.failed_phase = "install", res.failed_target = 1, res.failed_t_reached = sum.t_reached;
-    res.failed_steps = static_cast<int>(sum.steps.size());
-    return setup.name + ": installing the moulded part (its natural state stepped on at x = 0): " + sum.failure;
+    fail(res, "install", 1, sum,
+         setup.name + ": installing the moulded part (its natural state stepped on at x = 0): " + sum.failure);
+    return false;
   }
   solid.set_parameter(0.0);
   res.installed = measure(solid, x, corners, setup.exclusion_radius, sum.total_iterations(), 0.0,
                           0.25 * setup.wall_thickness_mm);
-  return {};
+  return true;
 }
 // CPU time of the calling thread (sweeps run concurrently: the process's would count the others'); the
 // assembly workers' time is added per solid (AxisymmetricSolid::worker_cpu_seconds).
@@ -281,13 +296,12 @@ namespace {
 // then stroke each way from that state, recording the stations; each branch a solid of its own.
 class StrokeSweep {
  public:
-  StrokeSweep(const DiaphragmSetup& setup, const StrokeSweepOptions& o, const StationCallback& on_station,
-              const SweepProgress& progress, const FailedStateCallback& on_failed)
-      : setup_(setup), o_(o), on_station_(on_station), progress_(progress), on_failed_(on_failed),
-        t0_(std::chrono::steady_clock::now()), c0_(cpu_now()), corners_(singular_corners(*setup.mesh)) {
+  StrokeSweep(const DiaphragmSetup& setup, const StrokeSweepOptions& o, const SweepObserver& obs)
+      : setup_(setup), o_(o), obs_(obs), t0_(std::chrono::steady_clock::now()), c0_(cpu_now()),
+        corners_(singular_corners(*setup.mesh)) {
     res_.name = setup.name;
     res_.pressure = o.pressure;
-    for (const auto& p : setup.rigid) res_.part_names.push_back(p.name);
+    for (const auto& p : setup.rigid) res_.contact.part_names.push_back(p.name);
     // The liquid's pressure is conservative (p dV on the closed volume): the mixed system stays symmetric.
     ls_name_ = setup.solver.linear_solver == "auto"
                    ? fem::auto_linear_solver(diaphragm_model(setup, 1.0, o.pressure, o.force_control))
@@ -300,10 +314,7 @@ class StrokeSweep {
       fem::AxisymmetricSolid solid(diaphragm_model(setup_, x_end == 0 ? 1.0 : x_end, o_.pressure, o_.force_control));
       solid.set_threads(setup_.solver.threads);
       auto ls = fem::make_linear_solver(ls_name_);
-      res_.equations = static_cast<int>(solid.size());
-      res_.elements = static_cast<int>(setup_.mesh->element_count());
-      res_.nodes = static_cast<int>(setup_.mesh->nodes.size());
-      res_.gap_tolerance_mm = solid.gap_tolerance();
+      note_model(res_, setup_, solid);
       if (have_zero_) solid.set_prestrain_scale(1.0);  // x0 is installed
       if (!have_zero_ && !mount(solid, *ls)) return finished_early();
       if (x_end == 0) {
@@ -313,21 +324,20 @@ class StrokeSweep {
       if (!stroke(solid, *ls, x_end)) break;
     }
     std::sort(res_.rows.begin(), res_.rows.end(), [](const SweepRow& a, const SweepRow& b) { return a.x_mm < b.x_mm; });
-    res_.completed = res_.failure.empty();
-    res_.seconds = seconds();
-    res_.cpu_seconds = cpu_now() - c0_ + workers_cpu_;
+    res_.stats.seconds = seconds();
+    res_.stats.cpu_seconds = cpu_now() - c0_ + workers_cpu_;
     return res_;
   }
 
  private:
   double seconds() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
   SweepResult finished_early() {
-    res_.seconds = seconds();
+    res_.stats.seconds = seconds();
     return res_;
   }
   fem::AttemptCallback attempt(const std::string& what) const {
     return [this, what](int step, double t, double dt, const fem::NewtonSummary& s) {
-      if (progress_) progress_(what, step, t, dt, s);
+      if (obs_.on_progress) obs_.on_progress(what, step, t, dt, s);
     };
   }
 
@@ -335,12 +345,10 @@ class StrokeSweep {
   // no force on it), and the station at x = 0; false on a failure (res_ says it).
   bool mount(fem::AxisymmetricSolid& solid, fem::LinearSolver& ls) {
     x0_ = fem::Vector::Zero(solid.size());
-    if (const std::string why = install(solid, ls, x0_, setup_, corners_, res_, attempt(setup_.name + " install"));
-        !why.empty()) {
+    if (!install(solid, ls, x0_, setup_, corners_, res_, attempt(setup_.name + " install"))) {
       account(res_, ls);
-      res_.failure = why;
-      res_.seconds = seconds();
-      if (on_failed_) on_failed_(solid, x0_, res_);
+      res_.stats.seconds = seconds();
+      if (obs_.on_failed) obs_.on_failed(solid, x0_, res_);
       return false;
     }
     if (o_.pressure != 0) {
@@ -350,11 +358,10 @@ class StrokeSweep {
       account(res_, sum);
       if (!sum.completed) {
         account(res_, ls);
-        res_.failure = setup_.name + ": pressurising to p = " + num(o_.pressure) + " MPa at x = 0: " + sum.failure;
-        res_.failed_phase = "pressurise", res_.failed_target = o_.pressure, res_.failed_t_reached = sum.t_reached;
-        res_.failed_steps = static_cast<int>(sum.steps.size());
-        res_.seconds = seconds();
-        if (on_failed_) on_failed_(solid, x0_, res_);
+        fail(res_, "pressurise", o_.pressure, sum,
+             setup_.name + ": pressurising to p = " + num(o_.pressure) + " MPa at x = 0: " + sum.failure);
+        res_.stats.seconds = seconds();
+        if (obs_.on_failed) obs_.on_failed(solid, x0_, res_);
         return false;
       }
     }
@@ -362,7 +369,7 @@ class StrokeSweep {
     solid.set_liquid_scale(1.0);
     solid.set_parameter(0.0);
     res_.rows.push_back(measure(solid, x0_, corners_, setup_.exclusion_radius, 0, o_.pressure, 0.25 * setup_.wall_thickness_mm));
-    if (on_station_) on_station_(solid, x0_, &res_.rows.back());
+    if (obs_.on_station) obs_.on_station(solid, x0_, &res_.rows.back());
     have_zero_ = true;
     return true;
   }
@@ -401,22 +408,23 @@ class StrokeSweep {
     const auto& stations = b.st->stations;
     while (b.next < stations.size() && stations[b.next] < r.t - 1e-12) ++b.next;
     if (!(b.next < stations.size() && std::abs(stations[b.next] - r.t) <= 1e-12)) {
-      if (on_station_) on_station_(solid, xs, nullptr);
+      if (obs_.on_station) obs_.on_station(solid, xs, nullptr);
       return;
     }
     SweepRow row = measure(solid, xs, corners_, setup_.exclusion_radius, b.its, o_.pressure, 0.25 * setup_.wall_thickness_mm);
     row.snaps_passed = b.snaps;
     row.unstable_modes = r.unstable_modes >= 0 ? r.unstable_modes : b.modes;
     res_.rows.push_back(row);
-    if (progress_) {
+    if (obs_.on_progress) {
       // A station reached: what a person follows (fem::NewtonSummary::progress_only carries the line).
       fem::NewtonSummary note;
       note.progress_only = true;
       note.converged = true;
       note.reason = format("station %zu of %zu: x = %.4g mm, F = %.4g N", b.next + 1, stations.size(), row.x_mm, row.F_N);
-      progress_(b.name + format(" at %g MPa", o_.pressure) + " station", static_cast<int>(b.next + 1), r.t, 0, note);
+      obs_.on_progress(b.name + format(" at %g MPa", o_.pressure) + " station", static_cast<int>(b.next + 1), r.t, 0,
+                       note);
     }
-    if (on_station_) on_station_(solid, xs, &res_.rows.back());
+    if (obs_.on_station) obs_.on_station(solid, xs, &res_.rows.back());
     b.its = 0;
     ++b.next;
   }
@@ -442,7 +450,7 @@ class StrokeSweep {
     account(res_, sum);
     account(res_, ls);
     workers_cpu_ += solid.worker_cpu_seconds();
-    res_.pattern_changes += solid.pattern_changes();
+    res_.stats.pattern_changes += solid.pattern_changes();
     if (sum.stopped) {
       const fem::SurfaceCompression c = fem::surface_compression(solid, x, corners_, setup_.exclusion_radius);
       res_.stops.push_back({x_end >= 0 ? "stroke +" : "stroke -",
@@ -450,19 +458,16 @@ class StrokeSweep {
                             sum.stop_reason});
     }
     if (sum.completed) return true;
-    res_.failure = b.name + " (towards " + (o_.force_control ? "F = " : "x = ") + num(x_end) +
-                   (o_.force_control ? " N): " : " mm): ") + sum.failure;
-    res_.failed_phase = x_end >= 0 ? "stroke +" : "stroke -", res_.failed_target = x_end;
-    res_.failed_t_reached = sum.t_reached, res_.failed_steps = static_cast<int>(sum.steps.size());
-    if (on_failed_) on_failed_(solid, x, res_);
+    fail(res_, x_end >= 0 ? "stroke +" : "stroke -", x_end, sum,
+         b.name + " (towards " + (o_.force_control ? "F = " : "x = ") + num(x_end) +
+             (o_.force_control ? " N): " : " mm): ") + sum.failure);
+    if (obs_.on_failed) obs_.on_failed(solid, x, res_);
     return false;
   }
 
   const DiaphragmSetup& setup_;
   const StrokeSweepOptions& o_;
-  const StationCallback& on_station_;
-  const SweepProgress& progress_;
-  const FailedStateCallback& on_failed_;
+  const SweepObserver& obs_;
   std::chrono::steady_clock::time_point t0_;
   double c0_;
   std::vector<Eigen::Vector2d> corners_;
@@ -473,34 +478,27 @@ class StrokeSweep {
   double workers_cpu_ = 0;  // the assembly teams' workers, per branch's solid
 };
 
-SweepResult sweep_stroke_once(const DiaphragmSetup& setup, const StrokeSweepOptions& o,
-                              const StationCallback& on_station, const SweepProgress& progress,
-                              const FailedStateCallback& on_failed) {
+SweepResult sweep_stroke_once(const DiaphragmSetup& setup, const StrokeSweepOptions& o, const SweepObserver& obs) {
   if (!(o.x_min <= 0))
     throw InputError(o.force_control ? "f_min" : "x_min", "must be <= 0 (the sweep starts from the mounted state)");
   if (!(o.x_max >= 0)) throw InputError(o.force_control ? "f_max" : "x_max", "must be >= 0");
   if (!(o.x_max > o.x_min)) throw InputError(o.force_control ? "f_max" : "x_max", "must be > the minimum");
   if (!(o.step > 0)) throw InputError(o.force_control ? "f_step" : "step", "must be > 0");
-  return StrokeSweep(setup, o, on_station, progress, on_failed).run();
+  return StrokeSweep(setup, o, obs).run();
 }
 
 // One pressure ramp in its phases: mount (install the natural state, move the shaft to hold_x with no
 // pressure), then hold it there and ramp the pressure, landing on every station; one solid throughout.
 class PressureRamp {
  public:
-  PressureRamp(const DiaphragmSetup& setup, const PressureRampOptions& o, const StationCallback& on_station,
-               const SweepProgress& progress, const FailedStateCallback& on_failed)
-      : setup_(setup), o_(o), on_station_(on_station), progress_(progress), on_failed_(on_failed),
-        t0_(std::chrono::steady_clock::now()), c0_(cpu_now()), res_(named(setup, o)),
+  PressureRamp(const DiaphragmSetup& setup, const PressureRampOptions& o, const SweepObserver& obs)
+      : setup_(setup), o_(o), obs_(obs), t0_(std::chrono::steady_clock::now()), c0_(cpu_now()), res_(named(setup, o)),
         corners_(singular_corners(*setup.mesh)), model_(diaphragm_model(setup, o.hold_x_mm, o.p_max, false)),
         ls_name_(setup.solver.linear_solver == "auto" ? fem::auto_linear_solver(model_) : setup.solver.linear_solver),
         solid_(model_) {
     solid_.set_threads(setup.solver.threads);
     ls_ = fem::make_linear_solver(ls_name_);
-    res_.equations = static_cast<int>(solid_.size());
-    res_.elements = static_cast<int>(setup.mesh->element_count());
-    res_.nodes = static_cast<int>(setup.mesh->nodes.size());
-    res_.gap_tolerance_mm = solid_.gap_tolerance();
+    note_model(res_, setup, solid_);
   }
 
   SweepResult run() {
@@ -515,30 +513,27 @@ class PressureRamp {
     SweepResult res;
     res.name = setup.name;
     res.pressure = o.p_max;
-    for (const auto& p : setup.rigid) res.part_names.push_back(p.name);
+    for (const auto& p : setup.rigid) res.contact.part_names.push_back(p.name);
     return res;
   }
   // A load-step attempt's progress report, named what.
   fem::AttemptCallback attempt(const std::string& what) const {
     return [this, what](int step, double t, double dt, const fem::NewtonSummary& s) {
-      if (progress_) progress_(what, step, t, dt, s);
+      if (obs_.on_progress) obs_.on_progress(what, step, t, dt, s);
     };
   }
   // The result as it stands: completed or not, the times, the linear solver's counts.
   SweepResult finish() {
-    res_.completed = res_.failure.empty();
-    res_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
-    res_.cpu_seconds = cpu_now() - c0_ + solid_.worker_cpu_seconds();
+    res_.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+    res_.stats.cpu_seconds = cpu_now() - c0_ + solid_.worker_cpu_seconds();
     account(res_, *ls_);
     return res_;
   }
 
   // 0. Install a moulded part; 1. move the shaft to hold_x with no pressure. False on a failure (res_ says it).
   bool mount() {
-    if (const std::string why = install(solid_, *ls_, x_, setup_, corners_, res_, attempt(setup_.name + " install"));
-        !why.empty()) {
-      res_.failure = why;
-      if (on_failed_) on_failed_(solid_, x_, res_);
+    if (!install(solid_, *ls_, x_, setup_, corners_, res_, attempt(setup_.name + " install"))) {
+      if (obs_.on_failed) obs_.on_failed(solid_, x_, res_);
       return false;
     }
     if (o_.hold_x_mm != 0) {
@@ -549,10 +544,9 @@ class PressureRamp {
                                 attempt(setup_.name + " move to hold"));
       account(res_, sum);
       if (!sum.completed) {
-        res_.failure = setup_.name + ": moving the shaft to x = " + num(o_.hold_x_mm) + " mm: " + sum.failure;
-        res_.failed_phase = "move to hold", res_.failed_target = o_.hold_x_mm, res_.failed_t_reached = sum.t_reached;
-        res_.failed_steps = static_cast<int>(sum.steps.size());
-        if (on_failed_) on_failed_(solid_, x_, res_);
+        fail(res_, "move to hold", o_.hold_x_mm, sum,
+             setup_.name + ": moving the shaft to x = " + num(o_.hold_x_mm) + " mm: " + sum.failure);
+        if (obs_.on_failed) obs_.on_failed(solid_, x_, res_);
         return false;
       }
     }
@@ -586,22 +580,22 @@ class PressureRamp {
     }
     while (next_ < st.stations.size() && st.stations[next_] < r.t - 1e-12) ++next_;
     if (!(next_ < st.stations.size() && std::abs(st.stations[next_] - r.t) <= 1e-12)) {
-      if (on_station_) on_station_(solid_, xs, nullptr);
+      if (obs_.on_station) obs_.on_station(solid_, xs, nullptr);
       return;
     }
     res_.rows.push_back(
         measure(solid_, xs, corners_, setup_.exclusion_radius, its_, r.t * o_.p_max, 0.25 * setup_.wall_thickness_mm));
     res_.rows.back().snaps_passed = snaps_;
-    if (progress_) {
+    if (obs_.on_progress) {
       fem::NewtonSummary note;
       note.progress_only = true;
       note.converged = true;
       note.reason = format("station %zu of %zu: p = %.4g MPa, F = %.4g N", next_ + 1, st.stations.size(),
                            r.t * o_.p_max, res_.rows.back().F_N);
-      progress_(setup_.name + " pressure ramp station", static_cast<int>(next_ + 1), r.t, 0, note);
+      obs_.on_progress(setup_.name + " pressure ramp station", static_cast<int>(next_ + 1), r.t, 0, note);
     }
     res_.rows.back().unstable_modes = r.unstable_modes >= 0 ? r.unstable_modes : modes_;
-    if (on_station_) on_station_(solid_, xs, &res_.rows.back());
+    if (obs_.on_station) obs_.on_station(solid_, xs, &res_.rows.back());
     its_ = 0;
     ++next_;
   }
@@ -613,7 +607,7 @@ class PressureRamp {
     solid_.set_parameter(0.0);
     res_.rows.push_back(
         measure(solid_, x_, corners_, setup_.exclusion_radius, 0, 0.0, 0.25 * setup_.wall_thickness_mm));
-    if (on_station_) on_station_(solid_, x_, &res_.rows.back());
+    if (obs_.on_station) obs_.on_station(solid_, x_, &res_.rows.back());
     solid_.set_liquid_scale(-1);
     const fem::LoadSteppingOptions st = ramp_stepping();
     note_self_contact(res_, solid_);
@@ -625,25 +619,22 @@ class PressureRamp {
         },
         attempt(setup_.name + " pressure ramp"));
     account(res_, sum);
-    res_.pattern_changes += solid_.pattern_changes();
+    res_.stats.pattern_changes += solid_.pattern_changes();
     if (sum.stopped)
       res_.stops.push_back({"pressure ramp", sum.t_reached * o_.p_max, o_.p_max,
                             fem::surface_compression(solid_, x_, corners_, setup_.exclusion_radius).ratio,
                             sum.stop_reason});
     if (!sum.completed) {
-      res_.failure = setup_.name + ": pressure ramp at x = " + num(o_.hold_x_mm) + " mm (towards p = " +
-                     num(o_.p_max) + " MPa): " + sum.failure;
-      res_.failed_phase = "pressure ramp", res_.failed_target = o_.p_max, res_.failed_t_reached = sum.t_reached;
-      res_.failed_steps = static_cast<int>(sum.steps.size());
-      if (on_failed_) on_failed_(solid_, x_, res_);
+      fail(res_, "pressure ramp", o_.p_max, sum,
+           setup_.name + ": pressure ramp at x = " + num(o_.hold_x_mm) + " mm (towards p = " + num(o_.p_max) +
+               " MPa): " + sum.failure);
+      if (obs_.on_failed) obs_.on_failed(solid_, x_, res_);
     }
   }
 
   const DiaphragmSetup& setup_;
   const PressureRampOptions& o_;
-  const StationCallback& on_station_;
-  const SweepProgress& progress_;
-  const FailedStateCallback& on_failed_;
+  const SweepObserver& obs_;
   std::chrono::steady_clock::time_point t0_;
   double c0_;
   SweepResult res_;
@@ -657,14 +648,12 @@ class PressureRamp {
   std::size_t next_ = 0;                  // the next station
 };
 
-SweepResult ramp_pressure_once(const DiaphragmSetup& setup, const PressureRampOptions& o,
-                               const StationCallback& on_station, const SweepProgress& progress,
-                               const FailedStateCallback& on_failed) {
+SweepResult ramp_pressure_once(const DiaphragmSetup& setup, const PressureRampOptions& o, const SweepObserver& obs) {
   if (!std::isfinite(o.hold_x_mm)) throw InputError("hold_x", "must be a finite number");
   if (!(std::isfinite(o.p_max) && o.p_max != 0)) throw InputError("p_max", "must be a finite pressure != 0");
   if (!(o.p_step > 0 && o.p_step <= std::abs(o.p_max)))
     throw InputError("p_step", "must be > 0 and at most |p_max| = " + num(std::abs(o.p_max)) + " MPa");
-  return PressureRamp(setup, o, on_station, progress, on_failed).run();
+  return PressureRamp(setup, o, obs).run();
 }
 
 // A sweep whose plain stepping stalled, run again on the stable path (fem::SolverSettings::stable_path_on_stall).
@@ -673,11 +662,12 @@ SweepResult ramp_pressure_once(const DiaphragmSetup& setup, const PressureRampOp
 // path. The stalled run's cost is added to the result's.
 // on_failed hears only from the run whose failure is the sweep's: the plain run's only when no re-run follows.
 template <class Run>
-SweepResult rerun_stalled(const DiaphragmSetup& setup, const Run& run, const SweepProgress& progress,
-                          const SweepRestart& on_restart, const FailedStateCallback& on_failed) {
+SweepResult rerun_stalled(const DiaphragmSetup& setup, const Run& run, const SweepObserver& obs) {
   const bool may_rerun = !setup.solver.stepping.stable_path && setup.solver.stable_path_on_stall;
-  SweepResult first = run(setup, may_rerun ? FailedStateCallback{} : on_failed);
-  first.stepping = setup.solver.stepping.stable_path ? "stable path" : "plain";
+  SweepObserver first_obs = obs;
+  if (may_rerun) first_obs.on_failed = {};
+  SweepResult first = run(setup, first_obs);
+  first.stepping.path = setup.solver.stepping.stable_path ? "stable path" : "plain";
   // Plain stepping may also have landed on an unstable branch (past a bifurcation, the tangent has negative
   // modes) before the onset of a crease, where the states still mean something: that is a stall too.
   std::optional<double> unstable_x;
@@ -685,39 +675,50 @@ SweepResult rerun_stalled(const DiaphragmSetup& setup, const Run& run, const Swe
     if (r.unstable_modes > 0 && r.crease_ratio < fem::kCreaseStretchRatio &&
         (!unstable_x || std::abs(r.x_mm) < std::abs(*unstable_x)))
       unstable_x = r.x_mm;
-  if ((first.completed && !unstable_x) || setup.solver.stepping.stable_path || !setup.solver.stable_path_on_stall)
-    return first;
+  if ((first.completed() && !unstable_x) || !may_rerun) return first;
   const std::string where =
-      first.completed ? setup.name + ": plain stepping landed on an unstable equilibrium at x = " + num(*unstable_x) +
-                            " mm (before any crease)"
-                      : first.failure.substr(0, first.failure.find('\n'));
-  if (progress) {
+      first.completed() ? setup.name + ": plain stepping landed on an unstable equilibrium at x = " +
+                              num(*unstable_x) + " mm (before any crease)"
+                        : first.failure->message.substr(0, first.failure->message.find('\n'));
+  if (obs.on_progress) {
     fem::NewtonSummary note;
     note.progress_only = true;
     note.reason =
         "plain stepping stalled (" + where + "); running the sweep again from the mounted state on the stable path";
-    progress(setup.name + " sweep", 0, first.failed_t_reached, 0.0, note);
+    obs.on_progress(setup.name + " sweep", 0, first.failure ? first.failure->t_reached : 0.0, 0.0, note);
   }
-  if (on_restart) on_restart();
+  if (obs.on_restart) obs.on_restart();
   DiaphragmSetup stable = setup;
   stable.solver.stepping.stable_path = true;
-  SweepResult res = run(stable, on_failed);
-  res.stepping = "stable path";
-  res.stable_path_after_stall = true;
-  res.plain_stall = where;
-  if (!res.completed) res.failure += "\n  (plain stepping had stalled before: " + where + ")";
-  res.seconds += first.seconds;
-  res.cpu_seconds += first.cpu_seconds;
-  res.assembly_seconds += first.assembly_seconds;
-  res.factorization_seconds += first.factorization_seconds;
-  res.solve_seconds += first.solve_seconds;
-  res.attempted_iterations += first.attempted_iterations;
-  res.failed_attempts += first.failed_attempts;
-  res.factorizations += first.factorizations;
-  res.lu_fallbacks += first.lu_fallbacks;
+  SweepResult res = run(stable, obs);
+  res.stepping = {"stable path", true, where};
+  if (res.failure) res.failure->message += "\n  (plain stepping had stalled before: " + where + ")";
+  res.stats.add_cost(first.stats);
   return res;
 }
 }  // namespace
+
+void SweepStats::add_cost(const SweepStats& run) {
+  seconds += run.seconds;
+  cpu_seconds += run.cpu_seconds;
+  assembly_seconds += run.assembly_seconds;
+  factorization_seconds += run.factorization_seconds;
+  solve_seconds += run.solve_seconds;
+  attempted_iterations += run.attempted_iterations;
+  failed_attempts += run.failed_attempts;
+  factorizations += run.factorizations;
+  lu_fallbacks += run.lu_fallbacks;
+}
+
+std::string SweepStats::brief() const {
+  return format(
+      "%.2f s wall, %.2f s CPU; assembly %.2f s, factorisation %.2f s (%d, %d LU fallbacks), solves %.2f s, rest "
+      "%.2f s; %d equations, %d load steps (%d failed attempts), %d Newton iterations (%d attempted); unstable "
+      "modes %d",
+      seconds, cpu_seconds, assembly_seconds, factorization_seconds, factorizations, lu_fallbacks, solve_seconds,
+      seconds - assembly_seconds - factorization_seconds - solve_seconds, equations, load_steps, failed_attempts,
+      newton_iterations, attempted_iterations, max_unstable_modes);
+}
 
 bool beyond_crease_onset(const SweepResult& s, const SweepRow& r) {
   // A stroke sweep goes out from x = 0 on each side; a pressure ramp (every station at one x) from p = 0.
@@ -732,26 +733,15 @@ bool beyond_crease_onset(const SweepResult& s, const SweepRow& r) {
   return false;
 }
 
-SweepResult sweep_stroke(const DiaphragmSetup& setup, const StrokeSweepOptions& o, const StationCallback& on_station,
-                         const SweepProgress& progress, const SweepRestart& on_restart,
-                         const FailedStateCallback& on_failed) {
+SweepResult sweep_stroke(const DiaphragmSetup& setup, const StrokeSweepOptions& o, const SweepObserver& observer) {
   return rerun_stalled(
-      setup,
-      [&](const DiaphragmSetup& s, const FailedStateCallback& f) {
-        return sweep_stroke_once(s, o, on_station, progress, f);
-      },
-      progress, on_restart, on_failed);
+      setup, [&](const DiaphragmSetup& s, const SweepObserver& obs) { return sweep_stroke_once(s, o, obs); }, observer);
 }
 
-SweepResult ramp_pressure(const DiaphragmSetup& setup, const PressureRampOptions& o, const StationCallback& on_station,
-                          const SweepProgress& progress, const SweepRestart& on_restart,
-                          const FailedStateCallback& on_failed) {
+SweepResult ramp_pressure(const DiaphragmSetup& setup, const PressureRampOptions& o, const SweepObserver& observer) {
   return rerun_stalled(
-      setup,
-      [&](const DiaphragmSetup& s, const FailedStateCallback& f) {
-        return ramp_pressure_once(s, o, on_station, progress, f);
-      },
-      progress, on_restart, on_failed);
+      setup, [&](const DiaphragmSetup& s, const SweepObserver& obs) { return ramp_pressure_once(s, o, obs); },
+      observer);
 }
 
 }  // namespace diaphragm::calib

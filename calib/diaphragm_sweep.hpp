@@ -124,67 +124,102 @@ struct SweepSnap {
   std::string relaxation_method;                // fem::RelaxationSummary::method: "descent" or "flow (...)"
 };
 
-struct SweepResult {
-  std::string name;
-  double pressure = 0;
-  std::vector<SweepRow> rows;  // sorted by x, x = 0 included
-  bool completed = false;
-  std::string failure;  // where and why, when not completed (rows hold the converged stations)
-  // On failure: the branch that failed ("stroke +", "pressure", ...), its target (mm, N or MPa), the load
-  // factor reached on it and the steps it converged.
-  std::string failed_phase;
-  double failed_target = 0, failed_t_reached = 0;
-  int failed_steps = 0;
+// Why a solve stopped short, and where: one type from a sweep up to the characterisation.
+struct Failure {
+  std::string diaphragm;
+  std::string phase;        // "install", "pressurise", "stroke +", "stroke -", "move to hold", "pressure ramp",
+                            // "stroke limit" (a force drove the shaft beyond the geometry), "fit"
+  double pressure_MPa = 0;  // the liquid pressure of the failing sweep (a ramp's p_max)
+  double target = 0;        // that branch's end: mm (displacement), N (force control) or MPa (ramp)
+  double t_reached = 0;     // load factor reached on the branch, in [0, 1)
+  int steps = 0;            // load steps converged on the branch
+  std::string message;      // the whole story: where, the last attempt's residual history, what to try
+};
+
+// What a sweep cost and how its solves went. brief(): the line of it the timing note prints.
+struct SweepStats {
   int equations = 0, elements = 0, nodes = 0;
-  int load_steps = 0, newton_iterations = 0;
-  // Cost: wall time of the sweep, its CPU time (its thread and its assembly workers), and its split into
-  // assembly (residual and tangent evaluations), factorisation (with the symbolic analyses) and solves;
-  // the rest is stress recovery, contact updates, callbacks. attempted_iterations counts failed attempts too.
+  int load_steps = 0, newton_iterations = 0;  // converged; attempted_iterations counts failed attempts too
+  int attempted_iterations = 0, failed_attempts = 0;
+  // Wall time, CPU time (the sweep's thread and its assembly workers), and the split into assembly (residual
+  // and tangent evaluations), factorisation (with the symbolic analyses) and solves; the rest is stress
+  // recovery, contact updates, callbacks.
   double seconds = 0, cpu_seconds = 0, assembly_seconds = 0, factorization_seconds = 0, solve_seconds = 0;
-  int attempted_iterations = 0, failed_attempts = 0, factorizations = 0, lu_fallbacks = 0;
+  int factorizations = 0, lu_fallbacks = 0;
+  int pattern_changes = 0;  // symbolic analyses the self-contact pattern asked for
   // Stability along the path, from the inertia of the LDL^T tangent at each converged step (-1: unknown, an
   // LU): the most negative eigenvalues beyond the one per pressure equation that the mixed system always has.
   // 0 everywhere: every recorded state is a stable equilibrium; > 0: past a limit point or bifurcation.
   int max_unstable_modes = -1;
-  // Snaps passed (stable-path following), in the order met; the attempts rejected for landing on an
-  // unstable state or off the path.
-  std::vector<SweepSnap> snaps;
+  // The stable path's search for snaps: relaxations run, attempts rejected for landing on an unstable state
+  // or off the path.
   int unstable_rejected = 0, jumps_rejected = 0, relaxations = 0;
-  // How the result was stepped: "plain" or "stable path" (fem::LoadSteppingOptions::stable_path). With
-  // fem::SolverSettings::stable_path_on_stall, a sweep whose plain stepping stalled was run again from the
-  // mounted state on the stable path: stable_path_after_stall is then true and plain_stall says where and
-  // why (the first line of that run's failure, e.g. "rd stroke + (towards x = 6 mm): load step 31 failed at
-  // t = 0.973..."). The rows, snaps and counts are the stable path's; the times, attempted iterations,
-  // failed attempts and factorisations include the stalled run's (what the sweep cost).
-  std::string stepping = "plain";
-  bool stable_path_after_stall = false;
+
+  // Adds what another run of the sweep cost (a stalled run it replaced): times, attempts, factorisations.
+  void add_cost(const SweepStats& run);
+  // One line: the times and their split, the factorisations, the size, steps and iterations, the most unstable
+  // modes.
+  std::string brief() const;
+};
+
+// How a result was stepped: "plain" or "stable path" (fem::LoadSteppingOptions::stable_path). With
+// fem::SolverSettings::stable_path_on_stall, a sweep whose plain stepping stalled is run again from the
+// mounted state on the stable path: after_stall is then true and plain_stall says where and why (the first
+// line of that run's failure, e.g. "rd stroke + (towards x = 6 mm): load step 31 failed at t = 0.973...").
+// The rows, snaps and counts are the stable path's; the times, attempted iterations, failed attempts and
+// factorisations include the stalled run's (what the sweep cost).
+struct SweepStepping {
+  std::string path = "plain";
+  bool after_stall = false;
   std::string plain_stall;
-  std::vector<std::string> part_names;
-  double gap_tolerance_mm = 0;  // the contact's penetration tolerance (0 without contact)
-  std::vector<BranchStop> stops;  // branches that ended at a crease (completed is still true)
-  // The installed state at x = 0 and p = 0 (a natural state other than the mesh's): its stresses, its shaft
-  // force (what holds the piston where it was mounted), its crease ratio. Empty for a stress-free mesh.
-  std::optional<SweepRow> installed;
+};
+
+// The contact in the sweep's model.
+struct SweepContact {
+  std::vector<std::string> part_names;  // the rigid parts, in SweepRow::contact_length_mm's order
+  double gap_tolerance_mm = 0;          // the rigid contact's penetration tolerance (0 without contact)
   // Self-contact: on or off, its penetration tolerance and the gate's (fem::AxisymmetricSolid).
   bool self_contact = false;
   double self_gap_tolerance_mm = 0, penetration_tolerance_mm = 0;
-  int pattern_changes = 0;  // symbolic analyses the self-contact pattern asked for
 };
 
-// Called at every converged load step with the state (for field output); `row` is the recorded station, or
-// null for a step between stations.
-using StationCallback = std::function<void(const fem::AxisymmetricSolid&, const fem::Vector&, const SweepRow* row)>;
+// One sweep's (or ramp's) result: the stations and what happened on the way, a failure when it stopped short,
+// how it was stepped, its contact, what it cost.
+struct SweepResult {
+  std::string name;
+  double pressure = 0;            // MPa: the stroke's liquid pressure, or the ramp's p_max
+  std::vector<SweepRow> rows;     // sorted by x (a ramp: by p), the mounted state included
+  std::vector<SweepSnap> snaps;   // snaps passed (stable-path following), in the order met
+  std::vector<BranchStop> stops;  // branches that ended at a crease (the sweep still completed)
+  // The installed state at x = 0 and p = 0 (a natural state other than the mesh's): its stresses, its shaft
+  // force (what holds the piston where it was mounted), its crease ratio. Empty for a stress-free mesh.
+  std::optional<SweepRow> installed;
+  std::optional<Failure> failure;  // set when the sweep did not complete: rows hold the converged stations
+  SweepStepping stepping;
+  SweepContact contact;
+  SweepStats stats;
+
+  bool completed() const { return !failure; }
+};
+
 using SweepProgress =
     std::function<void(const std::string& what, int step, double t, double dt, const fem::NewtonSummary&)>;
-// Called when a sweep starts again from the mounted state (plain stepping stalled and the sweep is re-run on
-// the stable path): the states passed to the StationCallback so far are void.
-using SweepRestart = std::function<void()>;
-// Called once when a sweep fails (after any re-run on the stable path), while its solid still exists: the
-// last converged state of the phase that failed, and the result so far (its failure, failed_phase,
-// failed_t_reached and failed_target are set). For a diagnostic field file: where the sweep stood when it
-// stopped. Never a result.
-using FailedStateCallback =
-    std::function<void(const fem::AxisymmetricSolid&, const fem::Vector& last_converged, const SweepResult&)>;
+
+// What a sweep reports as it runs; every member may be empty.
+struct SweepObserver {
+  // Every converged load step with the state (for field output); `row` is the recorded station, or null for a
+  // step between stations.
+  std::function<void(const fem::AxisymmetricSolid&, const fem::Vector&, const SweepRow* row)> on_station;
+  SweepProgress on_progress;  // every load-step attempt, and every station reached
+  // The sweep starts again from the mounted state (plain stepping stalled and it is re-run on the stable
+  // path): the states on_station had so far are void.
+  std::function<void()> on_restart;
+  // Once when the sweep fails (after any re-run on the stable path), while its solid still exists: the last
+  // converged state of the phase that failed, and the result so far (its failure set). For a diagnostic field
+  // file: where the sweep stood when it stopped. Never a result.
+  std::function<void(const fem::AxisymmetricSolid&, const fem::Vector& last_converged, const SweepResult&)>
+      on_failed;
+};
 
 // Whether row r of sweep s lies at or beyond the onset of creasing on its side of x = 0: its own or a station
 // nearer x = 0 on that side has crease_ratio >= fem::kCreaseStretchRatio. Such states are metastable and,
@@ -192,14 +227,12 @@ using FailedStateCallback =
 bool beyond_crease_onset(const SweepResult& s, const SweepRow& r);
 
 SweepResult sweep_stroke(const DiaphragmSetup& setup, const StrokeSweepOptions& options,
-                         const StationCallback& on_station = {}, const SweepProgress& progress = {},
-                         const SweepRestart& on_restart = {}, const FailedStateCallback& on_failed = {});
+                         const SweepObserver& observer = {});
 
 // The pressure-only load case. rows are ordered by pressure (p = 0 first); `pressure` holds p_max.
 // Throws InputError ("hold_x", "p_max", "p_step") for options that cannot give a ramp.
 SweepResult ramp_pressure(const DiaphragmSetup& setup, const PressureRampOptions& options,
-                          const StationCallback& on_station = {}, const SweepProgress& progress = {},
-                          const SweepRestart& on_restart = {}, const FailedStateCallback& on_failed = {});
+                          const SweepObserver& observer = {});
 
 // The model a sweep solves: clamp edges fixed, the shaft bonded to `shaft` edges, frictionless contact of
 // `contact` edges with every rigid part, liquid pressure on `wetted` edges.

@@ -232,7 +232,7 @@ JobResult run_job(const GridStudyPlan& plan, const GridJob& job) {
     so.force_control = plan.load == GridLoad::force;
     co.sweeps.push_back(sweep_stroke(d.setup, so));
   }
-  for (const auto& s : co.sweeps) r.newton_iterations += s.newton_iterations, r.load_steps += s.load_steps;
+  for (const auto& s : co.sweeps) r.newton_iterations += s.stats.newton_iterations, r.load_steps += s.stats.load_steps;
   int n_snaps = 0;
   std::string passed;
   double F_fold = 0;  // the shaft force at the first fold
@@ -245,14 +245,14 @@ JobResult run_job(const GridStudyPlan& plan, const GridJob& job) {
     }
   if (n_snaps > 0) {
     const bool after_stall = std::any_of(co.sweeps.begin(), co.sweeps.end(),
-                                         [](const SweepResult& s) { return s.stable_path_after_stall; });
+                                         [](const SweepResult& s) { return s.stepping.after_stall; });
     r.path_note = "reached past " + std::to_string(n_snaps) + " snap-through" + (n_snaps > 1 ? "s" : "") + " (" +
                   passed + "), on the stable path" + (after_stall ? " after plain stepping stalled" : "") +
                   ": its value lies on the post-snap branch; for the path before the snap, study a " +
                   (plan.load == GridLoad::force ? "force below the first fold's, " + format("%.4g", F_fold) + " N"
                                                 : "load below the first fold's");
   }
-  if (!co.sweeps.empty()) r.unknowns = co.sweeps.front().equations;
+  if (!co.sweeps.empty()) r.unknowns = co.sweeps.front().stats.equations;
   // A one-station job whose branch stopped at a crease did not reach its load (SweepResult::stops): past the
   // crease's onset the smooth states are metastable and the mesh creases at its own scale.
   if (plan.load != GridLoad::sweep)
@@ -270,16 +270,18 @@ JobResult run_job(const GridStudyPlan& plan, const GridJob& job) {
         return r;
       }
   for (const auto& s : co.sweeps)
-    if (!s.completed) {
+    if (!s.completed()) {
       if (plan.load == GridLoad::force) {
         // The force the diaphragm carried before the solve failed: a load beyond its limit point.
         double reached = 0;
         for (const auto& row : s.rows) reached = std::abs(row.F_N) > std::abs(reached) ? row.F_N : reached;
         r.failure = d.name() + " did not carry " + num(plan.value) + " N on the " + job.id() + " mesh: the largest force "
-                    "reached is " + format("%.4g", reached) + " N (at load factor " + format("%.3g", s.failed_t_reached) +
-                    "); the load is likely beyond the diaphragm's limit point: lower [grid_study] value. " + s.failure;
+                    "reached is " + format("%.4g", reached) + " N (at load factor " +
+                    format("%.3g", s.failure->t_reached) +
+                    "); the load is likely beyond the diaphragm's limit point: lower [grid_study] value. " +
+                    s.failure->message;
       } else {
-        r.failure = s.failure;
+        r.failure = s.failure->message;
       }
       return r;
     }

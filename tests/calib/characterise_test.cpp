@@ -45,7 +45,6 @@ template <class Set>
 calib::SweepResult synthetic_sweep(int x0, int x1, Set&& set) {
   calib::SweepResult s;
   s.name = "annulus";
-  s.completed = true;
   for (int k = x0; k <= x1; ++k) {
     calib::SweepRow r;
     r.x_mm = k, r.F_N = 2.0 * k, r.V_mm3 = 100.0 * k;
@@ -173,7 +172,7 @@ std::vector<double> numbers(const calib::Result& r) {
   std::vector<double> v;
   for (const auto& d : r.diaphragms)
     for (const auto& s : d.coefficients.sweeps) {
-      v.push_back(s.completed ? 1.0 : 0.0);
+      v.push_back(s.completed() ? 1.0 : 0.0);
       v.push_back(s.pressure);
       for (const auto& row : s.rows)
         for (double x : {row.x_mm, row.F_N, row.V_mm3, row.max_von_mises_MPa, row.min_J})
@@ -254,8 +253,8 @@ TEST(CharacteriseLibrary, WhatAFailureDropsDoesNotDependOnTheThreadCount) {
       ASSERT_EQ(r.diaphragms.size(), stop ? 1u : 2u) << threads;
       for (const auto& d : r.diaphragms) {
         ASSERT_EQ(d.coefficients.sweeps.size(), 2u) << d.name << ", " << threads << " threads";
-        EXPECT_TRUE(d.coefficients.sweeps[0].completed);
-        EXPECT_FALSE(d.coefficients.sweeps[1].completed);
+        EXPECT_TRUE(d.coefficients.sweeps[0].completed());
+        EXPECT_FALSE(d.coefficients.sweeps[1].completed());
         ASSERT_TRUE(d.failure);
         EXPECT_EQ(d.failure->pressure_MPa, 3.0);
       }
@@ -376,20 +375,21 @@ TEST(CharacteriseLibrary, AStrokeHoldsTheLiquidPressureAtEveryStation) {
   o.x_min = -0.2, o.x_max = 0.2, o.step = 0.1, o.pressure = p;
   int stations = 0;
   std::map<long, double> force_at;  // x in 0.1 mm -> F
-  const calib::SweepResult s = calib::sweep_stroke(
-      setup, o, [&](const fem::AxisymmetricSolid& solid, const fem::Vector& x, const calib::SweepRow* row) {
-        if (!row) return;
-        ++stations;
-        EXPECT_NEAR(wetted_load_balance(solid, x) / (p * M_PI * 100), 1.0, 1e-7) << "x = " << row->x_mm;
-        force_at[std::lround(row->x_mm * 10)] = row->F_N;
-      });
-  ASSERT_TRUE(s.completed) << s.failure;
+  calib::SweepObserver obs;
+  obs.on_station = [&](const fem::AxisymmetricSolid& solid, const fem::Vector& x, const calib::SweepRow* row) {
+    if (!row) return;
+    ++stations;
+    EXPECT_NEAR(wetted_load_balance(solid, x) / (p * M_PI * 100), 1.0, 1e-7) << "x = " << row->x_mm;
+    force_at[std::lround(row->x_mm * 10)] = row->F_N;
+  };
+  const calib::SweepResult s = calib::sweep_stroke(setup, o, obs);
+  ASSERT_TRUE(s.completed()) << s.failure->message;
   EXPECT_EQ(stations, 5);
   for (double hold : {-0.1, 0.1}) {
     calib::PressureRampOptions r;
     r.hold_x_mm = hold, r.p_max = p, r.p_step = p;
     const calib::SweepResult ramp = calib::ramp_pressure(setup, r);
-    ASSERT_TRUE(ramp.completed) << ramp.failure;
+    ASSERT_TRUE(ramp.completed()) << ramp.failure->message;
     const double F = ramp.rows.back().F_N, F_stroke = force_at.at(std::lround(hold * 10));
     EXPECT_NEAR(F_stroke / F, 1.0, 1e-6) << "x = " << hold << ": stroke " << F_stroke << " N, ramp " << F << " N";
   }
@@ -409,6 +409,6 @@ TEST(CharacteriseLibrary, AnUnreachableLoadFailsFastOnTheStablePath) {
   EXPECT_NE(f.message.find("stagnated"), std::string::npos) << f.message;
   EXPECT_NE(f.message.find("plain stepping had stalled before"), std::string::npos) << f.message;
   const calib::SweepResult& s = r.diaphragms.at(0).coefficients.sweeps.at(0);
-  EXPECT_TRUE(s.stable_path_after_stall);
-  EXPECT_LT(s.attempted_iterations, 1000);
+  EXPECT_TRUE(s.stepping.after_stall);
+  EXPECT_LT(s.stats.attempted_iterations, 1000);
 }

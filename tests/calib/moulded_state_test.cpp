@@ -100,14 +100,14 @@ TEST(MouldedState, TheInstallationSolveRecordsTheInstalledStateOrTheCreaseThatSt
     return calib::sweep_stroke(d->setup, o);
   };
   const calib::SweepResult thin = sweep("0.4");
-  ASSERT_TRUE(thin.completed) << thin.failure;
+  ASSERT_TRUE(thin.completed()) << thin.failure->message;
   ASSERT_TRUE(thin.installed);
   EXPECT_GT(thin.installed->max_von_mises_MPa, 0.3);  // a hoop stretch of 1.2 alone is ~1.3 MPa
   EXPECT_LT(thin.installed->max_von_mises_MPa, 30.0);
   EXPECT_NEAR(thin.rows.front().x_mm, 0.0, 1e-12);
   EXPECT_EQ(thin.rows.front().F_N, thin.installed->F_N);
   const calib::SweepResult thick = sweep("0.7009");
-  EXPECT_FALSE(thick.completed);
-  EXPECT_NE(thick.failure.find("creases on installation"), std::string::npos) << thick.failure;
-  EXPECT_EQ(thick.failed_phase, "install");
+  ASSERT_FALSE(thick.completed());
+  EXPECT_NE(thick.failure->message.find("creases on installation"), std::string::npos) << thick.failure->message;
+  EXPECT_EQ(thick.failure->phase, "install");
 }

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <sstream>
 
 using namespace diaphragm;
@@ -22,14 +23,14 @@ calib::Case cap(const std::vector<Override>& o = {}) {
   return c;
 }
 
-calib::SweepResult sweep(const calib::Case& c, const calib::SweepRestart& on_restart = {}, int* stations = nullptr) {
+calib::SweepResult sweep(const calib::Case& c, const std::function<void()>& on_restart = {}, int* stations = nullptr) {
   const calib::DiaphragmCase& d = c.diaphragms.at(0);
-  return calib::sweep_stroke(
-      d.setup, d.options.sweep,
-      [&](const fem::AxisymmetricSolid&, const fem::Vector&, const calib::SweepRow* row) {
-        if (stations && row) ++*stations;
-      },
-      {}, on_restart);
+  calib::SweepObserver obs;
+  obs.on_station = [&](const fem::AxisymmetricSolid&, const fem::Vector&, const calib::SweepRow* row) {
+    if (stations && row) ++*stations;
+  };
+  obs.on_restart = on_restart;
+  return calib::sweep_stroke(d.setup, d.options.sweep, obs);
 }
 
 }  // namespace
@@ -41,19 +42,19 @@ calib::SweepResult sweep(const calib::Case& c, const calib::SweepRestart& on_res
 // cost is counted in the result's.
 TEST(SnapSweep, APlainSweepThatStallsIsRunAgainOnTheStablePath) {
   const calib::SweepResult plain = sweep(cap({{"solver.stepping.on_stall", "stop"}}));
-  ASSERT_FALSE(plain.completed);
-  EXPECT_EQ(plain.stepping, "plain");
-  EXPECT_FALSE(plain.stable_path_after_stall);
+  ASSERT_FALSE(plain.completed());
+  EXPECT_EQ(plain.stepping.path, "plain");
+  EXPECT_FALSE(plain.stepping.after_stall);
   int restarts = 0, stations = 0;
   const calib::SweepResult r = sweep(cap(), [&] { ++restarts, stations = 0; }, &stations);
-  ASSERT_TRUE(r.completed) << r.failure;
-  EXPECT_EQ(r.stepping, "stable path");
-  EXPECT_TRUE(r.stable_path_after_stall);
-  EXPECT_EQ(r.plain_stall, plain.failure.substr(0, plain.failure.find('\n')));
+  ASSERT_TRUE(r.completed()) << r.failure->message;
+  EXPECT_EQ(r.stepping.path, "stable path");
+  EXPECT_TRUE(r.stepping.after_stall);
+  EXPECT_EQ(r.stepping.plain_stall, plain.failure->message.substr(0, plain.failure->message.find('\n')));
   EXPECT_EQ(restarts, 1);
   EXPECT_EQ(stations, static_cast<int>(r.rows.size()));
   EXPECT_EQ(r.rows.size(), 13u);  // 0 and twelve forces of 0.005 N
-  EXPECT_EQ(r.max_unstable_modes, 0);
+  EXPECT_EQ(r.stats.max_unstable_modes, 0);
   ASSERT_EQ(r.snaps.size(), 1u);
   const auto& s = r.snaps[0];
   // From near the force peak (the fold) to the far branch, at the same force, releasing energy.
@@ -61,7 +62,7 @@ TEST(SnapSweep, APlainSweepThatStallsIsRunAgainOnTheStablePath) {
   EXPECT_GT(s.x_before_mm, -0.4);
   EXPECT_LT(s.x_mm, -1.9);
   EXPECT_GT(s.energy_released_mJ, 0);
-  EXPECT_GT(r.attempted_iterations, plain.attempted_iterations);  // the stalled run's included
+  EXPECT_GT(r.stats.attempted_iterations, plain.stats.attempted_iterations);  // the stalled run's included
 }
 
 // The relaxation's two methods (fem/relaxation.hpp) find the same stable state after the snap: the same
@@ -72,8 +73,8 @@ TEST(SnapSweep, TheEnergyDescentAndTheDampedFlowFindTheSameSnap) {
   const calib::SweepResult descent = sweep(cap({{"solver.stepping.stable_path", "true"}}));
   const calib::SweepResult flow =
       sweep(cap({{"solver.stepping.stable_path", "true"}, {"solver.stepping.relaxation.method", "flow"}}));
-  ASSERT_TRUE(descent.completed) << descent.failure;
-  ASSERT_TRUE(flow.completed) << flow.failure;
+  ASSERT_TRUE(descent.completed()) << descent.failure->message;
+  ASSERT_TRUE(flow.completed()) << flow.failure->message;
   ASSERT_EQ(descent.snaps.size(), 1u);
   ASSERT_EQ(flow.snaps.size(), 1u);
   const auto &a = descent.snaps[0], &b = flow.snaps[0];

@@ -42,8 +42,8 @@ calib::SweepResult expect_whole_stroke(const std::vector<Override>& overrides, c
   const calib::SweepResult r = calib::sweep_stroke(d->setup, o);
   std::string what = name + " at p = " + format("%g", p) + " MPa with";
   for (const auto& ov : overrides) what += " " + ov.text();
-  EXPECT_TRUE(r.completed) << what << ": " << r.failure;
-  if (!r.completed) return r;
+  EXPECT_TRUE(r.completed()) << what << ": " << r.failure->message;
+  if (!r.completed()) return r;
   int stations = static_cast<int>(std::lround((o.x_max - o.x_min) / o.step)) + 1;
   for (const auto& st : r.stops) {
     // A branch stops only past the onset of a crease, and its stations up to there are all there.
@@ -58,7 +58,7 @@ calib::SweepResult expect_whole_stroke(const std::vector<Override>& overrides, c
     EXPECT_NEAR(r.rows.back().x_mm, o.x_max, 1e-9) << what;
   }
   // Only stable states recorded (the LDL^T inertia is known for the mixed system); no surface through itself.
-  EXPECT_EQ(r.max_unstable_modes, 0) << what;
+  EXPECT_EQ(r.stats.max_unstable_modes, 0) << what;
   for (const auto& row : r.rows) EXPECT_EQ(row.surface_crossings, 0) << what << ", x = " << row.x_mm;
   for (const auto& sn : r.snaps) {
     // A snap moves the stroke by at most one snap step (stable_path: snap_step = 2e-3 of the branch's 6 mm)
@@ -73,8 +73,9 @@ calib::SweepResult expect_whole_stroke(const std::vector<Override>& overrides, c
   for (const auto& st : r.stops) stops += format(" [%s stopped at %.3g mm past a crease]", st.phase.c_str(), st.at);
   std::printf("  %s: %d stations, %d equations, %d load steps (%d failed attempts, %d relaxations), %d Newton "
               "iterations, unstable modes %d, %.1f s;%s\n",
-              what.c_str(), static_cast<int>(r.rows.size()), r.equations, r.load_steps, r.failed_attempts,
-              r.relaxations, r.newton_iterations, r.max_unstable_modes, r.seconds,
+              what.c_str(), static_cast<int>(r.rows.size()), r.stats.equations, r.stats.load_steps,
+              r.stats.failed_attempts, r.stats.relaxations, r.stats.newton_iterations, r.stats.max_unstable_modes,
+              r.stats.seconds,
               stops.empty() ? " whole stroke" : stops.c_str());
   return r;
 }
@@ -134,8 +135,8 @@ calib::SweepResult example_rd_on_stable_path(const Override& extra) {
 TEST(SweepMatrix, TheStablePathIsBitIdenticalWithOneAndTwoThreads) {
   const calib::SweepResult one = example_rd_on_stable_path({"solver.threads", "1"});
   const calib::SweepResult two = example_rd_on_stable_path({"solver.threads", "2"});
-  ASSERT_TRUE(one.completed) << one.failure;
-  ASSERT_TRUE(two.completed) << two.failure;
+  ASSERT_TRUE(one.completed()) << one.failure->message;
+  ASSERT_TRUE(two.completed()) << two.failure->message;
   ASSERT_EQ(one.stops.size(), two.stops.size());
   for (std::size_t i = 0; i < one.stops.size(); ++i) EXPECT_EQ(one.stops[i].at, two.stops[i].at);
   ASSERT_EQ(one.rows.size(), two.rows.size());

@@ -45,7 +45,7 @@ TEST(Characterisation, FlatAnnulusWithRigidCentreAgainstAFineStructuredMesh) {
   calib::StrokeSweepOptions so;
   so.x_min = 0, so.x_max = 0.5, so.step = 0.5;
   const calib::SweepResult s = calib::sweep_stroke(setup, so);
-  ASSERT_TRUE(s.completed) << s.failure;
+  ASSERT_TRUE(s.completed()) << s.failure->message;
   ASSERT_EQ(s.rows.size(), 2u);
   const double F = s.rows.back().F_N, V = s.rows.back().V_mm3;
 
@@ -62,7 +62,7 @@ TEST(Characterisation, FlatAnnulusWithRigidCentreAgainstAFineStructuredMesh) {
   ASSERT_TRUE(r.summary.completed) << r.summary.failure;
   const double F_ref = r.solid->shaft_force(r.x), V_ref = -r.solid->liquid_volume_change(r.x);
   std::printf("  CGAL %d elements: F = %.6f N, V = %.4f mm^3; structured %zu elements: F = %.6f N, V = %.4f mm^3\n",
-              s.elements, F, V, r.solid->mesh().triangles.size(), F_ref, V_ref);
+              s.stats.elements, F, V, r.solid->mesh().triangles.size(), F_ref, V_ref);
   EXPECT_NEAR(F / F_ref, 1.0, 0.01);
   EXPECT_NEAR(V / V_ref, 1.0, 0.01);
   // The liquid is below and the shaft moves up, away from it: the chamber gains |V|, which lies between the
@@ -95,20 +95,20 @@ TEST(Characterisation, RollingDiaphragmRollsUntilItsConcaveFaceCreases) {
   o.fit_lo = -1, o.fit_hi = 4;
   const calib::DiaphragmCoefficients c = calib::characterise_diaphragm(setup, o, hnbr().strength);
   const auto& s = c.sweeps.front();
-  ASSERT_TRUE(s.completed) << s.failure;
+  ASSERT_TRUE(s.completed()) << s.failure->message;
   ASSERT_EQ(s.stops.size(), 1u);
   EXPECT_EQ(s.stops[0].phase, "stroke +");
   EXPECT_GE(s.stops[0].crease_ratio, fem::kCreaseStretchRatio);
   EXPECT_GE(s.rows.back().x_mm, 4.0);
   int piston = -1, bore = -1;
-  for (std::size_t k = 0; k < s.part_names.size(); ++k) {
-    if (s.part_names[k] == "piston") piston = static_cast<int>(k);
-    if (s.part_names[k] == "bore") bore = static_cast<int>(k);
+  for (std::size_t k = 0; k < s.contact.part_names.size(); ++k) {
+    if (s.contact.part_names[k] == "piston") piston = static_cast<int>(k);
+    if (s.contact.part_names[k] == "bore") bore = static_cast<int>(k);
   }
   ASSERT_GE(piston, 0);
   ASSERT_GE(bore, 0);
   for (const auto& r : s.rows) {
-    EXPECT_LE(r.max_penetration_mm, s.gap_tolerance_mm) << "x = " << r.x_mm;
+    EXPECT_LE(r.max_penetration_mm, s.contact.gap_tolerance_mm) << "x = " << r.x_mm;
     EXPECT_EQ(r.surface_crossings, 0) << "x = " << r.x_mm;
     if (r.x_mm == 0) continue;
     EXPECT_GT(r.contact_length_mm[piston], 0.1) << "x = " << r.x_mm;
@@ -142,14 +142,14 @@ TEST(Characterisation, ForceControlSweepTracesTheDisplacementControlCurve) {
   calib::StrokeSweepOptions d;
   d.x_min = -0.6, d.x_max = 0.6, d.step = 0.6;
   const calib::SweepResult disp = calib::sweep_stroke(setup, d);
-  ASSERT_TRUE(disp.completed) << disp.failure;
+  ASSERT_TRUE(disp.completed()) << disp.failure->message;
   ASSERT_EQ(disp.rows.size(), 3u);
   calib::StrokeSweepOptions f;
   f.force_control = true;
   f.x_min = disp.rows.front().F_N, f.x_max = disp.rows.back().F_N;
   f.step = std::max(-f.x_min, f.x_max);
   const calib::SweepResult force = calib::sweep_stroke(setup, f);
-  ASSERT_TRUE(force.completed) << force.failure;
+  ASSERT_TRUE(force.completed()) << force.failure->message;
   ASSERT_EQ(force.rows.size(), 3u);
   for (std::size_t k = 0; k < 3; ++k) {
     EXPECT_NEAR(force.rows[k].F_N, disp.rows[k].F_N, 1e-6 * (1 + std::abs(disp.rows[k].F_N)));

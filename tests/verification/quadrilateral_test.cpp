@@ -145,7 +145,7 @@ TEST(QuadVerification, TheExampleRollingDiaphragmRollsOnQuadrilateralsAsOnTriang
     const calib::DiaphragmCase& d = *c.find("rd");
     fits.push_back(calib::characterise_diaphragm(d.setup, d.options, c.material.strength));
     const auto& s = fits.back().sweeps.front();
-    ASSERT_TRUE(s.completed) << family << ": " << s.failure;
+    ASSERT_TRUE(s.completed()) << family << ": " << s.failure->message;
     ASSERT_TRUE(fits.back().stress.crease) << family;
     EXPECT_GT(fits.back().stress.crease->onset, 2.0) << family;
     EXPECT_LT(fits.back().stress.crease->onset, 3.5) << family;

@@ -210,7 +210,7 @@ TEST(SelfContactRollingTube, ThinTubeBetweenCylindersCarriesThePressureOnTheMean
   setup.material = hnbr().make();
   setup.wall_thickness_mm = rd.wall_thickness;
   const calib::SweepResult r = calib::ramp_pressure(setup, {2.0, 0.15, 0.025});
-  ASSERT_TRUE(r.completed) << r.failure;
+  ASSERT_TRUE(r.completed()) << r.failure->message;
   ASSERT_EQ(r.rows.size(), 7u);
   std::vector<double> area;
   for (std::size_t i = 1; i < r.rows.size(); ++i)
