@@ -203,6 +203,105 @@ std::vector<Override> job_overrides(const GridStudyPlan& plan, const GridJob& jo
   return o;
 }
 
+namespace {
+
+// The job's load case: one station at the load (force, stroke, pressure), or the diaphragm's own sweep.
+// Throws FitError when the sweep's fits cannot be made.
+DiaphragmCoefficients solve_load(const GridStudyPlan& plan, const Case& c, const DiaphragmCase& d) {
+  DiaphragmCoefficients co;
+  if (plan.load == GridLoad::pressure) {
+    co.sweeps.push_back(ramp_pressure(d.setup, {0.0, plan.value, std::abs(plan.value)}));
+  } else if (plan.load == GridLoad::sweep) {
+    co = characterise_diaphragm(d.setup, d.options, c.material.strength);
+  } else {
+    StrokeSweepOptions so;
+    so.x_min = std::min(0.0, plan.value), so.x_max = std::max(0.0, plan.value), so.step = std::abs(plan.value);
+    so.force_control = plan.load == GridLoad::force;
+    co.sweeps.push_back(sweep_stroke(d.setup, so));
+  }
+  return co;
+}
+
+// The snaps the job's path passed, as a note on which branch its value lies; empty without snaps.
+std::string snap_note(const GridStudyPlan& plan, const DiaphragmCoefficients& co) {
+  int n_snaps = 0;
+  std::string passed;
+  double F_fold = 0;  // the shaft force at the first fold
+  for (const auto& s : co.sweeps)
+    for (const auto& sn : s.snaps) {
+      if (n_snaps == 0) F_fold = sn.F_before_N;
+      ++n_snaps;
+      passed += (passed.empty() ? "" : "; ") + format("x %.4g -> %.4g mm, F %.4g -> %.4g N", sn.x_before_mm, sn.x_mm,
+                                                      sn.F_before_N, sn.F_after_N);
+    }
+  if (n_snaps == 0) return {};
+  const bool after_stall = std::any_of(co.sweeps.begin(), co.sweeps.end(),
+                                       [](const SweepResult& s) { return s.stepping.after_stall; });
+  return "reached past " + std::to_string(n_snaps) + " snap-through" + (n_snaps > 1 ? "s" : "") + " (" + passed +
+         "), on the stable path" + (after_stall ? " after plain stepping stalled" : "") +
+         ": its value lies on the post-snap branch; for the path before the snap, study a " +
+         (plan.load == GridLoad::force ? "force below the first fold's, " + format("%.4g", F_fold) + " N"
+                                       : "load below the first fold's");
+}
+
+// Why the job has no value: a one-station branch that stopped at a crease (SweepResult::stops: past the
+// crease's onset the smooth states are metastable and the mesh creases at its own scale) or a sweep that did
+// not complete. Empty when it has one.
+std::string job_failure(const GridStudyPlan& plan, const GridJob& job, const DiaphragmCase& d,
+                        const DiaphragmCoefficients& co) {
+  auto largest_force = [](const SweepResult& s) {
+    double reached = 0;
+    for (const auto& row : s.rows) reached = std::abs(row.F_N) > std::abs(reached) ? row.F_N : reached;
+    return reached;
+  };
+  if (plan.load != GridLoad::sweep)
+    for (const auto& s : co.sweeps)
+      for (const auto& st : s.stops) {
+        const double reached = largest_force(s);
+        const char* unit = plan.load == GridLoad::force ? " N" : plan.load == GridLoad::stroke ? " mm" : " MPa";
+        return d.name() + " did not reach " + num(plan.value) + unit + " on the " + job.id() +
+               " mesh: its surface creases on the way (lambda_n/lambda_t " + format("%.3g", st.crease_ratio) +
+               " past Hong, Zhao & Suo's " + format("%.3g", fem::kCreaseStretchRatio) + "), and the " + st.phase +
+               " branch stopped there, at " + format("%.4g", st.at) + (plan.load == GridLoad::force ? " N" : " mm") +
+               " (largest force reached " + format("%.4g", reached) +
+               " N): study a load before the crease (characterise reports its onset)";
+      }
+  for (const auto& s : co.sweeps) {
+    if (s.completed()) continue;
+    if (plan.load != GridLoad::force) return s.failure->message;
+    // The force the diaphragm carried before the solve failed: a load beyond its limit point.
+    return d.name() + " did not carry " + num(plan.value) + " N on the " + job.id() + " mesh: the largest force " +
+           "reached is " + format("%.4g", largest_force(s)) + " N (at load factor " +
+           format("%.3g", s.failure->t_reached) +
+           "); the load is likely beyond the diaphragm's limit point: lower [grid_study] value. " + s.failure->message;
+  }
+  return {};
+}
+
+// The studied quantities at the load: the far end of the one-station sweep or ramp (rows are ordered by x, or
+// by p), or the sweep's fits.
+std::vector<double> job_values(const GridStudyPlan& plan, const DiaphragmCoefficients& co) {
+  const auto& rows = co.sweeps.front().rows;
+  const SweepRow* at = &rows.back();
+  if (plan.value < 0 && plan.load != GridLoad::pressure) at = &rows.front();
+  std::vector<double> values;
+  for (GridQuantity q : plan.quantities) {
+    double v = kNaN;
+    switch (q) {
+      case GridQuantity::displacement: v = at->x_mm; break;
+      case GridQuantity::force: v = at->F_N; break;
+      case GridQuantity::volume: v = at->V_mm3; break;
+      case GridQuantity::max_von_mises: v = at->max_von_mises_excl_MPa; break;
+      case GridQuantity::k: v = co.force_fit.slope; break;
+      case GridQuantity::kv: v = co.volume_fit.slope; break;
+    }
+    values.push_back(v);
+  }
+  return values;
+}
+
+}  // namespace
+
 JobResult run_job(const GridStudyPlan& plan, const GridJob& job) {
   JobResult r;
   r.job = job;
@@ -215,92 +314,19 @@ JobResult run_job(const GridStudyPlan& plan, const GridJob& job) {
   r.domain_elements = static_cast<long>(d.setup.mesh->element_count());
   r.boundary_elements = static_cast<long>(d.setup.mesh->edges.size());
   r.h_mm = representative_size(mesh::area(d.meshing.geometry.profile), r.domain_elements);
-  // The load case: one station at the load (force, stroke, pressure), or the diaphragm's own sweep.
   DiaphragmCoefficients co;
-  if (plan.load == GridLoad::pressure) {
-    co.sweeps.push_back(ramp_pressure(d.setup, {0.0, plan.value, std::abs(plan.value)}));
-  } else if (plan.load == GridLoad::sweep) {
-    try {
-      co = characterise_diaphragm(d.setup, d.options, c.material.strength);
-    } catch (const FitError& e) {
-      r.failure = e.what();
-      return r;
-    }
-  } else {
-    StrokeSweepOptions so;
-    so.x_min = std::min(0.0, plan.value), so.x_max = std::max(0.0, plan.value), so.step = std::abs(plan.value);
-    so.force_control = plan.load == GridLoad::force;
-    co.sweeps.push_back(sweep_stroke(d.setup, so));
+  try {
+    co = solve_load(plan, c, d);
+  } catch (const FitError& e) {
+    r.failure = e.what();
+    return r;
   }
   for (const auto& s : co.sweeps) r.newton_iterations += s.stats.newton_iterations, r.load_steps += s.stats.load_steps;
-  int n_snaps = 0;
-  std::string passed;
-  double F_fold = 0;  // the shaft force at the first fold
-  for (const auto& s : co.sweeps)
-    for (const auto& sn : s.snaps) {
-      if (n_snaps == 0) F_fold = sn.F_before_N;
-      ++n_snaps;
-      passed += (passed.empty() ? "" : "; ") + format("x %.4g -> %.4g mm, F %.4g -> %.4g N", sn.x_before_mm, sn.x_mm,
-                                                      sn.F_before_N, sn.F_after_N);
-    }
-  if (n_snaps > 0) {
-    const bool after_stall = std::any_of(co.sweeps.begin(), co.sweeps.end(),
-                                         [](const SweepResult& s) { return s.stepping.after_stall; });
-    r.path_note = "reached past " + std::to_string(n_snaps) + " snap-through" + (n_snaps > 1 ? "s" : "") + " (" +
-                  passed + "), on the stable path" + (after_stall ? " after plain stepping stalled" : "") +
-                  ": its value lies on the post-snap branch; for the path before the snap, study a " +
-                  (plan.load == GridLoad::force ? "force below the first fold's, " + format("%.4g", F_fold) + " N"
-                                                : "load below the first fold's");
-  }
+  r.path_note = snap_note(plan, co);
   if (!co.sweeps.empty()) r.unknowns = co.sweeps.front().stats.equations;
-  // A one-station job whose branch stopped at a crease did not reach its load (SweepResult::stops): past the
-  // crease's onset the smooth states are metastable and the mesh creases at its own scale.
-  if (plan.load != GridLoad::sweep)
-    for (const auto& s : co.sweeps)
-      for (const auto& st : s.stops) {
-        double reached = 0;
-        for (const auto& row : s.rows) reached = std::abs(row.F_N) > std::abs(reached) ? row.F_N : reached;
-        const char* unit = plan.load == GridLoad::force ? " N" : plan.load == GridLoad::stroke ? " mm" : " MPa";
-        r.failure = d.name() + " did not reach " + num(plan.value) + unit + " on the " + job.id() +
-                    " mesh: its surface creases on the way (lambda_n/lambda_t " + format("%.3g", st.crease_ratio) +
-                    " past Hong, Zhao & Suo's " + format("%.3g", fem::kCreaseStretchRatio) + "), and the " + st.phase +
-                    " branch stopped there, at " + format("%.4g", st.at) + (plan.load == GridLoad::force ? " N" : " mm") +
-                    " (largest force reached " + format("%.4g", reached) +
-                    " N): study a load before the crease (characterise reports its onset)";
-        return r;
-      }
-  for (const auto& s : co.sweeps)
-    if (!s.completed()) {
-      if (plan.load == GridLoad::force) {
-        // The force the diaphragm carried before the solve failed: a load beyond its limit point.
-        double reached = 0;
-        for (const auto& row : s.rows) reached = std::abs(row.F_N) > std::abs(reached) ? row.F_N : reached;
-        r.failure = d.name() + " did not carry " + num(plan.value) + " N on the " + job.id() + " mesh: the largest force "
-                    "reached is " + format("%.4g", reached) + " N (at load factor " +
-                    format("%.3g", s.failure->t_reached) +
-                    "); the load is likely beyond the diaphragm's limit point: lower [grid_study] value. " +
-                    s.failure->message;
-      } else {
-        r.failure = s.failure->message;
-      }
-      return r;
-    }
-  // The station at the load: the far end of the one-station sweep or ramp (rows are ordered by x, or by p).
-  const auto& rows = co.sweeps.front().rows;
-  const SweepRow* at = &rows.back();
-  if (plan.value < 0 && plan.load != GridLoad::pressure) at = &rows.front();
-  for (GridQuantity q : plan.quantities) {
-    double v = kNaN;
-    switch (q) {
-      case GridQuantity::displacement: v = at->x_mm; break;
-      case GridQuantity::force: v = at->F_N; break;
-      case GridQuantity::volume: v = at->V_mm3; break;
-      case GridQuantity::max_von_mises: v = at->max_von_mises_excl_MPa; break;
-      case GridQuantity::k: v = co.force_fit.slope; break;
-      case GridQuantity::kv: v = co.volume_fit.slope; break;
-    }
-    r.values.push_back(v);
-  }
+  r.failure = job_failure(plan, job, d, co);
+  if (!r.failure.empty()) return r;
+  r.values = job_values(plan, co);
   r.ok = true;
   return r;
 }
