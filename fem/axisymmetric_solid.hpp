@@ -192,7 +192,7 @@ class AxisymmetricSolid final : public ParametrizedOperator {
   void add_loads(const Vector& u, bool per_unit_t, Vector& r_full, SparseMatrix* K, const Vector* dgdt, Vector* kd,
                  double& ext2) const;
   LoadSite load_site() const;
-  double load_factor(LoadHistory h) const;
+  double load_factor(LoadHistory h, bool per_unit_t = false) const;
   double liquid_factor() const { return liquid_scale_ >= 0 ? liquid_scale_ : t_; }
   double shaft_factor() const { return shaft_scale_ >= 0 ? shaft_scale_ : t_; }
   double factor_of(int dof) const { return is_shaft_dof_[dof] ? shaft_factor() : t_; }

@@ -38,18 +38,20 @@ LoadSite AxisymmetricSolid::load_site() const {
   return {mesh(), model_.element == ElementType::DisplacementP1, shaft_dof_, shaft_nodes_, wetted_.get()};
 }
 
-double AxisymmetricSolid::load_factor(LoadHistory h) const {
+// The factor a load of history h acts at now or, per_unit_t, its rate d(factor)/dt: a history held at a
+// fixed scale (set_liquid_scale, set_shaft_scale) does not move with t, and a load without one never does.
+double AxisymmetricSolid::load_factor(LoadHistory h, bool per_unit_t) const {
   switch (h) {
     case LoadHistory::follows_t:
-      return t_;
+      return per_unit_t ? 1.0 : t_;
     case LoadHistory::liquid:
-      return liquid_factor();
+      return per_unit_t ? (liquid_scale_ >= 0 ? 0.0 : 1.0) : liquid_factor();
     case LoadHistory::shaft:
-      return shaft_factor();
+      return per_unit_t ? (shaft_scale_ >= 0 ? 0.0 : 1.0) : shaft_factor();
     case LoadHistory::none:
       break;
   }
-  return 1;
+  return per_unit_t ? 0.0 : 1.0;
 }
 
 void AxisymmetricSolid::add_loads(const Vector& u, bool per_unit_t, Vector& r_full, SparseMatrix* K, const Vector* dgdt,
@@ -58,14 +60,8 @@ void AxisymmetricSolid::add_loads(const Vector& u, bool per_unit_t, Vector& r_fu
   const LoadSite site = load_site();
   for (const auto& load : loads_) {
     const LoadHistory h = load->history();
-    double factor = load_factor(h);
-    if (per_unit_t) {  // d f_ext / dt: 1 where the load follows t, 0 where its history is held or it has none
-      if (h == LoadHistory::none) continue;
-      factor = h == LoadHistory::liquid  ? (liquid_scale_ >= 0 ? 0.0 : 1.0)
-               : h == LoadHistory::shaft ? (shaft_scale_ >= 0 ? 0.0 : 1.0)
-                                         : 1.0;
-    }
-    load->add(site, factor, out);
+    if (per_unit_t && h == LoadHistory::none) continue;  // nothing of it moves with t
+    load->add(site, load_factor(h, per_unit_t), out);
   }
 }
 
